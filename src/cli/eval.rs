@@ -1,0 +1,177 @@
+//! `uavreg eval --scenario FILE --controller hold|passive [--json] [--csv OUT]
+//! [--compare passive]`.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use serde_json::json;
+
+use super::SearchArgs;
+use crate::control::Controller;
+use crate::control::hold::Hold;
+use crate::control::optimum::SearchConfig;
+use crate::control::passive::Passive;
+use crate::env::Env;
+use crate::episode::{Episode, run_episode};
+use crate::measure::{episode_score, transition_gain};
+
+/// Options of `eval`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML).
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// Controller: `hold` or `passive`.
+    #[arg(long)]
+    pub controller: String,
+    /// Also run this controller and report the transition gain over it
+    /// (only `passive`).
+    #[arg(long)]
+    pub compare: Option<String>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write one row per epoch (epoch, served, score, x/y/E/H/status per UAV).
+    #[arg(long, value_name = "OUT")]
+    pub csv: Option<PathBuf>,
+    #[command(flatten)]
+    pub search: SearchArgs,
+}
+
+/// Builds a controller from its command-line name.
+pub fn controller(spec: &str, search: SearchConfig) -> Result<Box<dyn Controller>> {
+    match spec {
+        "hold" => Ok(Box::new(Hold)),
+        "passive" => Ok(Box::new(Passive::new(search))),
+        other => bail!("--controller: unknown controller `{other}` (expected hold or passive)"),
+    }
+}
+
+fn write_csv(path: &PathBuf, ep: &Episode, beta: f64) -> Result<()> {
+    let mut f = std::io::BufWriter::new(
+        std::fs::File::create(path)
+            .with_context(|| format!("{}: cannot create", path.display()))?,
+    );
+    let n = ep.frames.first().map_or(0, Vec::len);
+    let mut header = vec!["epoch".to_string(), "served".into(), "score".into()];
+    for i in 1..=n {
+        for k in ["x", "y", "E", "H", "status"] {
+            header.push(format!("{k}{i}"));
+        }
+    }
+    writeln!(f, "{}", header.join(","))?;
+    for (t, (served, uavs)) in ep.served.iter().zip(&ep.frames).enumerate() {
+        write!(f, "{t},{served},{}", (*served as f64).powf(beta))?;
+        for u in uavs {
+            write!(
+                f,
+                ",{},{},{},{},{}",
+                u.pos.x,
+                u.pos.y,
+                u.energy,
+                u.altitude,
+                u.status.name()
+            )?;
+        }
+        writeln!(f)?;
+    }
+    f.flush()
+        .with_context(|| format!("{}: cannot write", path.display()))?;
+    Ok(())
+}
+
+/// Runs the episode and prints its score, served counts and changes.
+pub fn run(a: Args) -> Result<()> {
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    let s = super::load(&a.scenario)?;
+    let search = a.search.config();
+    let mut ctrl = controller(&a.controller, search)?;
+    let base = match a.compare.as_deref() {
+        None => None,
+        Some("passive") => Some(Passive::new(search)),
+        Some(other) => bail!("--compare: only `passive` is supported (got `{other}`)"),
+    };
+    let p = &s.config.params;
+    let mut env = Env::new(s.config.clone());
+    let ep = run_episode(&mut env, ctrl.as_mut());
+    let score = episode_score(&ep.served, p.beta, p.horizon);
+    let gain = match base {
+        None => None,
+        Some(mut passive) => {
+            let pe = run_episode(&mut env, &mut passive);
+            Some(transition_gain(&pe.served, &pe.changes, &ep.served, p.beta))
+        }
+    };
+    if let Some(path) = &a.csv {
+        write_csv(path, &ep, p.beta)?;
+    }
+    if a.json {
+        let mut o = json!({
+            "scenario": s.name(),
+            "controller": ep.controller,
+            "score": score,
+            "served": ep.served,
+            "changes": ep.changes,
+            "terminated": ep.terminated_at,
+        });
+        if let Some(g) = gain {
+            o["gain"] = json!(g.map(|g| g.gain));
+            o["transition"] = json!(g);
+        }
+        outln!(out, "{o}");
+        return Ok(());
+    }
+    outln!(
+        out,
+        "{} with {}: score SC = {score:.0} over epochs 1..{} (mean served {:.2})",
+        s.name(),
+        ep.controller,
+        ep.served.len() - 1,
+        ep.served[1..].iter().sum::<usize>() as f64 / (ep.served.len() - 1).max(1) as f64
+    );
+    let changes: Vec<String> = ep.changes.iter().map(u32::to_string).collect();
+    outln!(
+        out,
+        "lineup changes at epochs: {}",
+        if changes.is_empty() {
+            "none".into()
+        } else {
+            changes.join(", ")
+        }
+    );
+    if let Some(t) = ep.terminated_at {
+        outln!(out, "terminated at epoch {t}: a move left the area");
+    }
+    outln!(out, "served per epoch:");
+    for (row, chunk) in ep.served.chunks(10).enumerate() {
+        let line: Vec<String> = chunk.iter().map(|n| format!("{n:3}")).collect();
+        outln!(
+            out,
+            "  {:3}-{:3}: {}",
+            row * 10,
+            row * 10 + chunk.len() - 1,
+            line.join(" ")
+        );
+    }
+    match gain {
+        None => {}
+        Some(None) => outln!(
+            out,
+            "transition gain vs passive: none (no lineup change in the passive run)"
+        ),
+        Some(Some(g)) => outln!(
+            out,
+            "transition gain vs passive: {:+.2}% over epochs {}..{} (change at {}, settles after {}; SC {:.0} vs {:.0})",
+            100.0 * g.gain,
+            g.from,
+            g.to,
+            g.change_epoch,
+            g.settle,
+            g.score,
+            g.passive_score
+        ),
+    }
+    Ok(())
+}

@@ -1,0 +1,92 @@
+//! The `uavreg` command line (clap): one module per subcommand.
+
+/// `writeln!` to the command's output, with `?` on the I/O error (so that a
+/// closed pipe ends the command instead of panicking as `println!` does).
+macro_rules! outln {
+    ($out:expr, $($arg:tt)*) => {
+        std::io::Write::write_fmt(&mut $out, format_args!("{}\n", format_args!($($arg)*)))?
+    };
+}
+
+mod eval;
+mod optimize;
+mod served;
+mod users;
+
+use std::path::Path;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+use crate::control::optimum::SearchConfig;
+use crate::scenario::Scenario;
+
+/// Responsive regulation of a UAV base-station fleet (Zhang et al.).
+#[derive(Debug, Parser)]
+#[command(name = "uavreg", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Write a scenario's users at epoch 0 as CSV (header `x,y`, units).
+    Users(users::Args),
+    /// Count the users served by UAVs listed in a CSV.
+    Served(served::Args),
+    /// Search the static optimum of a scenario's users.
+    Optimize(optimize::Args),
+    /// Run one episode of a controller and score it.
+    Eval(eval::Args),
+}
+
+/// Options of the static-optimum search, shared by `optimize` and `eval`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SearchArgs {
+    /// Seed of the static-optimum search.
+    #[arg(long, default_value_t = SearchConfig::default().seed)]
+    pub search_seed: u64,
+    /// Annealing runs of the search.
+    #[arg(long, default_value_t = SearchConfig::default().restarts)]
+    pub restarts: u32,
+    /// Proposals per run.
+    #[arg(long, default_value_t = SearchConfig::default().iterations)]
+    pub iterations: u32,
+}
+
+impl SearchArgs {
+    /// The search configuration these options give.
+    pub fn config(&self) -> SearchConfig {
+        SearchConfig {
+            seed: self.search_seed,
+            restarts: self.restarts,
+            iterations: self.iterations,
+        }
+    }
+}
+
+fn load(path: &Path) -> Result<Scenario> {
+    Ok(Scenario::load(path)?)
+}
+
+/// Whether `e` is a write to a closed pipe (`uavreg … | head`), which ends
+/// the command quietly.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Users(a) => users::run(a),
+        Command::Served(a) => served::run(a),
+        Command::Optimize(a) => optimize::run(a),
+        Command::Eval(a) => eval::run(a),
+    }
+}

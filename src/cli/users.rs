@@ -1,0 +1,24 @@
+//! `uavreg users --scenario FILE`.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+/// Options of `users`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML).
+    #[arg(long)]
+    pub scenario: PathBuf,
+}
+
+/// Writes the scenario's users at epoch 0 to standard output.
+pub fn run(a: Args) -> Result<()> {
+    let s = super::load(&a.scenario)?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    crate::points::write_points(&mut out, s.config.crowd.initial()).context("writing users")?;
+    out.flush().context("writing users")?;
+    Ok(())
+}

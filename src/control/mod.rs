@@ -1,0 +1,59 @@
+//! Controllers: turn what the ground station sees into one move per UAV.
+//!
+//! - [`hold`]: every UAV hovers where it is.
+//! - [`passive`]: the paper's passive reaction, which flies to the static
+//!   optimum only after the lineup or the users change.
+//! - [`optimum`]: the seeded global search for the static optimum.
+//! - [`matching`]: least-total-distance assignment of targets to UAVs.
+
+pub mod hold;
+pub mod matching;
+pub mod optimum;
+pub mod passive;
+
+use crate::env::{Env, EnvConfig, Move, Uav};
+use crate::model::Point;
+
+/// What a controller sees at an epoch.
+#[derive(Debug, Clone, Copy)]
+pub struct View<'a> {
+    /// The epoch t.
+    pub epoch: u32,
+    /// Every UAV of the scenario, UAV 1 first.
+    pub uavs: &'a [Uav],
+    /// The users at epoch t (a planner uses them; a trained policy does not).
+    pub users: &'a [Point],
+    /// The scenario's configuration.
+    pub config: &'a EnvConfig,
+}
+
+impl<'a> View<'a> {
+    /// The view of `env` at its current epoch.
+    pub fn of(env: &'a Env) -> Self {
+        Self {
+            epoch: env.epoch(),
+            uavs: env.uavs(),
+            users: env.users(),
+            config: env.config(),
+        }
+    }
+
+    /// The raw state vector S_t in the scenario's layout.
+    pub fn observation(&self) -> Vec<f64> {
+        let mut v = Vec::new();
+        self.config.layout.encode(self.uavs, self.epoch, &mut v);
+        v
+    }
+}
+
+/// A controller: one move per UAV and epoch.
+pub trait Controller {
+    /// A short name for reports (`hold`, `passive`, `policy:…`).
+    fn name(&self) -> String;
+
+    /// Forgets everything from a previous episode.
+    fn reset(&mut self) {}
+
+    /// The moves for epoch `view.epoch`, one per UAV of the scenario.
+    fn act(&mut self, view: &View<'_>) -> Vec<Move>;
+}

@@ -1,0 +1,115 @@
+//! Passive reaction, the paper's comparison (MODEL.md, "Reference controllers
+//! and measures"): each serving UAV flies straight to its slot of the static
+//! optimum for the UAVs serving now and the users now; the targets are
+//! recomputed only when the serving set or the users change. An ascending UAV
+//! climbs in place. It never acts before a change.
+
+use super::matching::assign;
+use super::optimum::{SearchConfig, static_optimum};
+use super::{Controller, View};
+use crate::env::{Move, Status};
+use crate::model::{AccessModel, Point};
+
+/// The passive-reaction controller.
+#[derive(Debug, Clone)]
+pub struct Passive {
+    search: SearchConfig,
+    access: Option<AccessModel>,
+    serving: Vec<bool>,
+    users: Vec<Point>,
+    targets: Vec<Option<Point>>,
+    replans: u32,
+}
+
+impl Passive {
+    /// A passive controller whose optimum search uses `search`.
+    pub fn new(search: SearchConfig) -> Self {
+        Self {
+            search,
+            access: None,
+            serving: Vec::new(),
+            users: Vec::new(),
+            targets: Vec::new(),
+            replans: 0,
+        }
+    }
+
+    /// How many times the targets were recomputed this episode.
+    pub fn replans(&self) -> u32 {
+        self.replans
+    }
+
+    fn replan(&mut self, view: &View<'_>, serving: Vec<bool>) {
+        let p = &view.config.params;
+        let access = self.access.get_or_insert_with(|| AccessModel::new(p));
+        let idx: Vec<usize> = (0..serving.len()).filter(|&i| serving[i]).collect();
+        let now: Vec<Point> = idx.iter().map(|&i| view.uavs[i].pos).collect();
+        let opt = static_optimum(
+            access,
+            view.users,
+            idx.len(),
+            p.area_side,
+            &self.search,
+            Some(&now),
+        );
+        let slot = assign(&now, &opt.positions);
+        self.targets = vec![None; view.uavs.len()];
+        for (k, &i) in idx.iter().enumerate() {
+            self.targets[i] = Some(opt.positions[slot[k]]);
+        }
+        self.serving = serving;
+        self.users = view.users.to_vec();
+        self.replans += 1;
+    }
+}
+
+impl Default for Passive {
+    fn default() -> Self {
+        Self::new(SearchConfig::default())
+    }
+}
+
+impl Controller for Passive {
+    fn name(&self) -> String {
+        "passive".into()
+    }
+
+    fn reset(&mut self) {
+        self.serving.clear();
+        self.users.clear();
+        self.targets.clear();
+        self.replans = 0;
+    }
+
+    fn act(&mut self, view: &View<'_>) -> Vec<Move> {
+        let serving: Vec<bool> = view
+            .uavs
+            .iter()
+            .map(|u| u.status == Status::Serving)
+            .collect();
+        if serving != self.serving || view.users != self.users.as_slice() {
+            self.replan(view, serving);
+        }
+        let d_max = view.config.params.d_max;
+        view.uavs
+            .iter()
+            .zip(&self.targets)
+            .map(|(u, t)| match t {
+                Some(t) if u.status == Status::Serving => {
+                    let d = u.pos.dist(*t);
+                    if d < 1e-12 {
+                        Move::HOVER
+                    } else {
+                        Move {
+                            direction: (t.y - u.pos.y)
+                                .atan2(t.x - u.pos.x)
+                                .rem_euclid(std::f64::consts::TAU),
+                            distance: d.min(d_max),
+                        }
+                    }
+                }
+                _ => Move::HOVER,
+            })
+            .collect()
+    }
+}

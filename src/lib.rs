@@ -1,0 +1,33 @@
+//! # uavreg
+//!
+//! Ground control for a fleet of UAV base stations that keeps serving as many
+//! ground users as it can while UAVs quit and join and the users move; after
+//! Zhang et al., "Responsive Regulation of Dynamic UAV Communication Networks
+//! Based on Deep Reinforcement Learning".
+//!
+//! Data flows one way:
+//!
+//! ```text
+//! scenario file ──► scenario ──► env (on model) ◄──► control (a Controller)
+//!                                   │                       │
+//!                                   └──► episode ──► measure (SC, gain)
+//! ```
+//!
+//! - [`model`]: the paper's equations; pure, no I/O.
+//! - [`env`]: the UAV status machine and reset/step (Gymnasium's contract).
+//! - [`scenario`]: TOML scenario files → environment configurations.
+//! - [`control`]: the `Controller` trait; hold, passive reaction, the
+//!   static-optimum search.
+//! - [`episode`]: one controller run over one episode.
+//! - [`measure`]: accumulated score and transition gain.
+//! - [`points`]: `x,y` CSV point lists.
+//! - [`cli`]: the `uavreg` command line.
+
+pub mod cli;
+pub mod control;
+pub mod env;
+pub mod episode;
+pub mod measure;
+pub mod model;
+pub mod points;
+pub mod scenario;

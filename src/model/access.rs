@@ -1,0 +1,322 @@
+//! Resource-block need and the greedy user association that give the served
+//! count n_t (paper Eq. access; MODEL.md, "Resource blocks and association").
+
+use super::channel::{Radio, sinr};
+use super::geometry::Point;
+use super::params::Params;
+
+/// RBs user u needs from UAV i: k_iu = ceil(R_u / (B_RB·log2(1 + SINR_iu)))
+/// (paper Eq. access, solved for the bandwidth W_iu = k·B_RB).
+pub fn rb_need(sinr: f64, rate_bps: f64, rb_bandwidth_hz: f64) -> f64 {
+    (rate_bps / (rb_bandwidth_hz * (1.0 + sinr).log2())).ceil()
+}
+
+/// Most UAVs one user can be covered by that the evaluator tracks (the
+/// scenario limit on UAVs).
+pub const MAX_UAVS: usize = 16;
+
+/// The access constants of a parameter set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AccessModel {
+    /// Channel constants.
+    pub radio: Radio,
+    /// RBs per UAV and slot.
+    pub capacity: u32,
+    /// `thresholds[m - 1]` is the least SINR at which a user needs at most m
+    /// RBs: k ≤ m ⇔ log2(1 + SINR) ≥ R/(m·B) ⇔ SINR ≥ 2^(R/(m·B)) − 1. This
+    /// replaces a logarithm per link by comparisons (same k as [`rb_need`]).
+    pub thresholds: Vec<f64>,
+}
+
+impl AccessModel {
+    /// Precomputes the access constants of `p`.
+    pub fn new(p: &Params) -> Self {
+        let ratio = p.rate_bps / p.rb_bandwidth_hz;
+        let thresholds = (1..=p.rb_per_uav)
+            .map(|m| (ratio / f64::from(m)).exp2() - 1.0)
+            .collect();
+        Self {
+            radio: Radio::new(p),
+            capacity: p.rb_per_uav,
+            thresholds,
+        }
+    }
+
+    /// RBs needed at `sinr`, or 0 when more than a whole UAV's RBs.
+    #[inline]
+    pub fn need(&self, sinr: f64) -> u32 {
+        for (m, &t) in self.thresholds.iter().enumerate() {
+            if sinr >= t {
+                return m as u32 + 1;
+            }
+        }
+        0
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Candidate {
+    sinr: f64,
+    uav: u16,
+    need: u16,
+}
+
+/// Computes served counts and associations; keeps its scratch buffers between
+/// calls so that the hot loop does not allocate.
+#[derive(Debug, Default, Clone)]
+pub struct Evaluator {
+    cands: Vec<Candidate>,
+    n_cands: Vec<u8>,
+    order: Vec<(f64, u32)>,
+    remaining: Vec<u32>,
+    gains: [f64; MAX_UAVS],
+    covering: [u16; MAX_UAVS],
+}
+
+impl Evaluator {
+    /// A new evaluator with empty scratch buffers.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Served count n for serving UAVs at `uavs` and users at `users`.
+    pub fn served(&mut self, model: &AccessModel, uavs: &[Point], users: &[Point]) -> usize {
+        self.run(model, uavs, users, None)
+    }
+
+    /// Served count, and in `assoc` the index into `uavs` each user is
+    /// associated with (`None` when unserved).
+    pub fn associate(
+        &mut self,
+        model: &AccessModel,
+        uavs: &[Point],
+        users: &[Point],
+        assoc: &mut Vec<Option<usize>>,
+    ) -> usize {
+        assoc.clear();
+        assoc.resize(users.len(), None);
+        self.run(model, uavs, users, Some(assoc))
+    }
+
+    fn run(
+        &mut self,
+        model: &AccessModel,
+        uavs: &[Point],
+        users: &[Point],
+        mut assoc: Option<&mut Vec<Option<usize>>>,
+    ) -> usize {
+        assert!(uavs.len() <= MAX_UAVS, "at most {MAX_UAVS} UAVs");
+        let radio = &model.radio;
+        let n_users = users.len();
+        let width = uavs.len().max(1);
+        self.cands.clear();
+        self.cands.resize(n_users * width, Candidate::default());
+        self.n_cands.clear();
+        self.n_cands.resize(n_users, 0);
+        self.remaining.clear();
+        self.remaining.resize(uavs.len(), 0);
+        let capacity = model.capacity;
+
+        // Per user: the covering set S_u, each link's SINR and RB need, in
+        // decreasing SINR (ties: lower UAV index). Also the first-choice
+        // demand per UAV, for the fast path below.
+        let mut overloaded = false;
+        let mut covered_servable = 0usize;
+        for (u, user) in users.iter().enumerate() {
+            let mut n = 0usize;
+            for (j, uav) in uavs.iter().enumerate() {
+                let d2 = user.dist2(*uav);
+                if d2 <= radio.radius2 {
+                    let g = radio.gain(d2);
+                    self.gains[n] = g;
+                    self.covering[n] = j as u16;
+                    n += 1;
+                }
+            }
+            if n == 0 {
+                continue;
+            }
+            let row = &mut self.cands[u * width..u * width + n];
+            for (c, slot) in row.iter_mut().enumerate() {
+                let interference = if n == 1 {
+                    0.0
+                } else {
+                    // Σ over the others, added in UAV order (not total − own,
+                    // which would round differently).
+                    let mut s = 0.0;
+                    for (k, g) in self.gains[..n].iter().enumerate() {
+                        if k != c {
+                            s += g;
+                        }
+                    }
+                    s
+                };
+                let q = sinr(radio.tx_psd, self.gains[c], radio.noise_psd, interference);
+                *slot = Candidate {
+                    sinr: q,
+                    uav: self.covering[c],
+                    need: model.need(q) as u16,
+                };
+            }
+            // Insertion sort: n is small. Stable, so ties keep UAV order.
+            for a in 1..n {
+                let mut b = a;
+                while b > 0 && row[b - 1].sinr < row[b].sinr {
+                    row.swap(b - 1, b);
+                    b -= 1;
+                }
+            }
+            self.n_cands[u] = n as u8;
+            let first = row[0];
+            if first.need > 0 {
+                covered_servable += 1;
+                let r = &mut self.remaining[first.uav as usize];
+                *r += u32::from(first.need);
+                if *r > capacity {
+                    overloaded = true;
+                }
+            }
+        }
+
+        if !overloaded {
+            // Every user's first choice has room for all of its first-choice
+            // users: the greedy pass would take each at its first choice.
+            if let Some(assoc) = assoc.as_deref_mut() {
+                for (u, a) in assoc.iter_mut().enumerate() {
+                    if self.n_cands[u] > 0 {
+                        let first = self.cands[u * width];
+                        if first.need > 0 {
+                            *a = Some(first.uav as usize);
+                        }
+                    }
+                }
+            }
+            return covered_servable;
+        }
+
+        // The greedy pass: users in decreasing best SINR (ties: lower index).
+        self.order.clear();
+        for u in 0..n_users {
+            if self.n_cands[u] > 0 {
+                self.order.push((self.cands[u * width].sinr, u as u32));
+            }
+        }
+        self.order
+            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        for r in self.remaining.iter_mut() {
+            *r = capacity;
+        }
+        let mut served = 0usize;
+        for &(_, u) in &self.order {
+            let u = u as usize;
+            let n = self.n_cands[u] as usize;
+            for c in &self.cands[u * width..u * width + n] {
+                let need = u32::from(c.need);
+                if need == 0 {
+                    break; // lower SINR needs even more
+                }
+                let r = &mut self.remaining[c.uav as usize];
+                if *r >= need {
+                    *r -= need;
+                    served += 1;
+                    if let Some(assoc) = assoc.as_deref_mut() {
+                        assoc[u] = Some(c.uav as usize);
+                    }
+                    break;
+                }
+            }
+        }
+        served
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> AccessModel {
+        AccessModel::new(&Params::default())
+    }
+
+    #[test]
+    fn thresholds_give_the_literal_rb_need() {
+        let m = model();
+        let mut s = 1e-4;
+        while s < 1e9 {
+            let literal = rb_need(s, 250e3, 180e3);
+            let fast = m.need(s);
+            if literal <= 25.0 {
+                assert_eq!(fast as f64, literal, "sinr {s}");
+            } else {
+                assert_eq!(fast, 0, "sinr {s}");
+            }
+            s *= 1.013;
+        }
+    }
+
+    #[test]
+    fn lone_uav_over_lone_user_needs_one_rb() {
+        let m = model();
+        let radio = &m.radio;
+        let q = sinr(radio.tx_psd, radio.gain(0.0), radio.noise_psd, 0.0);
+        assert_eq!(rb_need(q, 250e3, 180e3), 1.0);
+        assert_eq!(m.need(q), 1);
+        let mut e = Evaluator::new();
+        assert_eq!(
+            e.served(&m, &[Point::new(5.0, 5.0)], &[Point::new(5.0, 5.0)]),
+            1
+        );
+    }
+
+    #[test]
+    fn user_in_two_overlapping_disks_needs_two_rbs() {
+        // Midway between two UAVs 2 units apart: equal gains, SINR ≈ 1,
+        // log2(2) = 1 bit/s/Hz → 180 kbit/s per RB → ceil(250/180) = 2.
+        let m = model();
+        let radio = &m.radio;
+        let g = radio.gain(1.0);
+        let q = sinr(radio.tx_psd, g, radio.noise_psd, g);
+        assert!((q - 1.0).abs() < 1e-6);
+        assert_eq!(rb_need(q, 250e3, 180e3), 2.0);
+        assert_eq!(m.need(q), 2);
+    }
+
+    #[test]
+    fn one_uav_serves_at_most_25_single_rb_users() {
+        let m = model();
+        let users: Vec<Point> = (0..40)
+            .map(|i| Point::new(5.0 + 0.01 * i as f64, 5.0))
+            .collect();
+        let mut e = Evaluator::new();
+        let mut assoc = Vec::new();
+        assert_eq!(
+            e.associate(&m, &[Point::new(5.0, 5.0)], &users, &mut assoc),
+            25
+        );
+        // The 25 taken are those of best SINR: the nearest ones, i.e. users 0..25.
+        assert!(assoc[..25].iter().all(|a| *a == Some(0)));
+        assert!(assoc[25..].iter().all(|a| a.is_none()));
+    }
+
+    #[test]
+    fn overlapping_users_take_two_rbs_each() {
+        // Two UAVs 2 units apart, 20 users at the midpoint: each needs 2 RBs;
+        // each UAV takes 12 (24 RBs), so 24 served.
+        let m = model();
+        let users = vec![Point::new(5.0, 5.0); 20];
+        let uavs = [Point::new(4.0, 5.0), Point::new(6.0, 5.0)];
+        let mut e = Evaluator::new();
+        assert_eq!(e.served(&m, &uavs, &users), 20);
+        let users = vec![Point::new(5.0, 5.0); 30];
+        assert_eq!(e.served(&m, &uavs, &users), 24);
+    }
+
+    #[test]
+    fn users_outside_every_disk_are_unserved() {
+        let m = model();
+        let mut e = Evaluator::new();
+        let users = [Point::new(0.0, 0.0), Point::new(5.0 + 1.75, 5.0)];
+        assert_eq!(e.served(&m, &[Point::new(5.0, 5.0)], &users), 0);
+        assert_eq!(e.served(&m, &[], &users), 0);
+    }
+}

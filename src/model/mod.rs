@@ -1,0 +1,20 @@
+//! The paper's network model, one equation per function: pure computation,
+//! no I/O, no learning, no ROS.
+//!
+//! - [`params`]: MODEL.md's constants table.
+//! - [`geometry`]: points of the target area.
+//! - [`channel`]: coverage disk, path loss, SINR.
+//! - [`access`]: RB need and the greedy association → served users.
+//! - [`energy`]: propulsion power and slot energy.
+//! - [`users`]: hot spots and their snapshots over time.
+
+pub mod access;
+pub mod channel;
+pub mod energy;
+pub mod geometry;
+pub mod params;
+pub mod users;
+
+pub use access::{AccessModel, Evaluator};
+pub use geometry::Point;
+pub use params::Params;
