@@ -158,6 +158,28 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
+/// The dotted key written on line `line` (1-based) of `text`, with its
+/// table, e.g. `uavs.x` for `x = …` under `[[uavs]]`.
+fn key_at(text: &str, line: usize) -> Option<String> {
+    let lines: Vec<&str> = text.lines().collect();
+    let here = lines.get(line.checked_sub(1)?)?;
+    let (key, _) = here.split_once('=')?;
+    let key = key.trim();
+    if key.is_empty() || key.starts_with('#') {
+        return None;
+    }
+    let table = lines[..line - 1]
+        .iter()
+        .rev()
+        .map(|l| l.trim())
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    Some(match table {
+        Some(t) => format!("{t}.{key}"),
+        None => key.to_string(),
+    })
+}
+
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
@@ -176,7 +198,10 @@ impl Scenario {
                 .span()
                 .map(|s| {
                     let (l, c) = line_col(text, s.start);
-                    format!("{l}:{c}")
+                    match key_at(text, l) {
+                        Some(k) => format!("{l}:{c}: {k}"),
+                        None => format!("{l}:{c}"),
+                    }
                 })
                 .unwrap_or_else(|| "toml".to_string());
             let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
@@ -410,7 +435,10 @@ mod tests {
     fn unknown_key_is_one_line_with_position() {
         let e = parse("name = \"t\"\nbogus = 1\n[[uavs]]\nx = 5.0\ny = 5.0\n").unwrap_err();
         let s = e.to_string();
-        assert!(s.starts_with("t.toml: 2:1: unknown field `bogus`"), "{s}");
+        assert!(
+            s.starts_with("t.toml: 2:1: bogus: unknown field `bogus`"),
+            "{s}"
+        );
         assert!(!s.contains('\n'));
         let e =
             parse("name = \"t\"\n[users]\nsigmaa = 1\n[[uavs]]\nx = 5.0\ny = 5.0\n").unwrap_err();
@@ -434,6 +462,9 @@ mod tests {
         let e = parse(&format!("name = \"t\"\n{many}")).unwrap_err();
         assert_eq!(e.field, "uavs");
         assert!(e.reason.contains("got 17"));
+        let e = parse("name = \"t\"\n[[uavs]]\nx = \"east\"\ny = 1.0\n").unwrap_err();
+        assert_eq!(e.field, "3:5: uavs.x");
+        assert!(e.reason.contains("expected f64"), "{e}");
         let e = parse(&format!("{OK}[params]\nd_max = -1.0\n")).unwrap_err();
         assert_eq!(e.field, "params.d_max");
     }

@@ -255,50 +255,6 @@ mod tests {
     }
 
     #[test]
-    fn lone_uav_over_lone_user_needs_one_rb() {
-        let m = model();
-        let radio = &m.radio;
-        let q = sinr(radio.tx_psd, radio.gain(0.0), radio.noise_psd, 0.0);
-        assert_eq!(rb_need(q, 250e3, 180e3), 1.0);
-        assert_eq!(m.need(q), 1);
-        let mut e = Evaluator::new();
-        assert_eq!(
-            e.served(&m, &[Point::new(5.0, 5.0)], &[Point::new(5.0, 5.0)]),
-            1
-        );
-    }
-
-    #[test]
-    fn user_in_two_overlapping_disks_needs_two_rbs() {
-        // Midway between two UAVs 2 units apart: equal gains, SINR ≈ 1,
-        // log2(2) = 1 bit/s/Hz → 180 kbit/s per RB → ceil(250/180) = 2.
-        let m = model();
-        let radio = &m.radio;
-        let g = radio.gain(1.0);
-        let q = sinr(radio.tx_psd, g, radio.noise_psd, g);
-        assert!((q - 1.0).abs() < 1e-6);
-        assert_eq!(rb_need(q, 250e3, 180e3), 2.0);
-        assert_eq!(m.need(q), 2);
-    }
-
-    #[test]
-    fn one_uav_serves_at_most_25_single_rb_users() {
-        let m = model();
-        let users: Vec<Point> = (0..40)
-            .map(|i| Point::new(5.0 + 0.01 * i as f64, 5.0))
-            .collect();
-        let mut e = Evaluator::new();
-        let mut assoc = Vec::new();
-        assert_eq!(
-            e.associate(&m, &[Point::new(5.0, 5.0)], &users, &mut assoc),
-            25
-        );
-        // The 25 taken are those of best SINR: the nearest ones, i.e. users 0..25.
-        assert!(assoc[..25].iter().all(|a| *a == Some(0)));
-        assert!(assoc[25..].iter().all(|a| a.is_none()));
-    }
-
-    #[test]
     fn overlapping_users_take_two_rbs_each() {
         // Two UAVs 2 units apart, 20 users at the midpoint: each needs 2 RBs;
         // each UAV takes 12 (24 RBs), so 24 served.

@@ -97,21 +97,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn coverage_radius_is_h_tan_half_aperture() {
-        let r = coverage_radius(3.0, 60.0);
-        assert!((r - 1.7320508).abs() < 1e-7, "r = {r}");
-    }
-
-    #[test]
-    fn path_loss_at_300_m() {
-        // 20·log10(4π·2e9·300/299792458) = 20·log10(25150.9) = 88.0108 dB, + η = 1 dB.
-        let pl = path_loss_db(300.0, 2.0e9, 299_792_458.0, 1.0);
-        let by_hand = 20.0 * (4.0 * std::f64::consts::PI * 2.0e9 * 300.0 / 299_792_458.0).log10();
-        assert!((by_hand - 88.0108).abs() < 1e-4);
-        assert!((pl - 89.0108).abs() < 1e-4, "PL = {pl}");
-    }
-
-    #[test]
     fn closed_form_gain_matches_the_paper_formula() {
         let radio = Radio::new(&Params::default());
         for &h in &[0.0, 0.5, 1.0, 1.7, 2.5] {

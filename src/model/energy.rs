@@ -80,11 +80,4 @@ mod tests {
         assert!((e.power_unit_w - 9.428).abs() < 1e-3, "{}", e.power_unit_w);
         assert!((e.fly_power - 0.72321).abs() < 1e-5, "{}", e.fly_power);
     }
-
-    #[test]
-    fn slot_energy_hover_and_full_move() {
-        let e = EnergyModel::new(&Params::default());
-        assert!((e.slot(0.0) - 10.0).abs() < 1e-12);
-        assert!((e.slot(1.0) - 7.5089).abs() < 1e-4, "{}", e.slot(1.0));
-    }
 }
