@@ -1,19 +1,40 @@
 #!/usr/bin/env bash
-# One-time set-up of a machine for uavreg; safe to run again (does nothing
-# when everything is there). The default build needs only the Rust toolchain
-# (cargo, with rustfmt and clippy for the tests).
+# One-time set-up of a machine for uavreg; safe to run again (it only checks
+# when everything is there).
+#   bringup/setup.sh          the default build: the Rust toolchain with
+#                             rustfmt and clippy
+#   bringup/setup.sh --torch  also the trainer's libtorch: PyPI torch 2.13.0
+#                             (the version tch 0.26 expects) in a virtual
+#                             environment outside the clone, under the user's
+#                             cache directory, shared by every clone and CI run
 set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
 if ! command -v cargo >/dev/null 2>&1; then
   echo "setup: cargo not found; install the Rust toolchain (rustup) first" >&2
   exit 1
 fi
 for component in rustfmt clippy; do
-  if ! cargo "${component/rustfmt/fmt}" --version >/dev/null 2>&1; then
+  sub=$component
+  [ "$component" = rustfmt ] && sub=fmt
+  if ! cargo "$sub" --version >/dev/null 2>&1; then
     if command -v rustup >/dev/null 2>&1; then
       rustup component add "$component"
     else
-      echo "setup: cargo $component is missing and rustup is not there to add it" >&2
+      echo "setup: cargo $sub is missing and rustup is not there to add it" >&2
       exit 1
     fi
   fi
 done
+if [ "${1:-}" = "--torch" ]; then
+  # shellcheck source=torch-env.sh
+  source "$here/torch-env.sh"
+  venv=$UAVREG_TORCH_VENV
+  have=$("$venv/bin/python" -c 'import torch; print(torch.__version__.split("+")[0])' 2>/dev/null || true)
+  if [ "$have" != "$TORCH_VERSION" ]; then
+    echo "setup: installing PyPI torch==$TORCH_VERSION into $venv (about 5 GB, once per machine)" >&2
+    mkdir -p "$(dirname "$venv")"
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check "torch==$TORCH_VERSION"
+    "$venv/bin/python" -c 'import torch; print("setup: torch", torch.__version__, "ready")' >&2
+  fi
+fi

@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
-# The whole test suite: formatting, lints, and every test (release profile,
-# sharing the build of bringup/run.sh). .ci/run calls this.
+# The whole test suite: formatting, lints and every test of both builds (the
+# default one, without libtorch, and the trainer's, feature `train`). Release
+# profile, one target directory. .ci/run calls this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash bringup/setup.sh
+bash bringup/setup.sh --torch
 cargo fmt --all --check
 cargo clippy --release --locked --all-targets -- -D warnings
 cargo test --release --locked
+# shellcheck source=torch-env.sh
+source bringup/torch-env.sh
+cargo clippy --release --locked --all-targets --features train -- -D warnings
+cargo test --release --locked --features train --lib --test training

@@ -19,15 +19,19 @@
 //! - [`control`]: the `Controller` trait; hold, passive reaction, the
 //!   static-optimum search.
 //! - [`episode`]: one controller run over one episode.
+//! - [`learn`]: the DDPG/APC trainer (feature `train`; its config always).
 //! - [`measure`]: accumulated score and transition gain.
 //! - [`points`]: `x,y` CSV point lists.
+//! - [`policy`]: trained policies: file format and nalgebra inference.
 //! - [`cli`]: the `uavreg` command line.
 
 pub mod cli;
 pub mod control;
 pub mod env;
 pub mod episode;
+pub mod learn;
 pub mod measure;
 pub mod model;
 pub mod points;
+pub mod policy;
 pub mod scenario;

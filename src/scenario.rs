@@ -127,6 +127,10 @@ pub struct ScenarioFile {
     pub users: UsersSection,
     /// The UAVs, UAV 1 first.
     pub uavs: Vec<UavSection>,
+    /// Trainer hyper-parameters for this scenario (names of
+    /// `learn::TrainConfig`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub train: Option<toml::Table>,
 }
 
 /// A loaded, validated scenario.
@@ -394,6 +398,13 @@ fn build(file: &ScenarioFile, path: &Path) -> Result<EnvConfig, FieldError> {
         ));
     }
 
+    if let Some(t) = &file.train {
+        let defaults = crate::learn::TrainConfig::default();
+        let sets: Vec<String> = t.iter().map(|(k, v)| format!("{k}={v}")).collect();
+        defaults
+            .with_overrides(&sets)
+            .map_err(|e| ("train".to_string(), e))?;
+    }
     let any_launch = uavs.iter().any(|u| u.launch.is_some());
     let layout = StateLayout {
         block: file.layout.unwrap_or(if any_launch {

@@ -2,7 +2,7 @@
 //! [--compare passive]`.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use serde_json::json;
@@ -12,9 +12,14 @@ use crate::control::Controller;
 use crate::control::hold::Hold;
 use crate::control::optimum::SearchConfig;
 use crate::control::passive::Passive;
+use crate::control::planner::Planner;
+use crate::control::policy::PolicyController;
 use crate::env::Env;
 use crate::episode::{Episode, run_episode};
 use crate::measure::{episode_score, transition_gain};
+use crate::policy::Policy;
+use crate::policy::file::sha256_hex;
+use crate::scenario::Scenario;
 
 /// Options of `eval`.
 #[derive(Debug, clap::Args)]
@@ -22,7 +27,8 @@ pub struct Args {
     /// Scenario file (TOML).
     #[arg(long)]
     pub scenario: PathBuf,
-    /// Controller: `hold` or `passive`.
+    /// Controller: `hold`, `passive`, `planner[:LEAD]` (proactive, LEAD epochs
+    /// ahead, default 2) or `policy:FILE` (a policy sidecar).
     #[arg(long)]
     pub controller: String,
     /// Also run this controller and report the transition gain over it
@@ -39,12 +45,39 @@ pub struct Args {
     pub search: SearchArgs,
 }
 
-/// Builds a controller from its command-line name.
-pub fn controller(spec: &str, search: SearchConfig) -> Result<Box<dyn Controller>> {
+/// Builds a controller from its command-line name; a policy is checked
+/// against `scenario` (a misfit is refused, another file hash warns).
+pub fn controller(
+    spec: &str,
+    search: SearchConfig,
+    scenario: &Scenario,
+) -> Result<Box<dyn Controller>> {
+    if let Some(file) = spec.strip_prefix("policy:") {
+        let policy = Policy::load(Path::new(file)).map_err(|e| anyhow::anyhow!(e))?;
+        let hash = std::fs::read(&scenario.path).ok().map(|b| sha256_hex(&b));
+        if let Some(w) = policy
+            .check_fits(&scenario.config, hash.as_deref())
+            .map_err(|e| anyhow::anyhow!(e))?
+        {
+            eprintln!("uavreg: warning: {w}");
+        }
+        return Ok(Box::new(PolicyController::new(policy)));
+    }
     match spec {
         "hold" => Ok(Box::new(Hold)),
         "passive" => Ok(Box::new(Passive::new(search))),
-        other => bail!("--controller: unknown controller `{other}` (expected hold or passive)"),
+        s if s == "planner" || s.starts_with("planner:") => {
+            let lead = match s.strip_prefix("planner:") {
+                None => 2,
+                Some(l) => l.parse().map_err(|_| {
+                    anyhow::anyhow!("--controller {s}: the lead must be a whole number of epochs")
+                })?,
+            };
+            Ok(Box::new(Planner::new(lead, search)))
+        }
+        other => bail!(
+            "--controller: unknown controller `{other}` (expected hold, passive, planner[:LEAD] or policy:FILE)"
+        ),
     }
 }
 
@@ -87,7 +120,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut out = stdout.lock();
     let s = super::load(&a.scenario)?;
     let search = a.search.config();
-    let mut ctrl = controller(&a.controller, search)?;
+    let mut ctrl = controller(&a.controller, search, &s)?;
     let base = match a.compare.as_deref() {
         None => None,
         Some("passive") => Some(Passive::new(search)),

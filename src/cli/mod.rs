@@ -11,6 +11,8 @@ macro_rules! outln {
 mod eval;
 mod optimize;
 mod served;
+#[cfg(feature = "train")]
+mod train;
 mod users;
 
 use std::path::Path;
@@ -41,6 +43,9 @@ pub enum Command {
     Optimize(optimize::Args),
     /// Run one episode of a controller and score it.
     Eval(eval::Args),
+    /// Train a policy with DDPG in the APC structure (feature `train`).
+    #[cfg(feature = "train")]
+    Train(train::Args),
 }
 
 /// Options of the static-optimum search, shared by `optimize` and `eval`.
@@ -88,5 +93,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Served(a) => served::run(a),
         Command::Optimize(a) => optimize::run(a),
         Command::Eval(a) => eval::run(a),
+        #[cfg(feature = "train")]
+        Command::Train(a) => train::run(a),
     }
 }

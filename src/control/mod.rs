@@ -5,11 +5,17 @@
 //!   optimum only after the lineup or the users change.
 //! - [`optimum`]: the seeded global search for the static optimum.
 //! - [`matching`]: least-total-distance assignment of targets to UAVs.
+//! - [`planner`]: a proactive planner that moves before a known change.
+//! - [`policy`]: a trained actor.
+//! - [`targets`]: matched optimum targets and straight flight, shared.
 
 pub mod hold;
 pub mod matching;
 pub mod optimum;
 pub mod passive;
+pub mod planner;
+pub mod policy;
+pub mod targets;
 
 use crate::env::{Env, EnvConfig, Move, Uav};
 use crate::model::Point;

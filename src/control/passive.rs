@@ -4,8 +4,8 @@
 //! recomputed only when the serving set or the users change. An ascending UAV
 //! climbs in place. It never acts before a change.
 
-use super::matching::assign;
-use super::optimum::{SearchConfig, static_optimum};
+use super::optimum::SearchConfig;
+use super::targets::{fly_toward, matched_optimum};
 use super::{Controller, View};
 use crate::env::{Move, Status};
 use crate::model::{AccessModel, Point};
@@ -44,18 +44,10 @@ impl Passive {
         let access = self.access.get_or_insert_with(|| AccessModel::new(p));
         let idx: Vec<usize> = (0..serving.len()).filter(|&i| serving[i]).collect();
         let now: Vec<Point> = idx.iter().map(|&i| view.uavs[i].pos).collect();
-        let opt = static_optimum(
-            access,
-            view.users,
-            idx.len(),
-            p.area_side,
-            &self.search,
-            Some(&now),
-        );
-        let slot = assign(&now, &opt.positions);
+        let targets = matched_optimum(access, view.users, &now, p.area_side, &self.search);
         self.targets = vec![None; view.uavs.len()];
-        for (k, &i) in idx.iter().enumerate() {
-            self.targets[i] = Some(opt.positions[slot[k]]);
+        for (&i, t) in idx.iter().zip(targets) {
+            self.targets[i] = Some(t);
         }
         self.serving = serving;
         self.users = view.users.to_vec();
@@ -95,19 +87,7 @@ impl Controller for Passive {
             .iter()
             .zip(&self.targets)
             .map(|(u, t)| match t {
-                Some(t) if u.status == Status::Serving => {
-                    let d = u.pos.dist(*t);
-                    if d < 1e-12 {
-                        Move::HOVER
-                    } else {
-                        Move {
-                            direction: (t.y - u.pos.y)
-                                .atan2(t.x - u.pos.x)
-                                .rem_euclid(std::f64::consts::TAU),
-                            distance: d.min(d_max),
-                        }
-                    }
-                }
+                Some(t) if u.status == Status::Serving => fly_toward(u.pos, *t, d_max),
                 _ => Move::HOVER,
             })
             .collect()

@@ -88,6 +88,28 @@ impl Move {
     }
 }
 
+/// `m` shortened so that a UAV at `from` stays inside [0, side]²: the
+/// direction is kept and the distance cut to where the straight flight meets
+/// the edge (ROS.md: "a command that would leave the area is shortened").
+pub fn shorten_to_area(from: crate::model::Point, m: Move, side: f64) -> Move {
+    if m.distance <= 0.0 {
+        return m;
+    }
+    let (s, c) = m.direction.sin_cos();
+    let mut t = m.distance;
+    for (p, v) in [(from.x, c), (from.y, s)] {
+        if v > 1e-15 {
+            t = t.min((side - p) / v);
+        } else if v < -1e-15 {
+            t = t.min((0.0 - p) / v);
+        }
+    }
+    Move {
+        direction: m.direction,
+        distance: t.max(0.0),
+    }
+}
+
 /// Decodes an actor output a ∈ [−1, 1]^{2N} = [a_α, a_d]:
 /// α_i = π·(a_i + 1), d_i = d_max·(a_{N+i} + 1)/2. Values outside [−1, 1]
 /// are clamped first.
@@ -147,6 +169,40 @@ mod tests {
                 distance: 0.0
             }
         );
+    }
+
+    #[test]
+    fn shortening_stops_at_the_edge() {
+        use crate::model::Point;
+        let m = shorten_to_area(
+            Point::new(9.5, 5.0),
+            Move {
+                direction: 0.0,
+                distance: 1.0,
+            },
+            10.0,
+        );
+        assert!((m.distance - 0.5).abs() < 1e-12);
+        let diag = Move {
+            direction: 5.0 * std::f64::consts::FRAC_PI_4,
+            distance: 1.0,
+        };
+        let m = shorten_to_area(Point::new(0.2, 0.6), diag, 10.0);
+        assert!((m.distance - 0.2 * 2f64.sqrt()).abs() < 1e-12);
+        let inside = Move {
+            direction: 1.0,
+            distance: 0.7,
+        };
+        assert_eq!(shorten_to_area(Point::new(5.0, 5.0), inside, 10.0), inside);
+        let at_edge = shorten_to_area(
+            Point::new(10.0, 5.0),
+            Move {
+                direction: 0.0,
+                distance: 1.0,
+            },
+            10.0,
+        );
+        assert_eq!(at_edge.distance, 0.0);
     }
 
     #[test]

@@ -11,7 +11,7 @@ use crate::model::energy::EnergyModel;
 use crate::model::users::Crowd;
 use crate::model::{Evaluator, Params, Point};
 
-pub use codec::{Block, Move, StateLayout, decode_action, encode_action};
+pub use codec::{Block, Move, StateLayout, decode_action, encode_action, shorten_to_area};
 pub use uav::{Status, Uav, UavInit};
 
 /// How far past the area's edge (units) a move may end and still count as

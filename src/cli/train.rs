@@ -1,0 +1,182 @@
+//! `uavreg train --scenario FILE --out policies/NAME [--workers K]
+//! [--episodes N] [--seed S] [--algorithm apc|ddpg] [--paper] [--set k=v …]`.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
+
+use anyhow::{Context, Result, anyhow};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::learn::config::{Algorithm, TrainConfig};
+use crate::learn::{export, host};
+use crate::scenario::Scenario;
+
+/// Options of `train`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML); its `[train]` table overrides the defaults.
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// Output: writes OUT.toml (sidecar), OUT.safetensors and OUT.log.csv.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// APC workers (default: one per core).
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Episodes at most.
+    #[arg(long)]
+    pub episodes: Option<u64>,
+    /// Seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// `apc` (the paper) or `ddpg` (plain, one worker).
+    #[arg(long)]
+    pub algorithm: Option<String>,
+    /// Start from the paper's exact settings instead of the defaults.
+    #[arg(long)]
+    pub paper: bool,
+    /// Override any hyper-parameter, e.g. `--set tau=0.005` (repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub sets: Vec<String>,
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+static HANDLER: OnceLock<()> = OnceLock::new();
+
+fn commit() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The configuration: defaults (or the paper's), then the scenario's `[train]`
+/// table, then the command line.
+pub fn config(a: &Args, scenario: &Scenario) -> Result<TrainConfig> {
+    let base = if a.paper {
+        TrainConfig::paper()
+    } else {
+        TrainConfig::default()
+    };
+    let mut sets: Vec<String> = Vec::new();
+    if let Some(t) = &scenario.file.train {
+        for (k, v) in t {
+            sets.push(format!("{k}={v}"));
+        }
+    }
+    if let Some(w) = a.workers {
+        sets.push(format!("workers={w}"));
+    }
+    if let Some(e) = a.episodes {
+        sets.push(format!("episodes={e}"));
+    }
+    if let Some(s) = a.seed {
+        sets.push(format!("seed={s}"));
+    }
+    if let Some(alg) = &a.algorithm {
+        sets.push(format!("algorithm=\"{alg}\""));
+    }
+    sets.extend(a.sets.iter().cloned());
+    base.with_overrides(&sets)
+        .map_err(|e| anyhow!("{}: {e}", scenario.path.display()))
+}
+
+/// Trains, shows progress, writes the policy and its log.
+pub fn run(a: Args) -> Result<()> {
+    let scenario = super::load(&a.scenario)?;
+    let cfg = config(&a, &scenario)?;
+    HANDLER.get_or_init(|| {
+        let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    });
+    let bar = ProgressBar::new(cfg.episodes);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] episode {pos}/{len} {msg} (ETA {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let mut best = f64::NEG_INFINITY;
+    let mut progress = |e: &host::EpisodeLog| {
+        if let Some(s) = e.test_score {
+            best = best.max(s);
+        }
+        bar.set_position(e.episode);
+        bar.set_message(format!(
+            "reward(100) {:.3}, best test SC {best:.0}, updates {}",
+            e.smoothed, e.updates
+        ));
+    };
+    let config = Arc::clone(&scenario.config);
+    let result = host::run(&config, &cfg, &STOP, &mut progress).map_err(|e| anyhow!(e))?;
+    bar.finish_and_clear();
+    let chosen = export::choose(&scenario, &cfg, &result);
+    let name = a
+        .out
+        .file_name()
+        .and_then(|s| s.to_str())
+        .ok_or_else(|| anyhow!("--out: needs a file name"))?
+        .to_string();
+    let sidecar = a.out.with_file_name(format!("{name}.toml"));
+    let log = a.out.with_file_name(format!("{name}.log.csv"));
+    let alg = match cfg.algorithm {
+        Algorithm::Apc => "apc",
+        Algorithm::Ddpg => "ddpg",
+    };
+    let mut command = format!(
+        "uavreg train --scenario {} --out {} --algorithm {alg} --workers {} --episodes {} --seed {}",
+        a.scenario.display(),
+        a.out.display(),
+        cfg.worker_count(),
+        cfg.episodes,
+        cfg.seed
+    );
+    if a.paper {
+        command += " --paper";
+    }
+    for s in &a.sets {
+        command += &format!(" --set {s}");
+    }
+    let meta = export::policy_meta(
+        &name,
+        &scenario,
+        &cfg,
+        &result,
+        &chosen,
+        &command,
+        &commit(),
+    )
+    .map_err(|e| anyhow!(e))?;
+    export::save(&sidecar, &meta, &chosen.weights).map_err(|e| anyhow!(e))?;
+    export::write_log(&log, &result).with_context(|| format!("{}: cannot write", log.display()))?;
+    let e = &chosen.eval;
+    println!(
+        "{}: {} episodes, {} updates, {} steps in {:.0} s ({}); wrote {}",
+        scenario.name(),
+        result.log.len(),
+        result.updates,
+        result.steps,
+        result.wall_s,
+        result.stopped,
+        sidecar.display()
+    );
+    println!(
+        "greedy policy: SC {:.0} (passive {:.0}), settled {:.1} served of optimum {}{}",
+        e.score,
+        e.passive_score,
+        e.settled_served,
+        e.optimum,
+        e.gain.map_or(String::new(), |g| format!(
+            ", transition gain {:+.2}%",
+            100.0 * g
+        ))
+    );
+    if STOP.load(Ordering::SeqCst) {
+        println!("interrupted: kept the best agent found so far");
+    }
+    Ok(())
+}

@@ -1,0 +1,264 @@
+//! Every hyper-parameter of the trainer, in one visible place (CleanRL
+//! style). `paper()` gives the paper's section "Training Tune-Ups";
+//! `Default` is the same except where a measurement showed the paper's value
+//! does not learn in minutes here (each such field says so). Any field can be
+//! overridden from the scenario file's `[train]` table or with
+//! `uavreg train --set name=value`.
+
+use serde::{Deserialize, Serialize};
+
+use crate::policy::EdgeRule;
+
+/// The training algorithm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algorithm {
+    /// The paper's asynchronous parallel computing structure: one host trains,
+    /// K workers run whole episodes (Algorithms 1 and 2).
+    Apc,
+    /// Plain DDPG: one actor, one environment, one update per step.
+    Ddpg,
+}
+
+/// The trainer's hyper-parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// APC (the paper) or plain DDPG.
+    pub algorithm: Algorithm,
+    /// APC workers K; 0 = one per core.
+    pub workers: usize,
+    /// Seed of networks, noise and sampling.
+    pub seed: u64,
+    /// Episodes to run at most.
+    pub episodes: u64,
+    /// Wall-clock budget, minutes.
+    pub max_minutes: f64,
+    /// Hidden widths of actor and critic (paper: 400, 300).
+    pub hidden: Vec<usize>,
+    /// Actor learning rate (paper: 1e-4).
+    pub actor_lr: f64,
+    /// Critic learning rate (paper: 1e-4).
+    pub critic_lr: f64,
+    /// L2 regularisation factor, as Adam weight decay (paper: "L2
+    /// regularisation", no value; MATLAB's default 1e-4).
+    pub l2: f64,
+    /// Mini-batch (paper: 512).
+    pub batch: usize,
+    /// Target-network rate τ (paper: 0.001).
+    pub tau: f64,
+    /// Discount γ (paper: 0.9).
+    pub gamma: f64,
+    /// Initial variance of the Gaussian exploration noise (paper: 0.6).
+    pub noise_variance: f64,
+    /// Per-step decay factor of the noise variance (paper: 0.9995).
+    pub noise_decay: f64,
+    /// Floor of the noise variance (paper: none, 0).
+    pub noise_min_variance: f64,
+    /// Replay capacity; the paper keeps every experience.
+    pub buffer: usize,
+    /// Transitions collected before the first update.
+    pub warmup: usize,
+    /// Gradient updates per environment step (1, as DDPG).
+    pub updates_per_step: f64,
+    /// What a move past the area's edge becomes. Paper: `terminate` (cancel
+    /// and end the episode). Default `shorten`: the first probe
+    /// (shared/notes) saw every paper-style agent learn to leave the area
+    /// within 5–13 steps; shortening keeps every episode 100 steps long.
+    pub edge: EdgeRule,
+    /// Greedy test episode every this many episodes.
+    pub eval_every: u64,
+    /// Candidate agents kept (best training-episode rewards).
+    pub keep: usize,
+    /// Stop once this many evaluations in a row did not improve the best
+    /// greedy score (0 = never stop early).
+    pub patience: u64,
+    /// Demonstration episodes of the proactive planner put in the replay
+    /// buffer before training (paper: none). Default 16: in the first probe
+    /// and here, DDPG from scratch did not get near the optimum in minutes.
+    pub demo_episodes: u64,
+    /// Standard deviation of the actor-space noise on demonstrated actions
+    /// (the first demonstration is clean).
+    pub demo_noise: f64,
+    /// Warm-start updates on the demonstrations (critic TD, actor regressed
+    /// onto the planner's moves) before DDPG proper (paper: none).
+    pub bc_updates: u64,
+    /// Planner leads tried; the best by episode score demonstrates.
+    pub planner_leads: Vec<u32>,
+    /// DAgger rounds after the demonstrations: the warm-started actor acts,
+    /// the planner labels (Ross et al. 2011).
+    pub dagger_rounds: u64,
+    /// Actor learning rate during the warm start.
+    pub bc_lr: f64,
+}
+
+impl TrainConfig {
+    /// The paper's settings, unchanged.
+    pub fn paper() -> Self {
+        Self {
+            algorithm: Algorithm::Apc,
+            workers: 0,
+            seed: 1,
+            episodes: 10_000,
+            max_minutes: 30.0,
+            hidden: vec![400, 300],
+            actor_lr: 1e-4,
+            critic_lr: 1e-4,
+            l2: 1e-4,
+            batch: 512,
+            tau: 0.001,
+            gamma: 0.9,
+            noise_variance: 0.6,
+            noise_decay: 0.9995,
+            noise_min_variance: 0.0,
+            buffer: 2_000_000,
+            warmup: 512,
+            updates_per_step: 1.0,
+            edge: EdgeRule::Terminate,
+            eval_every: 10,
+            keep: 5,
+            patience: 0,
+            demo_episodes: 0,
+            demo_noise: 0.2,
+            bc_updates: 0,
+            planner_leads: vec![0, 1, 2, 3, 4],
+            dagger_rounds: 0,
+            bc_lr: 1e-3,
+        }
+    }
+
+    /// Checks ranges; the error names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(format!("train.{name}: must be > 0 (got {v})"))
+            }
+        };
+        pos("actor_lr", self.actor_lr)?;
+        pos("critic_lr", self.critic_lr)?;
+        pos("tau", self.tau)?;
+        pos("max_minutes", self.max_minutes)?;
+        pos("updates_per_step", self.updates_per_step)?;
+        pos("bc_lr", self.bc_lr)?;
+        if !(self.l2.is_finite() && self.l2 >= 0.0) {
+            return Err(format!("train.l2: must be >= 0 (got {})", self.l2));
+        }
+        if !(0.0..=1.0).contains(&self.gamma) || !(0.0..=1.0).contains(&self.noise_decay) {
+            return Err("train.gamma and train.noise_decay must be in [0, 1]".into());
+        }
+        if !(self.noise_variance >= 0.0 && self.noise_min_variance >= 0.0) {
+            return Err("train.noise_variance and train.noise_min_variance must be >= 0".into());
+        }
+        if self.batch == 0
+            || self.buffer < self.batch
+            || self.hidden.is_empty()
+            || self.hidden.contains(&0)
+        {
+            return Err(
+                "train.batch, train.buffer (>= batch) and train.hidden must be positive".into(),
+            );
+        }
+        if !(self.demo_noise.is_finite() && self.demo_noise >= 0.0) {
+            return Err(format!(
+                "train.demo_noise: must be >= 0 (got {})",
+                self.demo_noise
+            ));
+        }
+        if self.demo_episodes > 0 && self.planner_leads.is_empty() {
+            return Err(
+                "train.planner_leads: needs at least one lead when demo_episodes > 0".into(),
+            );
+        }
+        if self.episodes == 0 || self.eval_every == 0 {
+            return Err("train.episodes and train.eval_every must be >= 1".into());
+        }
+        Ok(())
+    }
+
+    /// Workers to run: `workers`, or the core count when 0 (1 for DDPG).
+    pub fn worker_count(&self) -> usize {
+        match self.algorithm {
+            Algorithm::Ddpg => 1,
+            Algorithm::Apc if self.workers > 0 => self.workers,
+            Algorithm::Apc => std::thread::available_parallelism().map_or(2, |n| n.get()),
+        }
+    }
+
+    /// Applies `name=value` overrides (TOML values).
+    pub fn with_overrides(&self, sets: &[String]) -> Result<Self, String> {
+        let mut table = toml::Table::try_from(self).map_err(|e| e.to_string())?;
+        for s in sets {
+            let (k, v) = s
+                .split_once('=')
+                .ok_or_else(|| format!("--set {s}: expected name=value"))?;
+            let k = k.trim();
+            if !table.contains_key(k) {
+                return Err(format!("--set {s}: unknown hyper-parameter `{k}`"));
+            }
+            let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {}", v.trim()))
+                .ok()
+                .and_then(|mut t| t.remove("v"))
+                .unwrap_or_else(|| toml::Value::String(v.trim().to_string()));
+            table.insert(k.to_string(), value);
+        }
+        let c: Self = table
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("--set: {}", e.message()))?;
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            edge: EdgeRule::Shorten,
+            patience: 30,
+            demo_episodes: 8,
+            bc_updates: 3000,
+            dagger_rounds: 5,
+            ..Self::paper()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overrides_parse_and_validate() {
+        let c = TrainConfig::default()
+            .with_overrides(&[
+                "tau=0.005".into(),
+                "edge=terminate".into(),
+                "hidden=[64, 64]".into(),
+            ])
+            .unwrap();
+        assert_eq!(c.tau, 0.005);
+        assert_eq!(c.edge, EdgeRule::Terminate);
+        assert_eq!(c.hidden, vec![64, 64]);
+        assert!(
+            TrainConfig::default()
+                .with_overrides(&["nope=1".into()])
+                .is_err()
+        );
+        assert!(
+            TrainConfig::default()
+                .with_overrides(&["tau=-1".into()])
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn paper_values() {
+        let p = TrainConfig::paper();
+        assert_eq!(
+            (p.batch, p.tau, p.gamma, p.actor_lr),
+            (512, 0.001, 0.9, 1e-4)
+        );
+        assert_eq!((p.noise_variance, p.noise_decay), (0.6, 0.9995));
+    }
+}

@@ -1,0 +1,206 @@
+//! The DDPG learner (Lillicrap et al.; paper, section "Preliminaries"): actor
+//! μ, critic Q, their targets μ', Q', Adam, soft target updates.
+
+use tch::{Device, Kind, Tensor, nn, nn::OptimizerConfig};
+
+use super::config::TrainConfig;
+use super::nets::{ActorNet, CriticNet};
+use super::replay::Batch;
+use crate::policy::ActorWeights;
+
+/// Losses of one update.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Losses {
+    /// Critic's mean squared TD error.
+    pub critic: f64,
+    /// Actor's −Q(s, μ(s)) mean.
+    pub actor: f64,
+}
+
+/// The host's networks and optimisers.
+pub struct Learner {
+    actor_vs: nn::VarStore,
+    critic_vs: nn::VarStore,
+    actor_t_vs: nn::VarStore,
+    critic_t_vs: nn::VarStore,
+    actor: ActorNet,
+    critic: CriticNet,
+    actor_t: ActorNet,
+    critic_t: CriticNet,
+    actor_opt: nn::Optimizer,
+    critic_opt: nn::Optimizer,
+    gamma: f64,
+    tau: f64,
+    sdim: i64,
+    adim: i64,
+    updates: u64,
+}
+
+impl std::fmt::Debug for Learner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Learner")
+            .field("updates", &self.updates)
+            .finish()
+    }
+}
+
+fn soft_update(target: &mut nn::VarStore, source: &nn::VarStore, tau: f64) {
+    let src = source.variables();
+    tch::no_grad(|| {
+        for (name, mut t) in target.variables() {
+            let s = &src[&name];
+            t.copy_(&(&t * (1.0 - tau) + s * tau));
+        }
+    });
+}
+
+impl Learner {
+    /// Fresh networks for `sdim` → `adim`, seeded by `cfg.seed`.
+    pub fn new(cfg: &TrainConfig, sdim: usize, adim: usize) -> Result<Self, String> {
+        tch::manual_seed(cfg.seed as i64);
+        let dev = Device::Cpu;
+        let actor_vs = nn::VarStore::new(dev);
+        let critic_vs = nn::VarStore::new(dev);
+        let mut actor_t_vs = nn::VarStore::new(dev);
+        let mut critic_t_vs = nn::VarStore::new(dev);
+        let actor = ActorNet::new(&actor_vs.root(), sdim, &cfg.hidden, adim);
+        let critic = CriticNet::new(&critic_vs.root(), sdim, &cfg.hidden, adim);
+        let actor_t = ActorNet::new(&actor_t_vs.root(), sdim, &cfg.hidden, adim);
+        let critic_t = CriticNet::new(&critic_t_vs.root(), sdim, &cfg.hidden, adim);
+        actor_t_vs.copy(&actor_vs).map_err(|e| e.to_string())?;
+        critic_t_vs.copy(&critic_vs).map_err(|e| e.to_string())?;
+        let adam = |lr: f64, vs: &nn::VarStore| {
+            nn::Adam {
+                wd: cfg.l2,
+                ..Default::default()
+            }
+            .build(vs, lr)
+            .map_err(|e| e.to_string())
+        };
+        let actor_opt = adam(cfg.actor_lr, &actor_vs)?;
+        let critic_opt = adam(cfg.critic_lr, &critic_vs)?;
+        Ok(Self {
+            actor_vs,
+            critic_vs,
+            actor_t_vs,
+            critic_t_vs,
+            actor,
+            critic,
+            actor_t,
+            critic_t,
+            actor_opt,
+            critic_opt,
+            gamma: cfg.gamma,
+            tau: cfg.tau,
+            sdim: sdim as i64,
+            adim: adim as i64,
+            updates: 0,
+        })
+    }
+
+    /// Sets the actor's learning rate.
+    pub fn set_actor_lr(&mut self, lr: f64) {
+        self.actor_opt.set_lr(lr);
+    }
+
+    /// Gradient updates made so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// One DDPG update on `b`: critic to y = r + γ·(1 − done)·Q'(s', μ'(s')),
+    /// actor along ∇_a Q(s, μ(s)), then θ' ← τθ + (1 − τ)θ'.
+    pub fn update(&mut self, b: &Batch) -> Losses {
+        let n = b.r.len() as i64;
+        let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
+        let a = Tensor::from_slice(&b.a).view([n, self.adim]);
+        let r = Tensor::from_slice(&b.r).view([n, 1]);
+        let s2 = Tensor::from_slice(&b.s2).view([n, self.sdim]);
+        let done = Tensor::from_slice(&b.done).view([n, 1]);
+        let y = tch::no_grad(|| {
+            let q2 = self.critic_t.forward(&s2, &self.actor_t.forward(&s2));
+            &r + (1.0 - &done) * q2 * self.gamma
+        });
+        let q = self.critic.forward(&s, &a);
+        let critic_loss = (&q - &y).square().mean(Kind::Float);
+        self.critic_opt.backward_step(&critic_loss);
+        let actor_loss = -self
+            .critic
+            .forward(&s, &self.actor.forward(&s))
+            .mean(Kind::Float);
+        // Only the actor's parameters step; the critic's gradients from this
+        // pass are cleared by its next backward_step.
+        self.actor_opt.backward_step(&actor_loss);
+        soft_update(&mut self.actor_t_vs, &self.actor_vs, self.tau);
+        soft_update(&mut self.critic_t_vs, &self.critic_vs, self.tau);
+        self.updates += 1;
+        Losses {
+            critic: critic_loss.double_value(&[]),
+            actor: actor_loss.double_value(&[]),
+        }
+    }
+
+    /// A warm-start update from demonstrations: the critic's TD step as in
+    /// [`Learner::update`], and the actor regressed onto the planner's moves.
+    /// `label` is row-major [B, 3N]: cos α*, sin α* and the distance output
+    /// a_d* = 2d*/d_max − 1 per UAV. The loss is (a_d − a_d*)² plus
+    /// d*·|u(α) − u(α*)|² with u the unit vector: no seam at α = 0 ≡ 2π, and
+    /// a hover label (a_d* = −1) drives the distance output into saturation,
+    /// so that the actor learns to stay put rather than creep.
+    pub fn bc_update(&mut self, b: &Batch, label: &[f32]) -> Losses {
+        let n = b.r.len() as i64;
+        let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
+        let a = Tensor::from_slice(&b.a).view([n, self.adim]);
+        let r = Tensor::from_slice(&b.r).view([n, 1]);
+        let s2 = Tensor::from_slice(&b.s2).view([n, self.sdim]);
+        let done = Tensor::from_slice(&b.done).view([n, 1]);
+        let y = tch::no_grad(|| {
+            let q2 = self.critic_t.forward(&s2, &self.actor_t.forward(&s2));
+            &r + (1.0 - &done) * q2 * self.gamma
+        });
+        let critic_loss = (self.critic.forward(&s, &a) - &y)
+            .square()
+            .mean(Kind::Float);
+        self.critic_opt.backward_step(&critic_loss);
+        let out = self.actor.forward(&s);
+        let k = self.adim / 2;
+        let alpha = (out.narrow(1, 0, k) + 1.0) * std::f64::consts::PI;
+        let lab = Tensor::from_slice(label).view([n, 3 * k]);
+        let (cos_t, sin_t, ad_t) = (
+            lab.narrow(1, 0, k),
+            lab.narrow(1, k, k),
+            lab.narrow(1, 2 * k, k),
+        );
+        let d_t = (&ad_t + 1.0) * 0.5;
+        let dir = (alpha.cos() - cos_t).square() + (alpha.sin() - sin_t).square();
+        let actor_loss = (out.narrow(1, k, k) - &ad_t).square().mean(Kind::Float)
+            + (d_t * dir).mean(Kind::Float);
+        self.actor_opt.backward_step(&actor_loss);
+        soft_update(&mut self.actor_t_vs, &self.actor_vs, 1.0);
+        soft_update(&mut self.critic_t_vs, &self.critic_vs, self.tau);
+        Losses {
+            critic: critic_loss.double_value(&[]),
+            actor: actor_loss.double_value(&[]),
+        }
+    }
+
+    /// The actor's current weights.
+    pub fn actor_weights(&self) -> ActorWeights {
+        self.actor.0.export()
+    }
+
+    /// μ(s) computed by tch for normalised states `s` (row-major [B, sdim]).
+    pub fn actor_forward(&self, s: &[f32]) -> Vec<f32> {
+        let n = (s.len() as i64) / self.sdim;
+        let t = tch::no_grad(|| {
+            self.actor
+                .forward(&Tensor::from_slice(s).view([n, self.sdim]))
+        });
+        Vec::<f32>::try_from(t.flatten(0, -1)).expect("f32 output")
+    }
+
+    /// The critic's variable store (for checks).
+    pub fn critic_vs(&self) -> &nn::VarStore {
+        &self.critic_vs
+    }
+}

@@ -1,0 +1,173 @@
+//! After training: test the candidate agents, pick the best, measure it
+//! against passive reaction and write the policy file and the episode log.
+
+use std::io::Write;
+use std::path::Path;
+use std::sync::Arc;
+
+use super::config::TrainConfig;
+use super::host::{RunResult, greedy_score};
+use crate::control::optimum::{SearchConfig, static_optimum};
+use crate::control::passive::Passive;
+use crate::env::{Env, Status};
+use crate::episode::run_episode;
+use crate::measure::{episode_score, transition_gain};
+use crate::model::AccessModel;
+use crate::policy::file::{
+    ActionMeta, ActorMeta, EvalMeta, FORMAT, NormMeta, PolicyMeta, ScenarioRef, TrainingMeta,
+    sha256_hex,
+};
+use crate::policy::{ActorWeights, Normalization, Policy};
+use crate::scenario::Scenario;
+
+/// The chosen agent and its figures.
+#[derive(Debug, Clone)]
+pub struct Chosen {
+    /// Its weights.
+    pub weights: Arc<ActorWeights>,
+    /// Its evaluation.
+    pub eval: EvalMeta,
+    /// Served per epoch of its greedy episode.
+    pub served: Vec<usize>,
+}
+
+/// Tests every candidate (and the last actor) with one greedy episode and
+/// evaluates the best against passive reaction.
+pub fn choose(scenario: &Scenario, cfg: &TrainConfig, run: &RunResult) -> Chosen {
+    let config = &scenario.config;
+    let norm = Normalization::for_scenario(config);
+    let mut best: Option<(f64, Arc<ActorWeights>, Vec<usize>)> = None;
+    for w in run
+        .candidates
+        .iter()
+        .map(|c| &c.weights)
+        .chain(std::iter::once(&run.last))
+    {
+        let (sc, served) = greedy_score(config, w, &norm, cfg);
+        if best.as_ref().is_none_or(|b| sc > b.0) {
+            best = Some((sc, Arc::clone(w), served));
+        }
+    }
+    let (score, weights, served) = best.expect("the last actor is always a candidate");
+    let p = &config.params;
+    let mut env = Env::new(Arc::clone(config));
+    let passive = run_episode(&mut env, &mut Passive::default());
+    let gain = transition_gain(&passive.served, &passive.changes, &served, p.beta);
+    // The optimum for the UAVs serving at the end of the passive run.
+    let serving_end = passive.frames.last().map_or(0, |f| {
+        f.iter().filter(|u| u.status == Status::Serving).count()
+    });
+    let access = AccessModel::new(p);
+    let users_end = env.users().to_vec();
+    let optimum = static_optimum(
+        &access,
+        &users_end,
+        serving_end,
+        p.area_side,
+        &SearchConfig::default(),
+        None,
+    )
+    .served;
+    let tail = &served[served.len().saturating_sub(10)..];
+    Chosen {
+        weights,
+        served: served.clone(),
+        eval: EvalMeta {
+            score,
+            final_served: *served.last().unwrap_or(&0),
+            settled_served: tail.iter().sum::<usize>() as f64 / tail.len().max(1) as f64,
+            optimum,
+            passive_score: episode_score(&passive.served, p.beta, p.horizon),
+            gain: gain.map(|g| g.gain),
+            window: gain.map(|g| [g.from, g.to]),
+        },
+    }
+}
+
+/// Writes the per-episode CSV log.
+pub fn write_log(path: &Path, run: &RunResult) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(
+        f,
+        "episode,worker,actor_version,steps,reward,smoothed,noise_variance,updates,elapsed_s,test_score"
+    )?;
+    for e in &run.log {
+        writeln!(
+            f,
+            "{},{},{},{},{},{},{},{},{:.3},{}",
+            e.episode,
+            e.worker,
+            e.actor_version,
+            e.steps,
+            e.reward,
+            e.smoothed,
+            e.noise_variance,
+            e.updates,
+            e.elapsed_s,
+            e.test_score.map_or(String::new(), |s| s.to_string())
+        )?;
+    }
+    f.flush()
+}
+
+/// The sidecar for `chosen`, trained on `scenario` with `cfg`.
+pub fn policy_meta(
+    name: &str,
+    scenario: &Scenario,
+    cfg: &TrainConfig,
+    run: &RunResult,
+    chosen: &Chosen,
+    command: &str,
+    commit: &str,
+) -> Result<PolicyMeta, String> {
+    let config = &scenario.config;
+    let n = config.uavs.len();
+    let norm = Normalization::for_scenario(config);
+    let bytes =
+        std::fs::read(&scenario.path).map_err(|e| format!("{}: {e}", scenario.path.display()))?;
+    Ok(PolicyMeta {
+        format: FORMAT.into(),
+        name: name.into(),
+        weights: format!("{name}.safetensors"),
+        scenario: ScenarioRef {
+            name: scenario.name().into(),
+            sha256: sha256_hex(&bytes),
+            uavs: n,
+            layout: config.layout,
+            state_dim: config.layout.dim(n),
+            action_dim: 2 * n,
+        },
+        normalization: NormMeta {
+            mean: norm.mean,
+            scale: norm.scale,
+        },
+        action: ActionMeta {
+            d_max: config.params.d_max,
+            edge: cfg.edge,
+        },
+        actor: ActorMeta {
+            hidden: chosen.weights.hidden(),
+        },
+        training: TrainingMeta {
+            command: command.into(),
+            algorithm: format!("{:?}", cfg.algorithm).to_lowercase(),
+            seed: cfg.seed,
+            workers: cfg.worker_count(),
+            episodes: run.log.len() as u64,
+            updates: run.updates,
+            wall_time_s: run.wall_s,
+            commit: commit.into(),
+            hyperparameters: toml::Table::try_from(cfg).map_err(|e| e.to_string())?,
+        },
+        evaluation: chosen.eval.clone(),
+    })
+}
+
+/// Writes the policy (sidecar + weights) and returns it loaded back.
+pub fn save(sidecar: &Path, meta: &PolicyMeta, weights: &ActorWeights) -> Result<Policy, String> {
+    Policy::save(sidecar, meta, weights)?;
+    Policy::load(sidecar)
+}

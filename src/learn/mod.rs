@@ -1,0 +1,28 @@
+//! The PSR-APC trainer (feature `train`, with tch): DDPG in the paper's
+//! asynchronous parallel computing structure, and plain DDPG beside it.
+//!
+//! - [`config`]: every hyper-parameter in one place (always built, so that
+//!   scenario files and policy sidecars can carry them).
+//! - `nets`, `ddpg`: actor and critic in tch, the DDPG update.
+//! - `demo`: planner demonstrations for the warm start.
+//! - `replay`, `rollout`: the replay buffer; a worker's environment + noise.
+//! - `host`: the APC host and workers (Algorithms 1 and 2), or plain DDPG.
+//! - `export`: choosing the best agent, evaluating it, writing the policy.
+
+pub mod config;
+#[cfg(feature = "train")]
+pub mod ddpg;
+#[cfg(feature = "train")]
+pub mod demo;
+#[cfg(feature = "train")]
+pub mod export;
+#[cfg(feature = "train")]
+pub mod host;
+#[cfg(feature = "train")]
+pub mod nets;
+#[cfg(feature = "train")]
+pub mod replay;
+#[cfg(feature = "train")]
+pub mod rollout;
+
+pub use config::{Algorithm, TrainConfig};

@@ -1,0 +1,148 @@
+//! A worker's side of training (paper Algorithm 2): its own environment and
+//! noise, acting with the actor it was last given, one step or one episode at
+//! a time. No libtorch: the actor runs with nalgebra.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use super::replay::Transition;
+use crate::env::{Env, decode_action, shorten_to_area};
+use crate::policy::{Actor, EdgeRule, Normalization};
+
+/// Zero-mean Gaussian exploration noise whose variance decays per step:
+/// σ²_k = max(σ²_min, σ²_0 · decay^k).
+#[derive(Debug, Clone)]
+pub struct Noise {
+    variance: f64,
+    decay: f64,
+    min_variance: f64,
+}
+
+impl Noise {
+    /// Noise starting at `variance`.
+    pub fn new(variance: f64, decay: f64, min_variance: f64) -> Self {
+        Self {
+            variance,
+            decay,
+            min_variance,
+        }
+    }
+
+    /// The current variance.
+    pub fn variance(&self) -> f64 {
+        self.variance
+    }
+
+    /// Adds one draw to each component of `a` (clipped to [−1, 1]) and decays.
+    pub fn perturb(&mut self, a: &mut [f64], rng: &mut ChaCha8Rng) {
+        let sd = self.variance.sqrt();
+        for v in a.iter_mut() {
+            let z: f64 = StandardNormal.sample(rng);
+            *v = (*v + sd * z).clamp(-1.0, 1.0);
+        }
+        self.variance = (self.variance * self.decay).max(self.min_variance);
+    }
+}
+
+/// The result of one finished episode.
+#[derive(Debug, Clone, Default)]
+pub struct EpisodeData {
+    /// Its transitions, in order.
+    pub transitions: Vec<Transition>,
+    /// Σ r over the episode.
+    pub reward: f64,
+    /// Served count per epoch, epoch 0 first.
+    pub served: Vec<usize>,
+}
+
+/// One environment with its noise and random stream.
+#[derive(Debug)]
+pub struct Rollout {
+    env: Env,
+    norm: Normalization,
+    edge: EdgeRule,
+    noise: Noise,
+    rng: ChaCha8Rng,
+    state: Vec<f64>,
+    current: EpisodeData,
+}
+
+fn to_f32(v: &[f64]) -> Vec<f32> {
+    v.iter().map(|&x| x as f32).collect()
+}
+
+impl Rollout {
+    /// A rollout on `env`, reset.
+    pub fn new(mut env: Env, norm: Normalization, edge: EdgeRule, noise: Noise, seed: u64) -> Self {
+        let state = env.reset();
+        let served = vec![env.served()];
+        Self {
+            env,
+            norm,
+            edge,
+            noise,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            state,
+            current: EpisodeData {
+                served,
+                ..Default::default()
+            },
+        }
+    }
+
+    /// The noise's current variance.
+    pub fn noise_variance(&self) -> f64 {
+        self.noise.variance()
+    }
+
+    /// One step with `actor` (plus noise unless `greedy`); returns the
+    /// transition and, when the episode ended, the whole episode (the
+    /// environment is then reset).
+    pub fn step(&mut self, actor: &Actor, greedy: bool) -> (Transition, Option<EpisodeData>) {
+        let s_norm = self.norm.apply(&self.state);
+        let mut a = actor.act(&self.state);
+        if !greedy {
+            self.noise.perturb(&mut a, &mut self.rng);
+        }
+        let p = self.env.params();
+        let (d_max, side) = (p.d_max, p.area_side);
+        let mut moves = decode_action(&a, d_max);
+        if self.edge == EdgeRule::Shorten {
+            for (m, u) in moves.iter_mut().zip(self.env.uavs()) {
+                *m = shorten_to_area(u.pos, *m, side);
+            }
+        }
+        let step = self.env.step(&moves);
+        let t = Transition {
+            state: to_f32(&s_norm),
+            action: to_f32(&a),
+            reward: step.reward as f32,
+            next_state: to_f32(&self.norm.apply(&step.observation)),
+            terminal: step.terminated,
+        };
+        self.current.reward += step.reward;
+        self.current.served.push(step.served);
+        self.current.transitions.push(t.clone());
+        self.state = step.observation;
+        if self.env.is_done() {
+            self.state = self.env.reset();
+            let next = EpisodeData {
+                served: vec![self.env.served()],
+                ..Default::default()
+            };
+            (t, Some(std::mem::replace(&mut self.current, next)))
+        } else {
+            (t, None)
+        }
+    }
+
+    /// Runs steps until the episode ends.
+    pub fn episode(&mut self, actor: &Actor, greedy: bool) -> EpisodeData {
+        loop {
+            if let (_, Some(ep)) = self.step(actor, greedy) {
+                return ep;
+            }
+        }
+    }
+}

@@ -1,0 +1,243 @@
+//! The actor's forward pass with nalgebra: normalise the state, two ReLU
+//! layers (400, 300), a tanh output. No libtorch; the deployed ground
+//! station and the trainer's workers both run it.
+
+use nalgebra::{DMatrix, DVector};
+
+/// One dense layer as stored: `weight` row-major `out × inp`, as PyTorch's
+/// `nn.Linear` keeps it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayerWeights {
+    /// Output width.
+    pub out: usize,
+    /// Input width.
+    pub inp: usize,
+    /// Row-major weights, `out * inp` values.
+    pub weight: Vec<f32>,
+    /// Biases, `out` values.
+    pub bias: Vec<f32>,
+}
+
+/// The actor's layers, input first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActorWeights {
+    /// Dense layers; all but the last are followed by ReLU, the last by tanh.
+    pub layers: Vec<LayerWeights>,
+}
+
+impl ActorWeights {
+    /// Input width (the state dimension).
+    pub fn input_dim(&self) -> usize {
+        self.layers.first().map_or(0, |l| l.inp)
+    }
+
+    /// Output width (the action dimension).
+    pub fn output_dim(&self) -> usize {
+        self.layers.last().map_or(0, |l| l.out)
+    }
+
+    /// Hidden widths, e.g. `[400, 300]`.
+    pub fn hidden(&self) -> Vec<usize> {
+        self.layers[..self.layers.len().saturating_sub(1)]
+            .iter()
+            .map(|l| l.out)
+            .collect()
+    }
+
+    /// Checks that consecutive layers fit and every value is finite.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.layers.is_empty() {
+            return Err("the actor has no layers".into());
+        }
+        for (i, l) in self.layers.iter().enumerate() {
+            if l.weight.len() != l.out * l.inp || l.bias.len() != l.out {
+                return Err(format!("layer {i}: weight or bias has the wrong size"));
+            }
+            if i > 0 && self.layers[i - 1].out != l.inp {
+                return Err(format!(
+                    "layer {i}: input {} does not follow output {}",
+                    l.inp,
+                    self.layers[i - 1].out
+                ));
+            }
+            if l.weight.iter().chain(&l.bias).any(|v| !v.is_finite()) {
+                return Err(format!("layer {i}: non-finite weight"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Per-input normalisation x' = (x − mean) / scale.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Normalization {
+    /// Subtracted from each input.
+    pub mean: Vec<f64>,
+    /// Divides each input (> 0).
+    pub scale: Vec<f64>,
+}
+
+impl Normalization {
+    /// The normalisation policies use for `config`'s states: each component
+    /// mapped from its physical range to [−1, 1] — x, y over [0, L], E over
+    /// [E_Thre, E_cap], H over [H_min, H], t over [0, N_T].
+    pub fn for_scenario(config: &crate::env::EnvConfig) -> Self {
+        use crate::env::Block;
+        let p = &config.params;
+        let n = config.uavs.len();
+        let mut mean = Vec::new();
+        let mut scale = Vec::new();
+        let mut push = |lo: f64, hi: f64, k: usize| {
+            for _ in 0..k {
+                mean.push((lo + hi) / 2.0);
+                scale.push(((hi - lo) / 2.0).max(1e-9));
+            }
+        };
+        push(0.0, p.area_side, 2 * n);
+        match config.layout.block {
+            Block::Energy => push(p.e_thre, p.e_cap, n),
+            Block::Altitude => push(p.h_min, p.altitude, n),
+        }
+        if config.layout.time {
+            push(0.0, f64::from(p.horizon), 1);
+        }
+        Self { mean, scale }
+    }
+
+    /// x' = (x − mean) / scale.
+    pub fn apply(&self, state: &[f64]) -> Vec<f64> {
+        state
+            .iter()
+            .zip(self.mean.iter().zip(&self.scale))
+            .map(|(x, (m, s))| (x - m) / s)
+            .collect()
+    }
+}
+
+/// The actor, ready to run: S_t (raw) → a ∈ [−1, 1]^{2N}.
+#[derive(Debug, Clone)]
+pub struct Actor {
+    mean: DVector<f32>,
+    inv_scale: DVector<f32>,
+    weights: Vec<DMatrix<f32>>,
+    biases: Vec<DVector<f32>>,
+}
+
+impl Actor {
+    /// Builds the actor; fails on inconsistent shapes or values.
+    pub fn new(w: &ActorWeights, norm: &Normalization) -> Result<Self, String> {
+        w.validate()?;
+        let n = w.input_dim();
+        if norm.mean.len() != n || norm.scale.len() != n {
+            return Err(format!(
+                "normalisation has {} means and {} scales for {n} inputs",
+                norm.mean.len(),
+                norm.scale.len()
+            ));
+        }
+        if norm.scale.iter().any(|s| !(s.is_finite() && *s > 0.0))
+            || norm.mean.iter().any(|m| !m.is_finite())
+        {
+            return Err("normalisation scales must be finite and > 0".into());
+        }
+        Ok(Self {
+            mean: DVector::from_iterator(n, norm.mean.iter().map(|&m| m as f32)),
+            inv_scale: DVector::from_iterator(n, norm.scale.iter().map(|&s| (1.0 / s) as f32)),
+            weights: w
+                .layers
+                .iter()
+                .map(|l| DMatrix::from_row_slice(l.out, l.inp, &l.weight))
+                .collect(),
+            biases: w
+                .layers
+                .iter()
+                .map(|l| DVector::from_column_slice(&l.bias))
+                .collect(),
+        })
+    }
+
+    /// State dimension.
+    pub fn input_dim(&self) -> usize {
+        self.mean.len()
+    }
+
+    /// Action dimension.
+    pub fn output_dim(&self) -> usize {
+        self.biases.last().map_or(0, |b| b.len())
+    }
+
+    /// The action a = tanh(W3·relu(W2·relu(W1·x' + b1) + b2) + b3) for the raw
+    /// state `state` (its length must be [`Actor::input_dim`]).
+    pub fn act(&self, state: &[f64]) -> Vec<f64> {
+        assert_eq!(state.len(), self.input_dim(), "state dimension");
+        let mut x = DVector::from_iterator(state.len(), state.iter().map(|&v| v as f32));
+        x -= &self.mean;
+        x.component_mul_assign(&self.inv_scale);
+        let last = self.weights.len() - 1;
+        for (i, (w, b)) in self.weights.iter().zip(&self.biases).enumerate() {
+            let mut y = b.clone();
+            y.gemv(1.0, w, &x, 1.0);
+            if i < last {
+                y.apply(|v| *v = v.max(0.0));
+            } else {
+                y.apply(|v| *v = v.tanh());
+            }
+            x = y;
+        }
+        x.iter().map(|&v| f64::from(v)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forward_by_hand() {
+        // 2 → 2 (ReLU) → 1 (tanh).
+        let w = ActorWeights {
+            layers: vec![
+                LayerWeights {
+                    out: 2,
+                    inp: 2,
+                    weight: vec![1.0, -1.0, 0.5, 0.5],
+                    bias: vec![0.0, -1.0],
+                },
+                LayerWeights {
+                    out: 1,
+                    inp: 2,
+                    weight: vec![1.0, 2.0],
+                    bias: vec![0.1],
+                },
+            ],
+        };
+        let norm = Normalization {
+            mean: vec![1.0, 0.0],
+            scale: vec![2.0, 1.0],
+        };
+        let a = Actor::new(&w, &norm).unwrap();
+        // x' = ((3 − 1)/2, 1) = (1, 1); h = relu(0, 0) = (0, 0); out = tanh(0.1).
+        let out = a.act(&[3.0, 1.0]);
+        assert!((out[0] - 0.1f64.tanh()).abs() < 1e-7);
+        // x' = (2, −1): h = relu(3, −0.75) = (3, 0); out = tanh(3.1).
+        let out = a.act(&[5.0, -1.0]);
+        assert!((out[0] - 3.1f64.tanh()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn bad_shapes_are_refused() {
+        let w = ActorWeights {
+            layers: vec![LayerWeights {
+                out: 2,
+                inp: 2,
+                weight: vec![1.0; 3],
+                bias: vec![0.0; 2],
+            }],
+        };
+        let norm = Normalization {
+            mean: vec![0.0; 2],
+            scale: vec![1.0; 2],
+        };
+        assert!(Actor::new(&w, &norm).is_err());
+    }
+}

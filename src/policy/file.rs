@@ -1,0 +1,344 @@
+//! The policy file: the actor's weights as safetensors plus a TOML sidecar
+//! with everything needed to use it (scenario, layout, normalisation, action
+//! scaling, provenance, evaluation figures).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+use serde::{Deserialize, Serialize};
+
+use super::actor::{Actor, ActorWeights, LayerWeights, Normalization};
+use crate::env::{EnvConfig, StateLayout};
+
+/// The sidecar's `format` value this version reads and writes.
+pub const FORMAT: &str = "uavreg-policy/1";
+
+/// What a decoded move that would leave the area becomes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EdgeRule {
+    /// Shortened to stop at the edge (the policy never ends an episode).
+    Shorten,
+    /// Passed on as is: the environment cancels it and terminates (paper).
+    Terminate,
+}
+
+/// `[scenario]`: what the policy was trained on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioRef {
+    /// Scenario name.
+    pub name: String,
+    /// SHA-256 of the scenario file's bytes.
+    pub sha256: String,
+    /// UAV count N (all UAVs, waiting and quit ones too).
+    pub uavs: usize,
+    /// State layout.
+    pub layout: StateLayout,
+    /// State dimension, 3N (+1 with time).
+    pub state_dim: usize,
+    /// Action dimension, 2N.
+    pub action_dim: usize,
+}
+
+/// `[normalization]`: x' = (x − mean) / scale, per state component.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NormMeta {
+    /// Means.
+    pub mean: Vec<f64>,
+    /// Scales (> 0).
+    pub scale: Vec<f64>,
+}
+
+/// `[action]`: how the actor's output becomes moves.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActionMeta {
+    /// d_max, units: d_i = d_max·(a_{N+i} + 1)/2, α_i = π·(a_i + 1).
+    pub d_max: f64,
+    /// What a move past the edge becomes.
+    pub edge: EdgeRule,
+}
+
+/// `[actor]`: the network's shape.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActorMeta {
+    /// Hidden widths (ReLU), e.g. [400, 300]; the output is tanh.
+    pub hidden: Vec<usize>,
+}
+
+/// `[training]`: how the policy was made, to reproduce it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct TrainingMeta {
+    /// The command that trains it.
+    pub command: String,
+    /// Algorithm: `apc` or `ddpg`.
+    pub algorithm: String,
+    /// Seed.
+    pub seed: u64,
+    /// Workers.
+    pub workers: usize,
+    /// Episodes run.
+    pub episodes: u64,
+    /// Gradient updates made.
+    pub updates: u64,
+    /// Wall time, seconds.
+    pub wall_time_s: f64,
+    /// Git commit of the trainer.
+    pub commit: String,
+    /// Every hyper-parameter, as the trainer's config.
+    pub hyperparameters: toml::Table,
+}
+
+/// `[evaluation]`: the greedy policy's figures on its scenario.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct EvalMeta {
+    /// SC over the episode.
+    pub score: f64,
+    /// Served count at the last epoch.
+    pub final_served: usize,
+    /// Mean served count over the last 10 epochs.
+    pub settled_served: f64,
+    /// The static optimum for the UAVs serving at the end.
+    pub optimum: usize,
+    /// Passive reaction's SC over the episode.
+    pub passive_score: f64,
+    /// Transition gain over passive reaction (when the lineup changes).
+    pub gain: Option<f64>,
+    /// The transition window [from, to].
+    pub window: Option<[u32; 2]>,
+}
+
+/// The sidecar TOML.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolicyMeta {
+    /// Must be [`FORMAT`].
+    pub format: String,
+    /// Policy name.
+    pub name: String,
+    /// Weights file, relative to the sidecar.
+    pub weights: String,
+    /// Scenario.
+    pub scenario: ScenarioRef,
+    /// Normalisation.
+    pub normalization: NormMeta,
+    /// Action decoding.
+    pub action: ActionMeta,
+    /// Network shape.
+    pub actor: ActorMeta,
+    /// Provenance.
+    pub training: TrainingMeta,
+    /// Evaluation.
+    #[serde(default)]
+    pub evaluation: EvalMeta,
+}
+
+/// A loaded policy: its sidecar and its runnable actor.
+#[derive(Debug, Clone)]
+pub struct Policy {
+    /// Where the sidecar was read from.
+    pub path: PathBuf,
+    /// The sidecar.
+    pub meta: PolicyMeta,
+    /// The weights as stored.
+    pub weights: ActorWeights,
+    /// The actor.
+    pub actor: Actor,
+}
+
+fn layer_names(i: usize) -> (String, String) {
+    (format!("layers.{i}.weight"), format!("layers.{i}.bias"))
+}
+
+fn f32s(bytes: &[u8]) -> Vec<f32> {
+    bytes
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+fn le_bytes(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// Serialises actor weights as safetensors (`layers.{i}.weight` [out, in],
+/// `layers.{i}.bias` [out], F32).
+pub fn weights_to_safetensors(w: &ActorWeights) -> Result<Vec<u8>, String> {
+    let bufs: Vec<(String, Vec<usize>, Vec<u8>)> = w
+        .layers
+        .iter()
+        .enumerate()
+        .flat_map(|(i, l)| {
+            let (wn, bn) = layer_names(i);
+            [
+                (wn, vec![l.out, l.inp], le_bytes(&l.weight)),
+                (bn, vec![l.out], le_bytes(&l.bias)),
+            ]
+        })
+        .collect();
+    let views = bufs
+        .iter()
+        .map(|(n, shape, data)| {
+            TensorView::new(Dtype::F32, shape.clone(), data)
+                .map(|v| (n.clone(), v))
+                .map_err(|e| e.to_string())
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let info = HashMap::from([("format".to_string(), FORMAT.to_string())]);
+    safetensors::serialize(views, Some(info)).map_err(|e| e.to_string())
+}
+
+/// Reads actor weights from safetensors bytes.
+pub fn weights_from_safetensors(bytes: &[u8]) -> Result<ActorWeights, String> {
+    let st =
+        SafeTensors::deserialize(bytes).map_err(|e| format!("not a safetensors file ({e})"))?;
+    let mut layers = Vec::new();
+    for i in 0.. {
+        let (wn, bn) = layer_names(i);
+        let Ok(w) = st.tensor(&wn) else { break };
+        let b = st.tensor(&bn).map_err(|_| format!("`{bn}` is missing"))?;
+        if w.dtype() != Dtype::F32 || b.dtype() != Dtype::F32 {
+            return Err(format!("layer {i}: tensors must be F32"));
+        }
+        let (ws, bs) = (w.shape(), b.shape());
+        if ws.len() != 2 || bs.len() != 1 || bs[0] != ws[0] {
+            return Err(format!(
+                "layer {i}: shapes {ws:?} and {bs:?} do not form a dense layer"
+            ));
+        }
+        layers.push(LayerWeights {
+            out: ws[0],
+            inp: ws[1],
+            weight: f32s(w.data()),
+            bias: f32s(b.data()),
+        });
+    }
+    let w = ActorWeights { layers };
+    w.validate()?;
+    Ok(w)
+}
+
+impl Policy {
+    /// Loads a policy from its sidecar; the error is one line naming the file.
+    pub fn load(sidecar: &Path) -> Result<Self, String> {
+        let name = sidecar.display();
+        let text =
+            std::fs::read_to_string(sidecar).map_err(|e| format!("{name}: cannot read: {e}"))?;
+        let meta: PolicyMeta = toml::from_str(&text).map_err(|e| {
+            let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+            format!("{name}: not a policy sidecar: {msg}")
+        })?;
+        if meta.format != FORMAT {
+            return Err(format!(
+                "{name}: format `{}` is not `{FORMAT}`",
+                meta.format
+            ));
+        }
+        let wpath = sidecar
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join(&meta.weights);
+        let bytes =
+            std::fs::read(&wpath).map_err(|e| format!("{}: cannot read: {e}", wpath.display()))?;
+        let weights =
+            weights_from_safetensors(&bytes).map_err(|e| format!("{}: {e}", wpath.display()))?;
+        let s = &meta.scenario;
+        if weights.input_dim() != s.state_dim || weights.output_dim() != s.action_dim {
+            return Err(format!(
+                "{name}: the weights map {} → {} but the sidecar says {} → {}",
+                weights.input_dim(),
+                weights.output_dim(),
+                s.state_dim,
+                s.action_dim
+            ));
+        }
+        if s.state_dim != s.layout.dim(s.uavs) || s.action_dim != 2 * s.uavs {
+            return Err(format!(
+                "{name}: dimensions do not fit {} UAVs in layout {}",
+                s.uavs,
+                s.layout.name()
+            ));
+        }
+        if weights.hidden() != meta.actor.hidden {
+            return Err(format!(
+                "{name}: hidden layers {:?} differ from the sidecar's {:?}",
+                weights.hidden(),
+                meta.actor.hidden
+            ));
+        }
+        if !(meta.action.d_max.is_finite() && meta.action.d_max > 0.0) {
+            return Err(format!("{name}: action.d_max must be > 0"));
+        }
+        let norm = Normalization {
+            mean: meta.normalization.mean.clone(),
+            scale: meta.normalization.scale.clone(),
+        };
+        let actor = Actor::new(&weights, &norm).map_err(|e| format!("{name}: {e}"))?;
+        Ok(Self {
+            path: sidecar.to_path_buf(),
+            meta,
+            weights,
+            actor,
+        })
+    }
+
+    /// Writes `meta` to `sidecar` and the weights beside it (`meta.weights`).
+    pub fn save(sidecar: &Path, meta: &PolicyMeta, weights: &ActorWeights) -> Result<(), String> {
+        let dir = sidecar.parent().unwrap_or(Path::new("."));
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        let bytes = weights_to_safetensors(weights)?;
+        let wpath = dir.join(&meta.weights);
+        std::fs::write(&wpath, bytes).map_err(|e| format!("{}: {e}", wpath.display()))?;
+        let text = toml::to_string(meta).map_err(|e| e.to_string())?;
+        std::fs::write(sidecar, text).map_err(|e| format!("{}: {e}", sidecar.display()))
+    }
+
+    /// Checks that the policy fits `config`: UAV count and state layout. A
+    /// different scenario hash only warns (returned as `Ok(Some(warning))`).
+    pub fn check_fits(
+        &self,
+        config: &EnvConfig,
+        scenario_sha256: Option<&str>,
+    ) -> Result<Option<String>, String> {
+        let s = &self.meta.scenario;
+        let name = self.path.display();
+        if s.uavs != config.uavs.len() {
+            return Err(format!(
+                "{name}: the policy drives {} UAVs but scenario {} has {}",
+                s.uavs,
+                config.name,
+                config.uavs.len()
+            ));
+        }
+        if s.layout != config.layout {
+            return Err(format!(
+                "{name}: the policy reads layout {} but scenario {} gives {}",
+                s.layout.name(),
+                config.name,
+                config.layout.name()
+            ));
+        }
+        Ok(match scenario_sha256 {
+            Some(h) if h != s.sha256 => Some(format!(
+                "{name}: trained on scenario {} with another file hash; running it anyway",
+                s.name
+            )),
+            _ => None,
+        })
+    }
+}
+
+/// SHA-256 of `bytes`, lower-case hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}

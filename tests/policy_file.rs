@@ -1,0 +1,192 @@
+//! The policy file without libtorch: round trip, refusal of bad files, and the
+//! `policy:FILE` controller through `uavreg eval`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use uavreg::env::{Block, StateLayout};
+use uavreg::policy::file::{
+    ActionMeta, ActorMeta, EvalMeta, FORMAT, NormMeta, PolicyMeta, ScenarioRef, TrainingMeta,
+};
+use uavreg::policy::{ActorWeights, EdgeRule, LayerWeights, Policy};
+use uavreg::scenario::Scenario;
+
+fn weights(sdim: usize, adim: usize, seed: u32) -> ActorWeights {
+    // Deterministic pseudo-random weights.
+    let mut s = seed.wrapping_mul(2_654_435_761) | 1;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 17;
+        s ^= s << 5;
+        (s as f32 / u32::MAX as f32 - 0.5) * 0.4
+    };
+    let dims = [sdim, 16, 8, adim];
+    ActorWeights {
+        layers: (0..3)
+            .map(|i| LayerWeights {
+                out: dims[i + 1],
+                inp: dims[i],
+                weight: (0..dims[i] * dims[i + 1]).map(|_| next()).collect(),
+                bias: (0..dims[i + 1]).map(|_| next()).collect(),
+            })
+            .collect(),
+    }
+}
+
+fn meta(name: &str, uavs: usize) -> PolicyMeta {
+    let layout = StateLayout {
+        block: Block::Energy,
+        time: false,
+    };
+    PolicyMeta {
+        format: FORMAT.into(),
+        name: name.into(),
+        weights: format!("{name}.safetensors"),
+        scenario: ScenarioRef {
+            name: "quit-n5".into(),
+            sha256: "0".repeat(64),
+            uavs,
+            layout,
+            state_dim: 3 * uavs,
+            action_dim: 2 * uavs,
+        },
+        normalization: NormMeta {
+            mean: [vec![5.0; 2 * uavs], vec![1075.0; uavs]].concat(),
+            scale: [vec![5.0; 2 * uavs], vec![925.0; uavs]].concat(),
+        },
+        action: ActionMeta {
+            d_max: 1.0,
+            edge: EdgeRule::Shorten,
+        },
+        actor: ActorMeta {
+            hidden: vec![16, 8],
+        },
+        training: TrainingMeta::default(),
+        evaluation: EvalMeta::default(),
+    }
+}
+
+fn uavreg(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_uavreg"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+fn quit_n5() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("bringup/scenarios/quit-n5.toml")
+}
+
+#[test]
+fn round_trip_keeps_meta_and_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let side = dir.path().join("p.toml");
+    let w = weights(15, 10, 7);
+    Policy::save(&side, &meta("p", 5), &w).unwrap();
+    let back = Policy::load(&side).unwrap();
+    assert_eq!(back.meta, meta("p", 5));
+    assert_eq!(back.weights, w);
+    let s = Scenario::load(&quit_n5()).unwrap();
+    let state: Vec<f64> = (0..15)
+        .map(|i| {
+            if i < 10 {
+                i as f64 * 0.9
+            } else {
+                400.0 + 100.0 * i as f64
+            }
+        })
+        .collect();
+    let a = back.actor.act(&state);
+    assert_eq!(a.len(), 10);
+    assert!(a.iter().all(|v| v.abs() <= 1.0));
+    assert!(back.check_fits(&s.config, None).unwrap().is_none());
+}
+
+#[test]
+fn mismatched_and_corrupt_policies_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = Scenario::load(&quit_n5()).unwrap();
+    // Four UAVs for a five-UAV scenario.
+    let four = dir.path().join("four.toml");
+    Policy::save(&four, &meta("four", 4), &weights(12, 8, 1)).unwrap();
+    let e = Policy::load(&four)
+        .unwrap()
+        .check_fits(&s.config, None)
+        .unwrap_err();
+    assert!(
+        e.contains("drives 4 UAVs but scenario quit-n5 has 5"),
+        "{e}"
+    );
+    // Corrupt weights.
+    let bad = dir.path().join("bad.toml");
+    Policy::save(&bad, &meta("bad", 5), &weights(15, 10, 2)).unwrap();
+    std::fs::write(dir.path().join("bad.safetensors"), b"not a tensor file").unwrap();
+    let e = Policy::load(&bad).unwrap_err();
+    assert!(
+        e.contains("bad.safetensors") && e.contains("not a safetensors file"),
+        "{e}"
+    );
+    assert!(!e.contains('\n'));
+    // Weights that do not fit the sidecar.
+    let odd = dir.path().join("odd.toml");
+    Policy::save(&odd, &meta("odd", 5), &weights(14, 10, 3)).unwrap();
+    assert!(
+        Policy::load(&odd)
+            .unwrap_err()
+            .contains("the weights map 14 → 10")
+    );
+    // A sidecar that is not one.
+    let junk = dir.path().join("junk.toml");
+    std::fs::write(&junk, "format = 3\n").unwrap();
+    assert!(
+        Policy::load(&junk)
+            .unwrap_err()
+            .starts_with(&format!("{}: not a policy sidecar", junk.display()))
+    );
+}
+
+#[test]
+fn eval_runs_a_policy_and_refuses_a_misfit_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let ok = dir.path().join("ok.toml");
+    Policy::save(&ok, &meta("ok", 5), &weights(15, 10, 5)).unwrap();
+    let o = uavreg(&[
+        "eval",
+        "--scenario",
+        quit_n5().to_str().unwrap(),
+        "--controller",
+        &format!("policy:{}", ok.display()),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v["served"].as_array().unwrap().len(),
+        101,
+        "edge shortening keeps all 100 steps"
+    );
+    assert_eq!(v["controller"], "policy:ok");
+    let four = dir.path().join("four.toml");
+    Policy::save(&four, &meta("four", 4), &weights(12, 8, 1)).unwrap();
+    let o = uavreg(&[
+        "eval",
+        "--scenario",
+        quit_n5().to_str().unwrap(),
+        "--controller",
+        &format!("policy:{}", four.display()),
+    ]);
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("drives 4 UAVs"), "{err}");
+    let o = uavreg(&[
+        "eval",
+        "--scenario",
+        quit_n5().to_str().unwrap(),
+        "--controller",
+        "policy:/nonexistent.toml",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(String::from_utf8(o.stderr).unwrap().lines().count(), 1);
+}
