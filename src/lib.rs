@@ -23,6 +23,7 @@
 //! - [`measure`]: accumulated score and transition gain.
 //! - [`points`]: `x,y` CSV point lists.
 //! - [`policy`]: trained policies: file format and nalgebra inference.
+//! - [`report`]: the results page (Markdown + SVG) beside the paper's.
 //! - [`cli`]: the `uavreg` command line.
 
 pub mod cli;
@@ -34,4 +35,5 @@ pub mod measure;
 pub mod model;
 pub mod points;
 pub mod policy;
+pub mod report;
 pub mod scenario;

@@ -223,3 +223,35 @@ fn passive_reaction_replans_at_each_user_snapshot_change() {
         hold.served[45]
     );
 }
+
+#[test]
+fn the_planner_moves_before_the_change_and_beats_passive_over_the_window() {
+    use uavreg::control::planner::Planner;
+    let s = load("quit-n5");
+    let p = &s.config.params;
+    let mut env = Env::new(s.config.clone());
+    let passive = run_episode(&mut env, &mut Passive::default());
+    let planner = run_episode(&mut env, &mut Planner::new(2, SearchConfig::default()));
+    // It holds the optimum until two epochs before the quit, then moves.
+    assert_eq!(planner.frames[17], passive.frames[17]);
+    assert_ne!(planner.frames[19][1].pos, passive.frames[19][1].pos);
+    assert_eq!(planner.changes, vec![20]);
+    let g = transition_gain(&passive.served, &passive.changes, &planner.served, p.beta).unwrap();
+    assert!(g.gain > 0.0, "{g:?}");
+    // A joiner flies to its place while it climbs: join-n3 gains > 10%.
+    let s = load("join-n3");
+    let mut env = Env::new(s.config.clone());
+    let passive = run_episode(&mut env, &mut Passive::default());
+    let planner = run_episode(&mut env, &mut Planner::new(1, SearchConfig::default()));
+    let joiner = |ep: &uavreg::episode::Episode, t: usize| ep.frames[t][3].pos;
+    assert_eq!(joiner(&passive, 18), Point::new(5.0, 5.0));
+    assert_ne!(joiner(&planner, 18), Point::new(5.0, 5.0));
+    let g = transition_gain(
+        &passive.served,
+        &passive.changes,
+        &planner.served,
+        s.config.params.beta,
+    )
+    .unwrap();
+    assert!(g.gain > 0.10, "{g:?}");
+}

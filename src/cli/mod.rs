@@ -10,6 +10,7 @@ macro_rules! outln {
 
 mod eval;
 mod optimize;
+mod report;
 mod served;
 #[cfg(feature = "train")]
 mod train;
@@ -43,6 +44,8 @@ pub enum Command {
     Optimize(optimize::Args),
     /// Run one episode of a controller and score it.
     Eval(eval::Args),
+    /// Regenerate the results page from the shipped policies.
+    Report(report::Args),
     /// Train a policy with DDPG in the APC structure (feature `train`).
     #[cfg(feature = "train")]
     Train(train::Args),
@@ -93,6 +96,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Served(a) => served::run(a),
         Command::Optimize(a) => optimize::run(a),
         Command::Eval(a) => eval::run(a),
+        Command::Report(a) => report::run(a),
         #[cfg(feature = "train")]
         Command::Train(a) => train::run(a),
     }

@@ -1,6 +1,7 @@
 //! `uavreg train --scenario FILE --out policies/NAME [--workers K]
 //! [--episodes N] [--seed S] [--algorithm apc|ddpg] [--paper] [--set k=v …]`.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
@@ -100,8 +101,30 @@ pub fn run(a: Args) -> Result<()> {
         .expect("valid template")
         .progress_chars("=> "),
     );
+    let name = a
+        .out
+        .file_name()
+        .and_then(|s| s.to_str())
+        .ok_or_else(|| anyhow!("--out: needs a file name"))?
+        .to_string();
+    let sidecar = a.out.with_file_name(format!("{name}.toml"));
+    let log_path = a.out.with_file_name(format!("{name}.log.csv"));
+    if let Some(dir) = log_path.parent() {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create", dir.display()))?;
+    }
+    // The log is written as episodes finish, so an interrupted run keeps it.
+    let mut log = std::io::BufWriter::new(
+        std::fs::File::create(&log_path)
+            .with_context(|| format!("{}: cannot create", log_path.display()))?,
+    );
+    writeln!(log, "{}", export::LOG_HEADER)?;
+    let mut log_error = None;
     let mut best = f64::NEG_INFINITY;
     let mut progress = |e: &host::EpisodeLog| {
+        if let Err(err) = writeln!(log, "{}", export::log_row(e)).and_then(|()| log.flush()) {
+            log_error.get_or_insert(err);
+        }
         if let Some(s) = e.test_score {
             best = best.max(s);
         }
@@ -114,15 +137,10 @@ pub fn run(a: Args) -> Result<()> {
     let config = Arc::clone(&scenario.config);
     let result = host::run(&config, &cfg, &STOP, &mut progress).map_err(|e| anyhow!(e))?;
     bar.finish_and_clear();
+    if let Some(err) = log_error {
+        return Err(anyhow!("{}: cannot write: {err}", log_path.display()));
+    }
     let chosen = export::choose(&scenario, &cfg, &result);
-    let name = a
-        .out
-        .file_name()
-        .and_then(|s| s.to_str())
-        .ok_or_else(|| anyhow!("--out: needs a file name"))?
-        .to_string();
-    let sidecar = a.out.with_file_name(format!("{name}.toml"));
-    let log = a.out.with_file_name(format!("{name}.log.csv"));
     let alg = match cfg.algorithm {
         Algorithm::Apc => "apc",
         Algorithm::Ddpg => "ddpg",
@@ -152,7 +170,6 @@ pub fn run(a: Args) -> Result<()> {
     )
     .map_err(|e| anyhow!(e))?;
     export::save(&sidecar, &meta, &chosen.weights).map_err(|e| anyhow!(e))?;
-    export::write_log(&log, &result).with_context(|| format!("{}: cannot write", log.display()))?;
     let e = &chosen.eval;
     println!(
         "{}: {} episodes, {} updates, {} steps in {:.0} s ({}); wrote {}",

@@ -90,6 +90,11 @@ pub struct TrainConfig {
     pub dagger_rounds: u64,
     /// Actor learning rate during the warm start.
     pub bc_lr: f64,
+    /// Weight of the imitation loss kept in the actor's loss after the warm
+    /// start (Nair et al. 2018; paper: none). 0 drops it.
+    pub bc_weight: f64,
+    /// Demonstrated transitions per update for that loss.
+    pub bc_batch: usize,
 }
 
 impl TrainConfig {
@@ -124,6 +129,8 @@ impl TrainConfig {
             planner_leads: vec![0, 1, 2, 3, 4],
             dagger_rounds: 0,
             bc_lr: 1e-3,
+            bc_weight: 0.0,
+            bc_batch: 128,
         }
     }
 
@@ -159,6 +166,9 @@ impl TrainConfig {
             return Err(
                 "train.batch, train.buffer (>= batch) and train.hidden must be positive".into(),
             );
+        }
+        if !(self.bc_weight.is_finite() && self.bc_weight >= 0.0) || self.bc_batch == 0 {
+            return Err("train.bc_weight must be >= 0 and train.bc_batch >= 1".into());
         }
         if !(self.demo_noise.is_finite() && self.demo_noise >= 0.0) {
             return Err(format!(
@@ -216,9 +226,10 @@ impl Default for TrainConfig {
         Self {
             edge: EdgeRule::Shorten,
             patience: 30,
-            demo_episodes: 8,
+            demo_episodes: 16,
+            demo_noise: 0.3,
             bc_updates: 3000,
-            dagger_rounds: 5,
+            bc_weight: 2.0,
             ..Self::paper()
         }
     }

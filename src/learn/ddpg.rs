@@ -8,6 +8,22 @@ use super::nets::{ActorNet, CriticNet};
 use super::replay::Batch;
 use crate::policy::ActorWeights;
 
+/// Makes this thread's SSE arithmetic flush denormal floats to zero (FTZ and
+/// DAZ): after the warm start, tiny weights made every update several times
+/// slower. tch does not expose torch's own switch, so the host trains on one
+/// torch thread (this one) with the flags set.
+fn flush_denormals() {
+    #[cfg(target_arch = "x86_64")]
+    #[allow(deprecated)]
+    // SAFETY: only sets the FTZ (bit 15) and DAZ (bit 6) flags of this
+    // thread's MXCSR; no memory is touched.
+    unsafe {
+        use std::arch::x86_64::{_mm_getcsr, _mm_setcsr};
+        _mm_setcsr(_mm_getcsr() | 0x8040);
+    }
+    tch::set_num_threads(1);
+}
+
 /// Losses of one update.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Losses {
@@ -58,6 +74,7 @@ impl Learner {
     /// Fresh networks for `sdim` → `adim`, seeded by `cfg.seed`.
     pub fn new(cfg: &TrainConfig, sdim: usize, adim: usize) -> Result<Self, String> {
         tch::manual_seed(cfg.seed as i64);
+        flush_denormals();
         let dev = Device::Cpu;
         let actor_vs = nn::VarStore::new(dev);
         let critic_vs = nn::VarStore::new(dev);
@@ -108,9 +125,9 @@ impl Learner {
         self.updates
     }
 
-    /// One DDPG update on `b`: critic to y = r + γ·(1 − done)·Q'(s', μ'(s')),
-    /// actor along ∇_a Q(s, μ(s)), then θ' ← τθ + (1 − τ)θ'.
-    pub fn update(&mut self, b: &Batch) -> Losses {
+    /// The critic's TD step on `b`: Q(s, a) toward
+    /// y = r + γ·(1 − done)·Q'(s', μ'(s')). Returns the loss.
+    fn critic_step(&mut self, b: &Batch) -> f64 {
         let n = b.r.len() as i64;
         let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
         let a = Tensor::from_slice(&b.a).view([n, self.adim]);
@@ -121,49 +138,24 @@ impl Learner {
             let q2 = self.critic_t.forward(&s2, &self.actor_t.forward(&s2));
             &r + (1.0 - &done) * q2 * self.gamma
         });
-        let q = self.critic.forward(&s, &a);
-        let critic_loss = (&q - &y).square().mean(Kind::Float);
-        self.critic_opt.backward_step(&critic_loss);
-        let actor_loss = -self
-            .critic
-            .forward(&s, &self.actor.forward(&s))
-            .mean(Kind::Float);
-        // Only the actor's parameters step; the critic's gradients from this
-        // pass are cleared by its next backward_step.
-        self.actor_opt.backward_step(&actor_loss);
-        soft_update(&mut self.actor_t_vs, &self.actor_vs, self.tau);
-        soft_update(&mut self.critic_t_vs, &self.critic_vs, self.tau);
-        self.updates += 1;
-        Losses {
-            critic: critic_loss.double_value(&[]),
-            actor: actor_loss.double_value(&[]),
-        }
-    }
-
-    /// A warm-start update from demonstrations: the critic's TD step as in
-    /// [`Learner::update`], and the actor regressed onto the planner's moves.
-    /// `label` is row-major [B, 3N]: cos α*, sin α* and the distance output
-    /// a_d* = 2d*/d_max − 1 per UAV. The loss is (a_d − a_d*)² plus
-    /// d*·|u(α) − u(α*)|² with u the unit vector: no seam at α = 0 ≡ 2π, and
-    /// a hover label (a_d* = −1) drives the distance output into saturation,
-    /// so that the actor learns to stay put rather than creep.
-    pub fn bc_update(&mut self, b: &Batch, label: &[f32]) -> Losses {
-        let n = b.r.len() as i64;
-        let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
-        let a = Tensor::from_slice(&b.a).view([n, self.adim]);
-        let r = Tensor::from_slice(&b.r).view([n, 1]);
-        let s2 = Tensor::from_slice(&b.s2).view([n, self.sdim]);
-        let done = Tensor::from_slice(&b.done).view([n, 1]);
-        let y = tch::no_grad(|| {
-            let q2 = self.critic_t.forward(&s2, &self.actor_t.forward(&s2));
-            &r + (1.0 - &done) * q2 * self.gamma
-        });
-        let critic_loss = (self.critic.forward(&s, &a) - &y)
+        let loss = (self.critic.forward(&s, &a) - &y)
             .square()
             .mean(Kind::Float);
-        self.critic_opt.backward_step(&critic_loss);
-        let out = self.actor.forward(&s);
+        self.critic_opt.backward_step(&loss);
+        loss.double_value(&[])
+    }
+
+    /// The imitation loss of the actor on demonstrated states `s` ([B, sdim])
+    /// with labels `label` (row-major [B, 3N]: cos α*, sin α* and the distance
+    /// output a_d* = 2d*/d_max − 1 per UAV): (a_d − a_d*)² plus
+    /// d*·|u(α) − u(α*)|², u the unit vector. No seam at α = 0 ≡ 2π, and a
+    /// hover label (a_d* = −1) pulls the distance output toward saturation.
+    /// (A loss on the pre-tanh output with atanh targets was tried: it held
+    /// the hover longer but fitted worse, quit-n5 warm start SC 345k vs 414k.)
+    fn imitation_loss(&self, s: &Tensor, label: &[f32]) -> Tensor {
+        let n = s.size()[0];
         let k = self.adim / 2;
+        let out = self.actor.forward(s);
         let alpha = (out.narrow(1, 0, k) + 1.0) * std::f64::consts::PI;
         let lab = Tensor::from_slice(label).view([n, 3 * k]);
         let (cos_t, sin_t, ad_t) = (
@@ -173,13 +165,49 @@ impl Learner {
         );
         let d_t = (&ad_t + 1.0) * 0.5;
         let dir = (alpha.cos() - cos_t).square() + (alpha.sin() - sin_t).square();
-        let actor_loss = (out.narrow(1, k, k) - &ad_t).square().mean(Kind::Float)
-            + (d_t * dir).mean(Kind::Float);
+        (out.narrow(1, k, k) - &ad_t).square().mean(Kind::Float) + (d_t * dir).mean(Kind::Float)
+    }
+
+    /// One DDPG update on `b`: the critic's TD step, the actor along
+    /// ∇_a Q(s, μ(s)) — plus `weight` × the imitation loss on a demonstrated
+    /// batch when `demos` is given (DDPG from demonstrations) — then
+    /// θ' ← τθ + (1 − τ)θ'.
+    pub fn update(&mut self, b: &Batch, demos: Option<(&Batch, &[f32], f64)>) -> Losses {
+        let critic = self.critic_step(b);
+        let n = b.r.len() as i64;
+        let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
+        let mut actor_loss = -self
+            .critic
+            .forward(&s, &self.actor.forward(&s))
+            .mean(Kind::Float);
+        if let Some((d, label, weight)) = demos {
+            let ds = Tensor::from_slice(&d.s).view([d.r.len() as i64, self.sdim]);
+            actor_loss += self.imitation_loss(&ds, label) * weight;
+        }
+        // Only the actor's parameters step; the critic's gradients from this
+        // pass are cleared by its next backward_step.
+        self.actor_opt.backward_step(&actor_loss);
+        soft_update(&mut self.actor_t_vs, &self.actor_vs, self.tau);
+        soft_update(&mut self.critic_t_vs, &self.critic_vs, self.tau);
+        self.updates += 1;
+        Losses {
+            critic,
+            actor: actor_loss.double_value(&[]),
+        }
+    }
+
+    /// A warm-start update: the critic's TD step and the actor regressed onto
+    /// the demonstrations only (the actor's target follows it exactly).
+    pub fn bc_update(&mut self, b: &Batch, label: &[f32]) -> Losses {
+        let critic = self.critic_step(b);
+        let n = b.r.len() as i64;
+        let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
+        let actor_loss = self.imitation_loss(&s, label);
         self.actor_opt.backward_step(&actor_loss);
         soft_update(&mut self.actor_t_vs, &self.actor_vs, 1.0);
         soft_update(&mut self.critic_t_vs, &self.critic_vs, self.tau);
         Losses {
-            critic: critic_loss.double_value(&[]),
+            critic,
             actor: actor_loss.double_value(&[]),
         }
     }

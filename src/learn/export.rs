@@ -1,12 +1,11 @@
 //! After training: test the candidate agents, pick the best, measure it
-//! against passive reaction and write the policy file and the episode log.
+//! against passive reaction, write the policy file; the episode log's format.
 
-use std::io::Write;
 use std::path::Path;
 use std::sync::Arc;
 
 use super::config::TrainConfig;
-use super::host::{RunResult, greedy_score};
+use super::host::{EpisodeLog, RunResult, greedy_score};
 use crate::control::optimum::{SearchConfig, static_optimum};
 use crate::control::passive::Passive;
 use crate::env::{Env, Status};
@@ -84,33 +83,24 @@ pub fn choose(scenario: &Scenario, cfg: &TrainConfig, run: &RunResult) -> Chosen
     }
 }
 
-/// Writes the per-episode CSV log.
-pub fn write_log(path: &Path, run: &RunResult) -> std::io::Result<()> {
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir)?;
-    }
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(
-        f,
-        "episode,worker,actor_version,steps,reward,smoothed,noise_variance,updates,elapsed_s,test_score"
-    )?;
-    for e in &run.log {
-        writeln!(
-            f,
-            "{},{},{},{},{},{},{},{},{:.3},{}",
-            e.episode,
-            e.worker,
-            e.actor_version,
-            e.steps,
-            e.reward,
-            e.smoothed,
-            e.noise_variance,
-            e.updates,
-            e.elapsed_s,
-            e.test_score.map_or(String::new(), |s| s.to_string())
-        )?;
-    }
-    f.flush()
+/// Header of the per-episode CSV log.
+pub const LOG_HEADER: &str = "episode,worker,actor_version,steps,reward,smoothed,noise_variance,updates,elapsed_s,test_score";
+
+/// One row of the per-episode CSV log (no newline).
+pub fn log_row(e: &EpisodeLog) -> String {
+    format!(
+        "{},{},{},{},{},{},{},{},{:.3},{}",
+        e.episode,
+        e.worker,
+        e.actor_version,
+        e.steps,
+        e.reward,
+        e.smoothed,
+        e.noise_variance,
+        e.updates,
+        e.elapsed_s,
+        e.test_score.map_or(String::new(), |s| s.to_string())
+    )
 }
 
 /// The sidecar for `chosen`, trained on `scenario` with `cfg`.

@@ -239,6 +239,7 @@ pub fn run(
     // Warm start from the planner's demonstrations (both algorithms): its
     // episodes, then DAgger rounds in which the warm-started actor acts and
     // the planner labels; the actor is regressed on all labels so far.
+    let mut imitation: Option<(usize, Vec<f32>)> = None;
     if cfg.demo_episodes > 0 {
         let mut teacher = super::demo::Teacher::new(config, cfg);
         let mut demos = super::demo::Demos::default();
@@ -282,11 +283,26 @@ pub fn run(
         }
         learner.set_actor_lr(cfg.actor_lr);
         book.demo = Some((demos.lead, demos.score, pushed));
+        imitation = Some((pushed, demos.labels));
     }
     let noise = || Noise::new(cfg.noise_variance, cfg.noise_decay, cfg.noise_min_variance);
+    let mut demo_batch = Batch::default();
+    let mut demo_rows = Vec::new();
+    let mut demo_labels = Vec::new();
     let mut update = |learner: &mut Learner, replay: &Replay| {
         replay.sample(cfg.batch, &mut rng, &mut batch);
-        learner.update(&batch);
+        match &imitation {
+            Some((m, labels)) if cfg.bc_weight > 0.0 => {
+                let width = 3 * n;
+                replay.sample_first(cfg.bc_batch, *m, &mut rng, &mut demo_batch, &mut demo_rows);
+                demo_labels.clear();
+                for &r in &demo_rows {
+                    demo_labels.extend_from_slice(&labels[r * width..(r + 1) * width]);
+                }
+                learner.update(&batch, Some((&demo_batch, &demo_labels, cfg.bc_weight)))
+            }
+            _ => learner.update(&batch, None),
+        };
     };
     let stopped;
     match cfg.algorithm {

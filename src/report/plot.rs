@@ -1,0 +1,161 @@
+//! SVG figures with plotters: line charts of per-epoch or per-episode
+//! series, and UAV trajectories over the area.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+/// One named series of (x, y) points.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+    /// Optional band (x, low, high), drawn shaded under the line.
+    pub band: Vec<(f64, f64, f64)>,
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(255, 127, 14),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+];
+
+fn range(series: &[Series], f: impl Fn(&(f64, f64)) -> f64) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for s in series {
+        for p in &s.points {
+            lo = lo.min(f(p));
+            hi = hi.max(f(p));
+        }
+        for b in &s.band {
+            lo = lo.min(b.1);
+            hi = hi.max(b.2);
+        }
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-9 {
+        return (lo - 1.0, hi + 1.0);
+    }
+    (lo, hi)
+}
+
+/// A line chart of `series` written to `path` (SVG).
+pub fn lines(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<(), String> {
+    let root = SVGBackend::new(path, (720, 380)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (x0, x1) = range(series, |p| p.0);
+    let (y0, y1) = range(series, |p| p.1);
+    let pad = 0.05 * (y1 - y0);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (i, s) in series.iter().enumerate() {
+        let c = COLORS[i % COLORS.len()];
+        if !s.band.is_empty() {
+            let mut poly: Vec<(f64, f64)> = s.band.iter().map(|b| (b.0, b.2)).collect();
+            poly.extend(s.band.iter().rev().map(|b| (b.0, b.1)));
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.2).filled())))
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(s.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::LowerRight)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// UAV trajectories (solid, one colour each; `dashed_until[i]` epochs drawn
+/// thin, e.g. while climbing) and hot-spot centre traces (black, thin) over
+/// the area [0, side]².
+pub fn trajectories(
+    path: &Path,
+    title: &str,
+    side: f64,
+    uavs: &[Vec<(f64, f64)>],
+    climbing: &[usize],
+    spots: &[Vec<(f64, f64)>],
+) -> Result<(), String> {
+    let root = SVGBackend::new(path, (460, 460)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(30)
+        .y_label_area_size(30)
+        .build_cartesian_2d(0.0..side, 0.0..side)
+        .map_err(|e| e.to_string())?;
+    chart.configure_mesh().draw().map_err(|e| e.to_string())?;
+    for s in spots {
+        chart
+            .draw_series(LineSeries::new(s.iter().copied(), BLACK.stroke_width(1)))
+            .map_err(|e| e.to_string())?;
+    }
+    for (i, tr) in uavs.iter().enumerate() {
+        let c = COLORS[i % COLORS.len()];
+        let k = climbing.get(i).copied().unwrap_or(0).min(tr.len());
+        if k > 0 {
+            chart
+                .draw_series(LineSeries::new(tr[..k].iter().copied(), c.stroke_width(1)))
+                .map_err(|e| e.to_string())?;
+        }
+        chart
+            .draw_series(LineSeries::new(
+                tr[k.saturating_sub(1)..].iter().copied(),
+                c.stroke_width(3),
+            ))
+            .map_err(|e| e.to_string())?
+            .label(format!("UAV {}", i + 1))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3)));
+        if let (Some(a), Some(b)) = (tr.first(), tr.last()) {
+            chart
+                .draw_series([
+                    Circle::new(*a, 4, c.filled()),
+                    Circle::new(*b, 6, c.stroke_width(2)),
+                ])
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
