@@ -147,15 +147,19 @@ impl Learner {
 
     /// The imitation loss of the actor on demonstrated states `s` ([B, sdim])
     /// with labels `label` (row-major [B, 3N]: cos α*, sin α* and the distance
-    /// output a_d* = 2d*/d_max − 1 per UAV): (a_d − a_d*)² plus
-    /// d*·|u(α) − u(α*)|², u the unit vector. No seam at α = 0 ≡ 2π, and a
-    /// hover label (a_d* = −1) pulls the distance output toward saturation.
-    /// (A loss on the pre-tanh output with atanh targets was tried: it held
-    /// the hover longer but fitted worse, quit-n5 warm start SC 345k vs 414k.)
+    /// output a_d* = 2d*/d_max − 1 per UAV): (a_d − a_d*)², plus
+    /// d*·|u(α) − u(α*)|² with u the unit vector (no seam at α = 0 ≡ 2π),
+    /// plus, for hover labels only, relu(z_d − Z_HOVER)² on the distance
+    /// output before its tanh. The last term matters: on the tanh output the
+    /// gradient toward −1 vanishes, the actor settled at d ≈ 0.05 per slot and
+    /// crept off the optimum (quit-n5: 81 → 72 served within 3 epochs).
     fn imitation_loss(&self, s: &Tensor, label: &[f32]) -> Tensor {
+        /// tanh(−4) = −0.99933: d ≤ 3.4e-4 units per slot.
+        const Z_HOVER: f64 = -4.0;
         let n = s.size()[0];
         let k = self.adim / 2;
-        let out = self.actor.forward(s);
+        let z = self.actor.0.forward_linear(s);
+        let out = z.tanh();
         let alpha = (out.narrow(1, 0, k) + 1.0) * std::f64::consts::PI;
         let lab = Tensor::from_slice(label).view([n, 3 * k]);
         let (cos_t, sin_t, ad_t) = (
@@ -165,7 +169,11 @@ impl Learner {
         );
         let d_t = (&ad_t + 1.0) * 0.5;
         let dir = (alpha.cos() - cos_t).square() + (alpha.sin() - sin_t).square();
-        (out.narrow(1, k, k) - &ad_t).square().mean(Kind::Float) + (d_t * dir).mean(Kind::Float)
+        let hover = ad_t.le(-0.999).to_kind(Kind::Float);
+        let saturate = hover * (z.narrow(1, k, k) - Z_HOVER).relu().square();
+        (out.narrow(1, k, k) - &ad_t).square().mean(Kind::Float)
+            + (d_t * dir).mean(Kind::Float)
+            + saturate.mean(Kind::Float)
     }
 
     /// One DDPG update on `b`: the critic's TD step, the actor along
