@@ -190,3 +190,53 @@ fn eval_runs_a_policy_and_refuses_a_misfit_in_one_line() {
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(String::from_utf8(o.stderr).unwrap().lines().count(), 1);
 }
+
+#[test]
+fn every_shipped_policy_loads_fits_its_scenario_and_runs() {
+    use uavreg::control::policy::PolicyController;
+    use uavreg::env::Env;
+    use uavreg::episode::run_episode;
+    use uavreg::policy::file::sha256_hex;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(root.join("policies")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let p = Policy::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let scenario_path = root
+            .join("bringup/scenarios")
+            .join(format!("{}.toml", p.meta.scenario.name));
+        let s = Scenario::load(&scenario_path).unwrap();
+        let hash = sha256_hex(&std::fs::read(&scenario_path).unwrap());
+        assert_eq!(
+            p.check_fits(&s.config, Some(&hash)),
+            Ok(None),
+            "{}",
+            path.display()
+        );
+        let mut env = Env::new(s.config.clone());
+        let ep = run_episode(&mut env, &mut PolicyController::new(p.clone()));
+        assert_eq!(
+            ep.served.len(),
+            101,
+            "{}: a shortening policy never ends early",
+            path.display()
+        );
+        // The sidecar's evaluation is what the policy does.
+        let pp = &s.config.params;
+        let sc = uavreg::measure::episode_score(&ep.served, pp.beta, pp.horizon);
+        assert!(
+            (sc - p.meta.evaluation.score).abs() < 1e-6,
+            "{}: {sc} vs {}",
+            path.display(),
+            p.meta.evaluation.score
+        );
+        names.push(p.meta.name.clone());
+    }
+    assert!(
+        names.iter().any(|n| n == "quit-n5"),
+        "the main job's policy is shipped"
+    );
+}
