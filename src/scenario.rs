@@ -18,6 +18,24 @@ use crate::model::users::{Crowd, CrowdLayout, Motion};
 /// (README, "Calibration").
 pub const DEFAULT_SIGMA: f64 = 1.1;
 
+/// The 14 scenarios of MODEL.md's table, as named in `bringup/scenarios/`.
+pub const TABLE: [&str; 14] = [
+    "static-n3",
+    "static-n4",
+    "static-n5",
+    "static-n6",
+    "quit-n4",
+    "quit-n5",
+    "quit-n6",
+    "join-n3",
+    "join-n4",
+    "join-n5",
+    "dyn-n4",
+    "dyn-n5",
+    "dyn-quit-n5",
+    "dyn-join-n4",
+];
+
 /// Seed of the default user draw.
 pub const DEFAULT_USER_SEED: u64 = 1;
 

@@ -10,24 +10,9 @@ use uavreg::env::{Block, Env, Move, Status};
 use uavreg::episode::run_episode;
 use uavreg::measure::{episode_score, transition_gain};
 use uavreg::model::{AccessModel, Evaluator, Point};
-use uavreg::scenario::Scenario;
+use uavreg::scenario::{Scenario, TABLE};
 
-const NAMES: [&str; 14] = [
-    "static-n3",
-    "static-n4",
-    "static-n5",
-    "static-n6",
-    "quit-n4",
-    "quit-n5",
-    "quit-n6",
-    "join-n3",
-    "join-n4",
-    "join-n5",
-    "dyn-n4",
-    "dyn-n5",
-    "dyn-quit-n5",
-    "dyn-join-n4",
-];
+const NAMES: [&str; 14] = TABLE;
 
 fn path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

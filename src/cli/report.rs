@@ -5,24 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Result, anyhow};
 
 use crate::report::{Inputs, build};
-
-/// The 14 scenarios of MODEL.md's table.
-pub const SCENARIOS: [&str; 14] = [
-    "static-n3",
-    "static-n4",
-    "static-n5",
-    "static-n6",
-    "quit-n4",
-    "quit-n5",
-    "quit-n6",
-    "join-n3",
-    "join-n4",
-    "join-n5",
-    "dyn-n4",
-    "dyn-n5",
-    "dyn-quit-n5",
-    "dyn-join-n4",
-];
+use crate::scenario::TABLE;
 
 /// Options of `report`.
 #[derive(Debug, clap::Args)]
@@ -46,7 +29,7 @@ pub fn run(a: Args) -> Result<()> {
             policies: a.policies,
             out: a.out,
         },
-        &SCENARIOS,
+        &TABLE,
     )
     .map_err(|e| anyhow!(e))?;
     println!("wrote {}", page.display());

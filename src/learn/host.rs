@@ -205,6 +205,14 @@ impl Book<'_> {
     }
 }
 
+/// The labels (`width` values per row) of the sampled demonstration `rows`.
+fn gather_labels(rows: &[usize], labels: &[f32], width: usize, out: &mut Vec<f32>) {
+    out.clear();
+    for &r in rows {
+        out.extend_from_slice(&labels[r * width..(r + 1) * width]);
+    }
+}
+
 /// Trains on `config` with `cfg` until the episode or time budget, early
 /// convergence, or `stop` (Ctrl-C) ends it.
 pub fn run(
@@ -265,10 +273,7 @@ pub fn run(
                     break;
                 }
                 replay.sample_first(cfg.batch, pushed, &mut rng, &mut batch, &mut rows);
-                label.clear();
-                for &r in &rows {
-                    label.extend_from_slice(&demos.labels[r * width..(r + 1) * width]);
-                }
+                gather_labels(&rows, &demos.labels, width, &mut label);
                 bc_loss = learner.bc_update(&batch, &label).actor;
             }
             if std::env::var_os("UAVREG_TRAIN_DEBUG").is_some() {
@@ -295,10 +300,7 @@ pub fn run(
             Some((m, labels)) if cfg.bc_weight > 0.0 => {
                 let width = 3 * n;
                 replay.sample_first(cfg.bc_batch, *m, &mut rng, &mut demo_batch, &mut demo_rows);
-                demo_labels.clear();
-                for &r in &demo_rows {
-                    demo_labels.extend_from_slice(&labels[r * width..(r + 1) * width]);
-                }
+                gather_labels(&demo_rows, labels, width, &mut demo_labels);
                 learner.update(&batch, Some((&demo_batch, &demo_labels, cfg.bc_weight)))
             }
             _ => learner.update(&batch, None),
