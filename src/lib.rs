@@ -36,4 +36,5 @@ pub mod model;
 pub mod points;
 pub mod policy;
 pub mod report;
+pub mod ros;
 pub mod scenario;

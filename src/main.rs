@@ -5,7 +5,9 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    let cli = uavreg::cli::Cli::parse();
+    let (ours, ros) = uavreg::ros::args::split_ros_args(std::env::args().collect());
+    let mut cli = uavreg::cli::Cli::parse_from(ours);
+    cli.ros_args = ros;
     match uavreg::cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if uavreg::cli::is_broken_pipe(&e) => ExitCode::SUCCESS,

@@ -11,6 +11,7 @@ macro_rules! outln {
 mod eval;
 mod optimize;
 mod report;
+mod ros_nodes;
 mod served;
 #[cfg(feature = "train")]
 mod train;
@@ -31,6 +32,10 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// What followed `--ros-args` (set by `main`, see
+    /// [`crate::ros::args::split_ros_args`]).
+    #[arg(skip)]
+    pub ros_args: Vec<String>,
 }
 
 /// The subcommands.
@@ -46,6 +51,10 @@ pub enum Command {
     Eval(eval::Args),
     /// Regenerate the results page from the shipped policies.
     Report(report::Args),
+    /// The ROS 2 ground_control node: runs a policy on a fleet over DDS.
+    GroundControl(ros_nodes::GroundControlArgs),
+    /// The ROS 2 fleet_sim node: emulates a scenario's fleet and users.
+    FleetSim(ros_nodes::FleetSimArgs),
     /// Train a policy with DDPG in the APC structure (feature `train`).
     #[cfg(feature = "train")]
     Train(train::Args),
@@ -91,12 +100,19 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
 
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
+    if !cli.ros_args.is_empty()
+        && !matches!(cli.command, Command::GroundControl(_) | Command::FleetSim(_))
+    {
+        anyhow::bail!("--ros-args is only for ground-control and fleet-sim");
+    }
     match cli.command {
         Command::Users(a) => users::run(a),
         Command::Served(a) => served::run(a),
         Command::Optimize(a) => optimize::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Report(a) => report::run(a),
+        Command::GroundControl(a) => ros_nodes::run_ground_control(a, &cli.ros_args),
+        Command::FleetSim(a) => ros_nodes::run_fleet_sim(a, &cli.ros_args),
         #[cfg(feature = "train")]
         Command::Train(a) => train::run(a),
     }

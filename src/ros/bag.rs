@@ -1,0 +1,227 @@
+//! A rosbag2 recording in MCAP storage: a folder holding `metadata.yaml` and
+//! one `.mcap` file whose schemas are `ros2msg` definitions and whose
+//! messages are CDR, as `ros2 bag record -s mcap` writes it, so that
+//! `ros2 bag play`, Foxglove and `rosbags` open it.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+
+use super::msg::{RosMessage, to_cdr};
+
+/// rosbag2's `offered_qos_profiles` for a reliable, volatile, keep-last 10
+/// topic (enum values of rmw: reliability 1 = reliable, 2 = best effort;
+/// durability 2 = volatile; history 1 = keep last).
+fn qos_yaml(best_effort: bool) -> String {
+    let (rel, depth) = if best_effort { (2, 1) } else { (1, 10) };
+    let inf = "\n    sec: 2147483647\n    nsec: 4294967295";
+    format!(
+        "- history: 1\n  depth: {depth}\n  reliability: {rel}\n  durability: 2\n  \
+         deadline:{inf}\n  lifespan:{inf}\n  liveliness: 1\n  \
+         liveliness_lease_duration:{inf}\n  avoid_ros_namespace_conventions: false"
+    )
+}
+
+struct Topic {
+    name: String,
+    type_name: String,
+    channel: u16,
+    count: u64,
+    best_effort: bool,
+}
+
+/// Writes one rosbag2 MCAP recording.
+pub struct BagWriter {
+    dir: PathBuf,
+    file_name: String,
+    mcap: mcap::Writer<BufWriter<File>>,
+    schemas: BTreeMap<String, u16>,
+    topics: Vec<Topic>,
+    by_name: BTreeMap<String, usize>,
+    first_ns: Option<u64>,
+    last_ns: u64,
+    sequence: u32,
+}
+
+impl BagWriter {
+    /// Creates the recording folder `dir` (which must not exist yet, as
+    /// rosbag2 requires) and its MCAP file.
+    pub fn create(dir: &Path) -> Result<Self> {
+        if dir.exists() {
+            bail!("{}: already exists; rosbag2 writes a new folder", dir.display());
+        }
+        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        let stem = dir
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "recording".into());
+        let file_name = format!("{stem}_0.mcap");
+        let path = dir.join(&file_name);
+        let f = File::create(&path).with_context(|| format!("{}: cannot create", path.display()))?;
+        let mcap = mcap::WriteOptions::new()
+            .profile("ros2")
+            .library("uavreg")
+            .compression(None)
+            .create(BufWriter::new(f))
+            .with_context(|| format!("{}: cannot start MCAP", path.display()))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            file_name,
+            mcap,
+            schemas: BTreeMap::new(),
+            topics: Vec::new(),
+            by_name: BTreeMap::new(),
+            first_ns: None,
+            last_ns: 0,
+            sequence: 0,
+        })
+    }
+
+    /// The recording folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    fn topic<M: RosMessage>(&mut self, name: &str, best_effort: bool) -> Result<usize> {
+        if let Some(&i) = self.by_name.get(name) {
+            return Ok(i);
+        }
+        let type_name = M::ros_name();
+        let schema = match self.schemas.get(&type_name) {
+            Some(&id) => id,
+            None => {
+                let id = self
+                    .mcap
+                    .add_schema(&type_name, "ros2msg", M::definition().as_bytes())?;
+                self.schemas.insert(type_name.clone(), id);
+                id
+            }
+        };
+        let mut meta = BTreeMap::new();
+        meta.insert("offered_qos_profiles".to_string(), qos_yaml(best_effort));
+        let channel = self.mcap.add_channel(schema, name, "cdr", &meta)?;
+        self.topics.push(Topic {
+            name: name.to_string(),
+            type_name,
+            channel,
+            count: 0,
+            best_effort,
+        });
+        self.by_name.insert(name.to_string(), self.topics.len() - 1);
+        Ok(self.topics.len() - 1)
+    }
+
+    /// Records `msg` on topic `name` at `time_ns` (ROS time, ns).
+    pub fn write<M: RosMessage>(&mut self, name: &str, msg: &M, time_ns: u64) -> Result<()> {
+        self.write_qos(name, msg, time_ns, false)
+    }
+
+    /// [`BagWriter::write`] for a best-effort topic (`/clock`).
+    pub fn write_qos<M: RosMessage>(
+        &mut self,
+        name: &str,
+        msg: &M,
+        time_ns: u64,
+        best_effort: bool,
+    ) -> Result<()> {
+        let i = self.topic::<M>(name, best_effort)?;
+        let data = to_cdr(msg).map_err(anyhow::Error::msg)?;
+        let header = mcap::records::MessageHeader {
+            channel_id: self.topics[i].channel,
+            sequence: self.sequence,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        self.mcap.write_to_known_channel(&header, &data)?;
+        self.sequence = self.sequence.wrapping_add(1);
+        self.topics[i].count += 1;
+        self.first_ns = Some(self.first_ns.map_or(time_ns, |f| f.min(time_ns)));
+        self.last_ns = self.last_ns.max(time_ns);
+        Ok(())
+    }
+
+    /// Messages written so far.
+    pub fn message_count(&self) -> u64 {
+        self.topics.iter().map(|t| t.count).sum()
+    }
+
+    /// Ends the MCAP file and writes `metadata.yaml`.
+    pub fn finish(mut self) -> Result<PathBuf> {
+        self.mcap.finish().context("cannot finish the MCAP file")?;
+        let start = self.first_ns.unwrap_or(0);
+        let duration = self.last_ns.saturating_sub(start);
+        let count = self.message_count();
+        let mut y = String::new();
+        y.push_str("rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n");
+        y.push_str(&format!("  duration:\n    nanoseconds: {duration}\n"));
+        y.push_str(&format!(
+            "  starting_time:\n    nanoseconds_since_epoch: {start}\n"
+        ));
+        y.push_str(&format!("  message_count: {count}\n  topics_with_message_count:\n"));
+        for t in &self.topics {
+            y.push_str(&format!(
+                "    - topic_metadata:\n        name: {}\n        type: {}\n        \
+                 serialization_format: cdr\n        offered_qos_profiles: {}\n      \
+                 message_count: {}\n",
+                t.name,
+                t.type_name,
+                yaml_quote(&qos_yaml(t.best_effort)),
+                t.count
+            ));
+        }
+        y.push_str("  compression_format: \"\"\n  compression_mode: \"\"\n");
+        y.push_str(&format!("  relative_file_paths:\n    - {}\n", self.file_name));
+        y.push_str(&format!(
+            "  files:\n    - path: {}\n      starting_time:\n        nanoseconds_since_epoch: {start}\n      \
+             duration:\n        nanoseconds: {duration}\n      message_count: {count}\n",
+            self.file_name
+        ));
+        let meta = self.dir.join("metadata.yaml");
+        std::fs::write(&meta, y).with_context(|| format!("{}: cannot write", meta.display()))?;
+        Ok(self.dir)
+    }
+}
+
+/// A YAML double-quoted scalar.
+fn yaml_quote(s: &str) -> String {
+    let mut out = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros::msg::{Float64, MoveCommand};
+
+    #[test]
+    fn writes_a_readable_mcap_and_metadata() {
+        let dir = tempfile::tempdir().unwrap();
+        let bag = dir.path().join("run");
+        let mut w = BagWriter::create(&bag).unwrap();
+        w.write("/uav1/altitude", &Float64 { data: 300.0 }, 0).unwrap();
+        w.write("/uav1/cmd", &MoveCommand::default(), 10).unwrap();
+        w.write("/uav1/altitude", &Float64 { data: 300.0 }, 10_000_000_000)
+            .unwrap();
+        assert_eq!(w.message_count(), 3);
+        let out = w.finish().unwrap();
+        let meta = std::fs::read_to_string(out.join("metadata.yaml")).unwrap();
+        assert!(meta.contains("storage_identifier: mcap"));
+        assert!(meta.contains("type: uavreg_msgs/msg/MoveCommand"));
+        let bytes = std::fs::read(out.join("run_0.mcap")).unwrap();
+        let n = mcap::MessageStream::new(&bytes).unwrap().count();
+        assert_eq!(n, 3);
+        assert!(BagWriter::create(&bag).is_err(), "refuses an existing folder");
+    }
+}

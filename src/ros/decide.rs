@@ -1,0 +1,416 @@
+//! ground_control's epoch logic, free of DDS: it holds each UAV's newest good
+//! state, says when an epoch can be decided (ROS.md, "The epoch protocol"),
+//! and turns the policy's moves into one command per UAV. The node
+//! (`ground_control.rs`) only feeds it messages and publishes what it returns.
+
+use crate::control::policy::PolicyController;
+use crate::env::{Block, Move, shorten_to_area};
+use crate::model::Point;
+
+use super::msg::{Header, MoveCommand, Time};
+
+/// The epoch of a stamp `s` seconds with epochs of `period` s:
+/// floor(s / T + 1e-6) (ROS.md).
+pub fn epoch_of(s: f64, period: f64) -> u32 {
+    let e = (s / period + 1e-6).floor();
+    if e.is_finite() && e >= 0.0 {
+        e.min(f64::from(u32::MAX)) as u32
+    } else {
+        0
+    }
+}
+
+/// ground_control's settings (its ROS parameters, in model units).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeciderConfig {
+    /// The UAV names, policy order.
+    pub uavs: Vec<String>,
+    /// Epoch period T, s.
+    pub epoch_period: f64,
+    /// E_cap, unit·s: battery percentage × E_cap = E.
+    pub battery_capacity: f64,
+    /// Epochs without a good state after which a UAV is stale (hovers).
+    pub stale_after: u32,
+    /// Metres per unit.
+    pub unit_m: f64,
+    /// Area side L, units.
+    pub area_side: f64,
+    /// Highest altitude accepted, units (above: out of range).
+    pub max_altitude: f64,
+}
+
+/// One reading from a UAV topic, as it arrived (metres, fraction).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reading {
+    /// `/uavK/pose`: position, metres.
+    Pose {
+        /// East, m.
+        x: f64,
+        /// North, m.
+        y: f64,
+        /// Up, m.
+        z: f64,
+    },
+    /// `/uavK/battery`: `percentage`.
+    Battery {
+        /// E / E_cap.
+        percentage: f32,
+    },
+    /// `/uavK/altitude`, metres.
+    Altitude {
+        /// Metres above ground.
+        metres: f64,
+    },
+}
+
+impl Reading {
+    fn kind(&self) -> usize {
+        match self {
+            Reading::Pose { .. } => 0,
+            Reading::Battery { .. } => 1,
+            Reading::Altitude { .. } => 2,
+        }
+    }
+
+    fn topic(&self) -> &'static str {
+        ["pose", "battery", "altitude"][self.kind()]
+    }
+}
+
+/// What ingesting a reading did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Ingest {
+    /// Stored; it is stamped in this epoch.
+    Stored(u32),
+    /// Older than what is held for that topic; ignored.
+    Old,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Held {
+    /// (epoch, value) of the newest good reading per topic: x|y, E, H.
+    pose: Option<(u32, Point)>,
+    energy: Option<(u32, f64)>,
+    altitude: Option<(u32, f64)>,
+    stamp_ns: [i64; 3],
+}
+
+impl Held {
+    fn newest_epoch(&self) -> Option<u32> {
+        [
+            self.pose.map(|p| p.0),
+            self.energy.map(|p| p.0),
+            self.altitude.map(|p| p.0),
+        ]
+        .into_iter()
+        .flatten()
+        .max()
+    }
+
+    fn complete_in(&self, epoch: u32) -> bool {
+        self.pose.is_some_and(|p| p.0 == epoch)
+            && self.energy.is_some_and(|p| p.0 == epoch)
+            && self.altitude.is_some_and(|p| p.0 == epoch)
+    }
+}
+
+/// The decision of one epoch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decision {
+    /// The epoch decided.
+    pub epoch: u32,
+    /// One command per UAV, config order.
+    pub commands: Vec<MoveCommand>,
+    /// The UAVs commanded to hover because they are stale.
+    pub stale: Vec<usize>,
+    /// The UAVs whose command was shortened at the area's edge.
+    pub shortened: Vec<usize>,
+}
+
+/// ground_control's state between messages.
+#[derive(Debug, Clone)]
+pub struct Decider {
+    config: DeciderConfig,
+    controller: PolicyController,
+    held: Vec<Held>,
+    /// The epoch of the first good reading from anyone (staleness counts
+    /// from it for a UAV never heard).
+    start: Option<u32>,
+    /// The newest epoch decided.
+    decided: Option<u32>,
+    state: Vec<f64>,
+}
+
+impl Decider {
+    /// A decider for a fleet running `controller`; the policy must already
+    /// fit the fleet (`uavs.len()` = its UAV count).
+    pub fn new(config: DeciderConfig, controller: PolicyController) -> Result<Self, String> {
+        let n = controller.policy().meta.scenario.uavs;
+        if config.uavs.len() != n {
+            return Err(format!(
+                "{}: the policy drives {n} UAVs but the fleet has {} ({})",
+                controller.policy().path.display(),
+                config.uavs.len(),
+                config.uavs.join(", ")
+            ));
+        }
+        if !(config.epoch_period.is_finite() && config.epoch_period > 0.0) {
+            return Err(format!("epoch_period must be > 0 s, got {}", config.epoch_period));
+        }
+        if !(config.battery_capacity.is_finite() && config.battery_capacity > 0.0) {
+            return Err(format!(
+                "battery_capacity must be > 0 unit·s, got {}",
+                config.battery_capacity
+            ));
+        }
+        Ok(Self {
+            held: vec![Held::default(); n],
+            config,
+            controller,
+            start: None,
+            decided: None,
+            state: Vec::new(),
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &DeciderConfig {
+        &self.config
+    }
+
+    /// Changes the epoch period, E_cap or stale_after at run time (the
+    /// parameter services); invalid values are refused with the reason.
+    pub fn set_epoch_period(&mut self, t: f64) -> Result<(), String> {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(format!("epoch_period must be > 0 s, got {t}"));
+        }
+        self.config.epoch_period = t;
+        Ok(())
+    }
+
+    /// See [`Decider::set_epoch_period`].
+    pub fn set_stale_after(&mut self, n: u32) {
+        self.config.stale_after = n;
+    }
+
+    /// See [`Decider::set_epoch_period`].
+    pub fn set_battery_capacity(&mut self, e: f64) -> Result<(), String> {
+        if !(e.is_finite() && e > 0.0) {
+            return Err(format!("battery_capacity must be > 0 unit·s, got {e}"));
+        }
+        self.config.battery_capacity = e;
+        Ok(())
+    }
+
+    /// The newest epoch decided.
+    pub fn decided(&self) -> Option<u32> {
+        self.decided
+    }
+
+    /// The epoch of a stamp.
+    pub fn epoch_of(&self, stamp: Time) -> Option<u32> {
+        stamp
+            .to_secs()
+            .map(|s| epoch_of(s, self.config.epoch_period))
+    }
+
+    /// Takes one reading of UAV `uav` stamped `stamp`. A reading that is
+    /// NaN, infinite or out of range (or has a bad stamp) is refused with the
+    /// warning to log; the UAV keeps its last good state.
+    ///
+    /// `std_msgs/Float64` has no header, so an altitude comes with `None`:
+    /// it counts for the epoch being gathered, the newer of the UAV's newest
+    /// stamped state and the epoch after the last one decided.
+    pub fn ingest(
+        &mut self,
+        uav: usize,
+        stamp: Option<Time>,
+        reading: Reading,
+    ) -> Result<Ingest, String> {
+        let c = &self.config;
+        let name = c.uavs.get(uav).cloned().unwrap_or_else(|| format!("#{uav}"));
+        let bad = |what: String| format!("dropped {name}/{}: {what}", reading.topic());
+        if uav >= self.held.len() {
+            return Err(bad("no such UAV".into()));
+        }
+        let (epoch, ns) = match stamp {
+            Some(stamp) => {
+                let secs = stamp.to_secs().ok_or_else(|| {
+                    bad(format!("stamp nanosec {} out of range", stamp.nanosec))
+                })?;
+                if secs < 0.0 {
+                    return Err(bad(format!("negative stamp {secs} s")));
+                }
+                (epoch_of(secs, c.epoch_period), stamp.to_nanos())
+            }
+            None => {
+                let next = self.decided.map_or(0, |d| d.saturating_add(1));
+                let newest = self.held[uav].newest_epoch().unwrap_or(0);
+                (next.max(newest).max(self.start.unwrap_or(0)), i64::MIN)
+            }
+        };
+        let side_m = c.area_side * c.unit_m;
+        let tol = 1e-6 * c.unit_m;
+        let in_range = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo - tol && v <= hi + tol;
+        let max_alt_m = c.max_altitude * c.unit_m;
+        let held = &mut self.held[uav];
+        let k = reading.kind();
+        let fresh = (ns == i64::MIN || ns >= held.stamp_ns[k])
+            && match k {
+                0 => held.pose.is_none_or(|p| p.0 <= epoch),
+                1 => held.energy.is_none_or(|p| p.0 <= epoch),
+                _ => held.altitude.is_none_or(|p| p.0 <= epoch),
+            };
+        match reading {
+            Reading::Pose { x, y, z } => {
+                if !in_range(x, 0.0, side_m) || !in_range(y, 0.0, side_m) {
+                    return Err(bad(format!(
+                        "position ({x}, {y}) m is not inside [0, {side_m}]²"
+                    )));
+                }
+                if !in_range(z, 0.0, max_alt_m) {
+                    return Err(bad(format!("z = {z} m is not in [0, {max_alt_m}]")));
+                }
+                if !fresh {
+                    return Ok(Ingest::Old);
+                }
+                let p = Point::new(
+                    (x / c.unit_m).clamp(0.0, c.area_side),
+                    (y / c.unit_m).clamp(0.0, c.area_side),
+                );
+                held.pose = Some((epoch, p));
+            }
+            Reading::Battery { percentage } => {
+                let p = f64::from(percentage);
+                if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
+                    return Err(bad(format!("percentage {percentage} is not in [0, 1]")));
+                }
+                if !fresh {
+                    return Ok(Ingest::Old);
+                }
+                held.energy = Some((epoch, p * c.battery_capacity));
+            }
+            Reading::Altitude { metres } => {
+                if !in_range(metres, 0.0, max_alt_m) {
+                    return Err(bad(format!("altitude {metres} m is not in [0, {max_alt_m}]")));
+                }
+                if !fresh {
+                    return Ok(Ingest::Old);
+                }
+                held.altitude = Some((epoch, (metres / c.unit_m).max(0.0)));
+            }
+        }
+        if ns != i64::MIN {
+            held.stamp_ns[k] = ns;
+        }
+        self.start = Some(self.start.map_or(epoch, |s| s.min(epoch)));
+        Ok(Ingest::Stored(epoch))
+    }
+
+    /// Whether UAV `uav` is stale at `epoch`: no good state for
+    /// `stale_after` epochs (counted from the first reading of the run for
+    /// a UAV never heard).
+    pub fn is_stale(&self, uav: usize, epoch: u32) -> bool {
+        let last = self.held[uav].newest_epoch().or(self.start);
+        match last {
+            Some(l) => epoch.saturating_sub(l) >= self.config.stale_after.max(1),
+            None => true,
+        }
+    }
+
+    /// Whether `epoch` can be decided now: not decided yet, and every UAV
+    /// that is not stale holds pose, battery and altitude stamped in it.
+    pub fn ready(&self, epoch: u32) -> bool {
+        if self.decided.is_some_and(|d| d >= epoch) {
+            return false;
+        }
+        let mut any = false;
+        for (i, h) in self.held.iter().enumerate() {
+            if self.is_stale(i, epoch) {
+                continue;
+            }
+            if !h.complete_in(epoch) {
+                return false;
+            }
+            any = true;
+        }
+        any
+    }
+
+    /// Decides `epoch` with the newest states held: runs the actor, shortens
+    /// moves at the edge, hovers stale UAVs. `None` when `epoch` (or a later
+    /// one) was decided already: one command per UAV per epoch.
+    pub fn decide(&mut self, epoch: u32) -> Option<Decision> {
+        if self.decided.is_some_and(|d| d >= epoch) {
+            return None;
+        }
+        self.decided = Some(epoch);
+        let c = &self.config;
+        let policy = self.controller.policy();
+        let layout = policy.meta.scenario.layout;
+        let d_max = policy.meta.action.d_max;
+        let centre = Point::new(c.area_side / 2.0, c.area_side / 2.0);
+        let positions: Vec<Point> = self
+            .held
+            .iter()
+            .map(|h| h.pose.map_or(centre, |p| p.1))
+            .collect();
+        let s = &mut self.state;
+        s.clear();
+        s.extend(positions.iter().map(|p| p.x));
+        s.extend(positions.iter().map(|p| p.y));
+        match layout.block {
+            Block::Energy => s.extend(self.held.iter().map(|h| h.energy.map_or(0.0, |e| e.1))),
+            Block::Altitude => {
+                s.extend(self.held.iter().map(|h| h.altitude.map_or(0.0, |a| a.1)));
+            }
+        }
+        if layout.time {
+            s.push(f64::from(epoch));
+        }
+        let moves = self.controller.moves_for(s, &positions, c.area_side);
+        let stamp = Time::from_secs(f64::from(epoch) * c.epoch_period);
+        let mut out = Decision {
+            epoch,
+            commands: Vec::with_capacity(moves.len()),
+            stale: Vec::new(),
+            shortened: Vec::new(),
+        };
+        for (i, m) in moves.iter().enumerate() {
+            let m = if self.held[i].newest_epoch().or(self.start).is_none()
+                || self.is_stale(i, epoch)
+            {
+                out.stale.push(i);
+                Move::HOVER
+            } else {
+                let safe = m.sanitized(d_max);
+                let short = shorten_to_area(positions[i], safe, c.area_side);
+                if short.distance < safe.distance - 1e-12 {
+                    out.shortened.push(i);
+                }
+                short
+            };
+            out.commands.push(MoveCommand {
+                header: Header::map(stamp),
+                epoch,
+                direction: m.direction,
+                distance: m.distance * c.unit_m,
+            });
+        }
+        Some(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn epochs_of_stamps() {
+        assert_eq!(epoch_of(0.0, 10.0), 0);
+        assert_eq!(epoch_of(9.999_999_99, 10.0), 1); // within 1e-6 of the boundary
+        assert_eq!(epoch_of(9.9, 10.0), 0);
+        assert_eq!(epoch_of(20.0, 10.0), 2);
+        assert_eq!(epoch_of(f64::NAN, 10.0), 0);
+    }
+}

@@ -1,0 +1,196 @@
+//! What both nodes share: the DDS context on `ROS_DOMAIN_ID`, a node with
+//! `/rosout` and the parameter services, its spinner on a thread, logging to
+//! stderr and `/rosout`, and SIGINT/SIGTERM.
+
+use std::thread::JoinHandle;
+
+use anyhow::{Context as _, Result, anyhow};
+use ros2_client::log::LogLevel;
+use ros2_client::rosout::RosoutRaw;
+use ros2_client::{Context, ContextOptions, Node, NodeName, NodeOptions, Parameter};
+
+use super::msg::RosMessage;
+use super::topics::type_name;
+
+/// The DDS domain: `ROS_DOMAIN_ID`, default 0; a bad value is an error.
+pub fn domain_id() -> Result<u16> {
+    match std::env::var("ROS_DOMAIN_ID") {
+        Ok(v) if !v.trim().is_empty() => {
+            let d: u16 = v
+                .trim()
+                .parse()
+                .map_err(|_| anyhow!("ROS_DOMAIN_ID `{v}` is not a domain id (0..232)"))?;
+            if d > 232 {
+                return Err(anyhow!("ROS_DOMAIN_ID {d} is above 232"));
+            }
+            Ok(d)
+        }
+        _ => Ok(0),
+    }
+}
+
+/// A parameter check: `Err(reason)` refuses the value.
+pub type Validator =
+    Box<dyn Fn(&str, &ros2_client::ParameterValue) -> Result<(), String> + Send + Sync>;
+
+/// A running ROS 2 node: the node and its spinner thread.
+pub struct RosNode {
+    /// The ros2-client node.
+    pub node: Node,
+    /// The node's namespace ("/" = root).
+    pub namespace: String,
+    spinner: Option<JoinHandle<()>>,
+    quiet: bool,
+}
+
+impl RosNode {
+    /// Starts node `name` in `namespace` with the parameters `params`
+    /// (settable through the parameter services but for `read_only`;
+    /// `validator` refuses a bad value with its reason).
+    pub fn start(
+        name: &str,
+        namespace: &str,
+        params: Vec<Parameter>,
+        read_only: &'static [&'static str],
+        validator: Validator,
+        quiet: bool,
+    ) -> Result<Self> {
+        use std::sync::Arc;
+        use std::sync::atomic::{AtomicBool, Ordering};
+        let started = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&started);
+        let validator: Validator = Box::new(move |name, value| {
+            if flag.load(Ordering::SeqCst) && read_only.contains(&name) {
+                return Err(format!("{name} is read-only once the node runs"));
+            }
+            validator(name, value)
+        });
+        let domain = domain_id()?;
+        let context = Context::with_options(ContextOptions::new().domain_id(domain))
+            .map_err(|e| anyhow!("cannot start DDS on domain {domain}: {e:?}"))?;
+        let node_name = NodeName::new(namespace, name)
+            .map_err(|e| anyhow!("bad node name {namespace}/{name}: {e:?}"))?;
+        let mut options = NodeOptions::new()
+            .enable_rosout(true)
+            .start_parameter_services(true)
+            .parameter_validator(validator);
+        for p in params {
+            options = options.declare_parameter(&p.name, p.value);
+        }
+        let mut node = context
+            .new_node(node_name, options)
+            .map_err(|e| anyhow!("cannot create node {name}: {e:?}"))?;
+        started.store(true, Ordering::SeqCst);
+        let spinner = node
+            .spinner()
+            .map_err(|e| anyhow!("cannot create the spinner: {e:?}"))?;
+        let tag = name.to_string();
+        let handle = std::thread::Builder::new()
+            .name(format!("{name}-spin"))
+            .spawn(move || {
+                if let Err(e) = futures::executor::block_on(spinner.spin()) {
+                    eprintln!("[{tag}] spinner stopped: {e:?}");
+                }
+            })
+            .context("cannot start the spinner thread")?;
+        Ok(Self {
+            node,
+            namespace: namespace.to_string(),
+            spinner: Some(handle),
+            quiet,
+        })
+    }
+
+    fn log(&self, level: LogLevel, tag: &str, msg: &str) {
+        if !self.quiet || matches!(level, LogLevel::Warn | LogLevel::Error | LogLevel::Fatal) {
+            eprintln!("[{tag}] [{}]: {msg}", self.node.base_name());
+        }
+        self.node.rosout_raw(
+            self.node.time_now().into(),
+            level,
+            self.node.base_name(),
+            msg,
+            file!(),
+            "",
+            line!(),
+        );
+    }
+
+    /// Logs at INFO (stderr unless quiet, and `/rosout`).
+    pub fn info(&self, msg: &str) {
+        self.log(LogLevel::Info, "INFO", msg);
+    }
+
+    /// Logs at WARN (stderr and `/rosout`).
+    pub fn warn(&self, msg: &str) {
+        self.log(LogLevel::Warn, "WARN", msg);
+    }
+
+    /// Logs at ERROR (stderr and `/rosout`).
+    pub fn error(&self, msg: &str) {
+        self.log(LogLevel::Error, "ERROR", msg);
+    }
+
+    /// A topic of `M` named `name` with `qos`.
+    pub fn topic<M: RosMessage>(
+        &self,
+        name: &ros2_client::Name,
+        qos: &ros2_client::QosProfile,
+    ) -> Result<ros2_client::dds::rustdds::Topic> {
+        self.node
+            .create_topic(name, type_name::<M>(), qos)
+            .map_err(|e| anyhow!("cannot create topic {name}: {e:?}"))
+    }
+
+    /// A publisher of `M` on `name`.
+    pub fn publisher<M: RosMessage>(
+        &mut self,
+        name: &ros2_client::Name,
+        qos: &ros2_client::QosProfile,
+    ) -> Result<ros2_client::Publisher<M>> {
+        let t = self.topic::<M>(name, qos)?;
+        self.node
+            .create_publisher(&t, Some(qos.clone()))
+            .map_err(|e| anyhow!("cannot publish {name}: {e:?}"))
+    }
+
+    /// A subscription to `M` on `name`.
+    pub fn subscription<M: RosMessage>(
+        &mut self,
+        name: &ros2_client::Name,
+        qos: &ros2_client::QosProfile,
+    ) -> Result<ros2_client::Subscription<M>> {
+        let t = self.topic::<M>(name, qos)?;
+        self.node
+            .create_subscription(&t, Some(qos.clone()))
+            .map_err(|e| anyhow!("cannot subscribe to {name}: {e:?}"))
+    }
+
+    /// Stops the spinner and waits for it.
+    pub fn shutdown(mut self) {
+        self.node.stop_spinner();
+        if let Some(h) = self.spinner.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+/// Resolves when SIGINT or SIGTERM arrives (or immediately, with an error,
+/// when the handlers cannot be installed).
+pub async fn shutdown_signal() -> Result<&'static str> {
+    use tokio::signal::unix::{SignalKind, signal};
+    let mut int = signal(SignalKind::interrupt()).context("cannot catch SIGINT")?;
+    let mut term = signal(SignalKind::terminate()).context("cannot catch SIGTERM")?;
+    Ok(tokio::select! {
+        _ = int.recv() => "SIGINT",
+        _ = term.recv() => "SIGTERM",
+    })
+}
+
+/// A single-threaded tokio runtime for a node's event loop.
+pub fn runtime() -> Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("cannot start the tokio runtime")
+}

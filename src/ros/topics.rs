@@ -1,0 +1,94 @@
+//! Topic names and QoS of ROS.md, in one place.
+
+use ros2_client::qos::{Durability, History, WhenFull};
+use ros2_client::{MessageTypeName, Name, QosProfile};
+
+use super::msg::RosMessage;
+
+/// The fleet-status topic (relative to the node's namespace).
+pub const FLEET_STATUS: &str = "fleet/status";
+/// The simulated-clock topic (always absolute, as ROS 2 has it).
+pub const CLOCK: &str = "/clock";
+
+/// What a per-UAV topic carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UavTopic {
+    /// `/uavK/pose`, PoseStamped.
+    Pose,
+    /// `/uavK/battery`, BatteryState.
+    Battery,
+    /// `/uavK/altitude`, Float64.
+    Altitude,
+    /// `/uavK/cmd`, MoveCommand.
+    Cmd,
+}
+
+impl UavTopic {
+    /// The last path element.
+    pub fn leaf(self) -> &'static str {
+        match self {
+            UavTopic::Pose => "pose",
+            UavTopic::Battery => "battery",
+            UavTopic::Altitude => "altitude",
+            UavTopic::Cmd => "cmd",
+        }
+    }
+}
+
+/// The default UAV names for a fleet of `n`: `uav1` .. `uavN`.
+pub fn default_names(n: usize) -> Vec<String> {
+    (1..=n).map(|k| format!("uav{k}")).collect()
+}
+
+/// The fully qualified topic `namespace/relative` ("" or "/" is the root).
+pub fn resolve(namespace: &str, relative: &str) -> Result<Name, String> {
+    let full = if relative.starts_with('/') {
+        relative.to_string()
+    } else {
+        let ns = namespace.trim_end_matches('/');
+        format!("{ns}/{relative}")
+    };
+    Name::parse(&full).map_err(|e| format!("bad topic name `{full}`: {e:?}"))
+}
+
+/// The topic of UAV `uav`'s `kind` in `namespace`.
+pub fn uav_topic(namespace: &str, uav: &str, kind: UavTopic) -> Result<Name, String> {
+    resolve(namespace, &format!("{uav}/{}", kind.leaf()))
+}
+
+/// The ROS type name of `M` for ros2-client.
+pub fn type_name<M: RosMessage>() -> MessageTypeName {
+    MessageTypeName::new(M::PACKAGE, M::NAME)
+}
+
+/// QoS of every topic but `/clock`: reliable, volatile, keep-last 10.
+pub fn qos_reliable() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Wait(std::time::Duration::from_millis(500)))
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 10 })
+}
+
+/// QoS of `/clock`: best effort, volatile, keep-last 1.
+pub fn qos_clock() -> QosProfile {
+    QosProfile::subscription_default()
+        .reliability_best_effort()
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 1 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_follow_ros_md() {
+        assert_eq!(default_names(3), ["uav1", "uav2", "uav3"]);
+        let n = uav_topic("/", "uav1", UavTopic::Cmd).unwrap();
+        assert_eq!(n.to_string(), "/uav1/cmd");
+        let n = uav_topic("/team_a", "uav2", UavTopic::Pose).unwrap();
+        assert_eq!(n.to_string(), "/team_a/uav2/pose");
+        assert_eq!(resolve("/x", CLOCK).unwrap().to_string(), "/clock");
+        assert!(uav_topic("/", "uav 1", UavTopic::Pose).is_err());
+    }
+}
