@@ -7,6 +7,10 @@
 #                             (the version tch 0.26 expects) in a virtual
 #                             environment outside the clone, under the user's
 #                             cache directory, shared by every clone and CI run
+#   bringup/setup.sh --ros-py also the ROS interoperability tests' Python peers,
+#                             PyPI cyclonedds and rosbags, in a second virtual
+#                             environment there
+# Flags combine: bringup/setup.sh --torch --ros-py
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 if ! command -v cargo >/dev/null 2>&1; then
@@ -25,7 +29,16 @@ for component in rustfmt clippy; do
     fi
   fi
 done
-if [ "${1:-}" = "--torch" ]; then
+want_torch=false
+want_ros_py=false
+for arg in "$@"; do
+  case $arg in
+    --torch) want_torch=true ;;
+    --ros-py) want_ros_py=true ;;
+    *) echo "setup: unknown option $arg (expected --torch, --ros-py)" >&2; exit 2 ;;
+  esac
+done
+if $want_torch; then
   # shellcheck source=torch-env.sh
   source "$here/torch-env.sh"
   venv=$UAVREG_TORCH_VENV
@@ -36,5 +49,17 @@ if [ "${1:-}" = "--torch" ]; then
     python3 -m venv "$venv"
     "$venv/bin/pip" install --quiet --disable-pip-version-check "torch==$TORCH_VERSION"
     "$venv/bin/python" -c 'import torch; print("setup: torch", torch.__version__, "ready")' >&2
+  fi
+fi
+if $want_ros_py; then
+  # shellcheck source=ros-py-env.sh
+  source "$here/ros-py-env.sh"
+  venv=$UAVREG_ROS_VENV
+  if ! "$venv/bin/python" -c 'import cyclonedds.domain, rosbags.highlevel' 2>/dev/null; then
+    echo "setup: installing PyPI cyclonedds==$CYCLONEDDS_VERSION rosbags==$ROSBAGS_VERSION into $venv (once per machine)" >&2
+    mkdir -p "$(dirname "$venv")"
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check \
+      "cyclonedds==$CYCLONEDDS_VERSION" "rosbags==$ROSBAGS_VERSION"
   fi
 fi

@@ -4,7 +4,9 @@
 # profile, one target directory. .ci/run calls this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash bringup/setup.sh --torch
+bash bringup/setup.sh --torch --ros-py
+# shellcheck source=ros-py-env.sh
+source bringup/ros-py-env.sh
 cargo fmt --all --check
 cargo clippy --release --locked --all-targets -- -D warnings
 cargo test --release --locked

@@ -101,7 +101,10 @@ pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> Result<()> {
     if !cli.ros_args.is_empty()
-        && !matches!(cli.command, Command::GroundControl(_) | Command::FleetSim(_))
+        && !matches!(
+            cli.command,
+            Command::GroundControl(_) | Command::FleetSim(_)
+        )
     {
         anyhow::bail!("--ros-args is only for ground-control and fleet-sim");
     }

@@ -104,7 +104,8 @@ fn pick<T: crate::ros::args::FromParameter>(
 pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()> {
     let ros = ros_args(raw_ros, &GroundControlOptions::PARAMETERS)?;
     let policy: Option<String> = pick(a.policy.map(|p| p.display().to_string()), &ros, "policy")?;
-    let policy = policy.ok_or_else(|| anyhow!("ground-control needs --policy FILE (or -p policy:=FILE)"))?;
+    let policy =
+        policy.ok_or_else(|| anyhow!("ground-control needs --policy FILE (or -p policy:=FILE)"))?;
     let mut o = GroundControlOptions::new(PathBuf::from(policy));
     o.uavs = pick(a.uavs, &ros, "uavs")?;
     if let Some(v) = pick(a.epoch_period, &ros, "epoch_period")? {
@@ -146,10 +147,13 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
 /// Runs one fleet_sim episode and prints its record.
 pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
     let ros = ros_args(raw_ros, &FleetSimOptions::PARAMETERS)?;
-    let scenario: Option<String> =
-        pick(a.scenario.map(|p| p.display().to_string()), &ros, "scenario")?;
-    let scenario =
-        scenario.ok_or_else(|| anyhow!("fleet-sim needs --scenario FILE (or -p scenario:=FILE)"))?;
+    let scenario: Option<String> = pick(
+        a.scenario.map(|p| p.display().to_string()),
+        &ros,
+        "scenario",
+    )?;
+    let scenario = scenario
+        .ok_or_else(|| anyhow!("fleet-sim needs --scenario FILE (or -p scenario:=FILE)"))?;
     let mut o = FleetSimOptions::new(PathBuf::from(scenario));
     if let Some(v) = pick(a.use_sim_time, &ros, "use_sim_time")? {
         o.use_sim_time = v;
@@ -174,7 +178,11 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
     let compare = match a.compare.as_deref() {
         None => false,
         Some("passive") => true,
-        Some(other) => return Err(anyhow!("--compare: only `passive` is supported (got `{other}`)")),
+        Some(other) => {
+            return Err(anyhow!(
+                "--compare: only `passive` is supported (got `{other}`)"
+            ));
+        }
     };
     let scenario_path = o.scenario.clone();
     let summary = fleet_sim::run(o)?;
@@ -184,7 +192,10 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
         let pe = run_episode(&mut env, &mut Passive::new(Default::default()));
         let beta = s.config.params.beta;
         let ps = crate::measure::episode_score(&pe.served, beta, s.config.params.horizon);
-        Some((transition_gain(&pe.served, &pe.changes, &summary.served, beta), ps))
+        Some((
+            transition_gain(&pe.served, &pe.changes, &summary.served, beta),
+            ps,
+        ))
     } else {
         None
     };
@@ -228,11 +239,20 @@ fn print_summary(s: &RunSummary, gain: Gain, as_json: bool) -> Result<()> {
     outln!(out, "served per epoch:");
     for (row, chunk) in s.served.chunks(10).enumerate() {
         let line: Vec<String> = chunk.iter().map(|n| format!("{n:3}")).collect();
-        outln!(out, "  {:3}-{:3}: {}", row * 10, row * 10 + chunk.len() - 1, line.join(" "));
+        outln!(
+            out,
+            "  {:3}-{:3}: {}",
+            row * 10,
+            row * 10 + chunk.len() - 1,
+            line.join(" ")
+        );
     }
     if let Some((g, ps)) = gain {
         match g {
-            None => outln!(out, "vs passive reaction (SC {ps:.0}): no lineup change to compare"),
+            None => outln!(
+                out,
+                "vs passive reaction (SC {ps:.0}): no lineup change to compare"
+            ),
             Some(g) => outln!(
                 out,
                 "vs passive reaction: SC {:.0} vs {ps:.0}; transition gain {:+.2}% over epochs {}..{} (SC {:.0} vs {:.0})",

@@ -105,7 +105,11 @@ pub fn parse_value(v: &str) -> ParameterValue {
             .filter(|s| !s.is_empty())
             .collect();
         let scalars: Vec<ParameterValue> = items.iter().map(|s| parse_value(s)).collect();
-        if !scalars.is_empty() && scalars.iter().all(|s| matches!(s, ParameterValue::Boolean(_))) {
+        if !scalars.is_empty()
+            && scalars
+                .iter()
+                .all(|s| matches!(s, ParameterValue::Boolean(_)))
+        {
             return ParameterValue::BooleanArray(
                 scalars
                     .iter()
@@ -113,7 +117,11 @@ pub fn parse_value(v: &str) -> ParameterValue {
                     .collect(),
             );
         }
-        if !scalars.is_empty() && scalars.iter().all(|s| matches!(s, ParameterValue::Integer(_))) {
+        if !scalars.is_empty()
+            && scalars
+                .iter()
+                .all(|s| matches!(s, ParameterValue::Integer(_)))
+        {
             return ParameterValue::IntegerArray(
                 scalars
                     .iter()
@@ -292,10 +300,30 @@ mod tests {
     #[test]
     fn splits_and_parses_ros_forms() {
         let (ours, ros) = split_ros_args(s(&[
-            "uavreg", "fleet-sim", "--scenario", "a.toml", "--ros-args", "-p",
-            "lockstep:=false", "-r", "__ns:=/team", "--", "--record", "x",
+            "uavreg",
+            "fleet-sim",
+            "--scenario",
+            "a.toml",
+            "--ros-args",
+            "-p",
+            "lockstep:=false",
+            "-r",
+            "__ns:=/team",
+            "--",
+            "--record",
+            "x",
         ]));
-        assert_eq!(ours, s(&["uavreg", "fleet-sim", "--scenario", "a.toml", "--record", "x"]));
+        assert_eq!(
+            ours,
+            s(&[
+                "uavreg",
+                "fleet-sim",
+                "--scenario",
+                "a.toml",
+                "--record",
+                "x"
+            ])
+        );
         let r = parse_ros_args(&ros).unwrap();
         assert_eq!(r.namespace.as_deref(), Some("/team"));
         assert_eq!(lookup::<bool>(&r, "lockstep").unwrap(), Some(false));
@@ -307,12 +335,18 @@ mod tests {
         assert_eq!(parse_value("true"), ParameterValue::Boolean(true));
         assert_eq!(parse_value("3"), ParameterValue::Integer(3));
         assert_eq!(parse_value("2.5"), ParameterValue::Double(2.5));
-        assert_eq!(parse_value("'x.toml'"), ParameterValue::String("x.toml".into()));
+        assert_eq!(
+            parse_value("'x.toml'"),
+            ParameterValue::String("x.toml".into())
+        );
         assert_eq!(
             parse_value("[uav1, uav2]"),
             ParameterValue::StringArray(vec!["uav1".into(), "uav2".into()])
         );
-        assert_eq!(parse_value("[1, 2.5]"), ParameterValue::DoubleArray(vec![1.0, 2.5]));
+        assert_eq!(
+            parse_value("[1, 2.5]"),
+            ParameterValue::DoubleArray(vec![1.0, 2.5])
+        );
         let r = parse_ros_args(&s(&["-p", "stale_after:=x"])).unwrap();
         let e = lookup::<u32>(&r, "stale_after").unwrap_err();
         assert!(e.contains("stale_after"), "{e}");

@@ -51,16 +51,21 @@ impl BagWriter {
     /// rosbag2 requires) and its MCAP file.
     pub fn create(dir: &Path) -> Result<Self> {
         if dir.exists() {
-            bail!("{}: already exists; rosbag2 writes a new folder", dir.display());
+            bail!(
+                "{}: already exists; rosbag2 writes a new folder",
+                dir.display()
+            );
         }
-        std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create", dir.display()))?;
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create", dir.display()))?;
         let stem = dir
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "recording".into());
         let file_name = format!("{stem}_0.mcap");
         let path = dir.join(&file_name);
-        let f = File::create(&path).with_context(|| format!("{}: cannot create", path.display()))?;
+        let f =
+            File::create(&path).with_context(|| format!("{}: cannot create", path.display()))?;
         let mcap = mcap::WriteOptions::new()
             .profile("ros2")
             .library("uavreg")
@@ -160,7 +165,9 @@ impl BagWriter {
         y.push_str(&format!(
             "  starting_time:\n    nanoseconds_since_epoch: {start}\n"
         ));
-        y.push_str(&format!("  message_count: {count}\n  topics_with_message_count:\n"));
+        y.push_str(&format!(
+            "  message_count: {count}\n  topics_with_message_count:\n"
+        ));
         for t in &self.topics {
             y.push_str(&format!(
                 "    - topic_metadata:\n        name: {}\n        type: {}\n        \
@@ -173,7 +180,10 @@ impl BagWriter {
             ));
         }
         y.push_str("  compression_format: \"\"\n  compression_mode: \"\"\n");
-        y.push_str(&format!("  relative_file_paths:\n    - {}\n", self.file_name));
+        y.push_str(&format!(
+            "  relative_file_paths:\n    - {}\n",
+            self.file_name
+        ));
         y.push_str(&format!(
             "  files:\n    - path: {}\n      starting_time:\n        nanoseconds_since_epoch: {start}\n      \
              duration:\n        nanoseconds: {duration}\n      message_count: {count}\n",
@@ -210,7 +220,8 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let bag = dir.path().join("run");
         let mut w = BagWriter::create(&bag).unwrap();
-        w.write("/uav1/altitude", &Float64 { data: 300.0 }, 0).unwrap();
+        w.write("/uav1/altitude", &Float64 { data: 300.0 }, 0)
+            .unwrap();
         w.write("/uav1/cmd", &MoveCommand::default(), 10).unwrap();
         w.write("/uav1/altitude", &Float64 { data: 300.0 }, 10_000_000_000)
             .unwrap();
@@ -222,6 +233,9 @@ mod tests {
         let bytes = std::fs::read(out.join("run_0.mcap")).unwrap();
         let n = mcap::MessageStream::new(&bytes).unwrap().count();
         assert_eq!(n, 3);
-        assert!(BagWriter::create(&bag).is_err(), "refuses an existing folder");
+        assert!(
+            BagWriter::create(&bag).is_err(),
+            "refuses an existing folder"
+        );
     }
 }

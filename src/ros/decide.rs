@@ -4,7 +4,7 @@
 //! (`ground_control.rs`) only feeds it messages and publishes what it returns.
 
 use crate::control::policy::PolicyController;
-use crate::env::{Block, Move, shorten_to_area};
+use crate::env::{Block, Move, decode_action, shorten_to_area};
 use crate::model::Point;
 
 use super::msg::{Header, MoveCommand, Time};
@@ -155,7 +155,10 @@ impl Decider {
             ));
         }
         if !(config.epoch_period.is_finite() && config.epoch_period > 0.0) {
-            return Err(format!("epoch_period must be > 0 s, got {}", config.epoch_period));
+            return Err(format!(
+                "epoch_period must be > 0 s, got {}",
+                config.epoch_period
+            ));
         }
         if !(config.battery_capacity.is_finite() && config.battery_capacity > 0.0) {
             return Err(format!(
@@ -228,16 +231,20 @@ impl Decider {
         reading: Reading,
     ) -> Result<Ingest, String> {
         let c = &self.config;
-        let name = c.uavs.get(uav).cloned().unwrap_or_else(|| format!("#{uav}"));
+        let name = c
+            .uavs
+            .get(uav)
+            .cloned()
+            .unwrap_or_else(|| format!("#{uav}"));
         let bad = |what: String| format!("dropped {name}/{}: {what}", reading.topic());
         if uav >= self.held.len() {
             return Err(bad("no such UAV".into()));
         }
         let (epoch, ns) = match stamp {
             Some(stamp) => {
-                let secs = stamp.to_secs().ok_or_else(|| {
-                    bad(format!("stamp nanosec {} out of range", stamp.nanosec))
-                })?;
+                let secs = stamp
+                    .to_secs()
+                    .ok_or_else(|| bad(format!("stamp nanosec {} out of range", stamp.nanosec)))?;
                 if secs < 0.0 {
                     return Err(bad(format!("negative stamp {secs} s")));
                 }
@@ -292,7 +299,9 @@ impl Decider {
             }
             Reading::Altitude { metres } => {
                 if !in_range(metres, 0.0, max_alt_m) {
-                    return Err(bad(format!("altitude {metres} m is not in [0, {max_alt_m}]")));
+                    return Err(bad(format!(
+                        "altitude {metres} m is not in [0, {max_alt_m}]"
+                    )));
                 }
                 if !fresh {
                     return Ok(Ingest::Old);
@@ -368,7 +377,9 @@ impl Decider {
         if layout.time {
             s.push(f64::from(epoch));
         }
-        let moves = self.controller.moves_for(s, &positions, c.area_side);
+        // Decoded here rather than by the controller so that every move is
+        // shortened at the edge (ROS.md), whatever the policy's edge rule.
+        let moves = decode_action(&policy.actor.act(s), d_max);
         let stamp = Time::from_secs(f64::from(epoch) * c.epoch_period);
         let mut out = Decision {
             epoch,

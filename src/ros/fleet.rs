@@ -244,10 +244,10 @@ impl Fleet {
         let t = self.env.epoch();
         let mut changes = Vec::new();
         for (i, (u, b)) in self.env.uavs().iter().zip(before).enumerate() {
-            let changed = match (b, u.status) {
-                (Status::Serving, Status::Quit) | (Status::Ascending, Status::Serving) => true,
-                _ => false,
-            };
+            let changed = matches!(
+                (b, u.status),
+                (Status::Serving, Status::Quit) | (Status::Ascending, Status::Serving)
+            );
             if changed {
                 changes.push(LineupChange {
                     epoch: t,

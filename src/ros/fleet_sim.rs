@@ -18,9 +18,7 @@ use super::bag::BagWriter;
 use super::fleet::{CommandOutcome, Fleet, RunSummary};
 use super::msg::{BatteryState, Clock, FleetStatus, Float64, MoveCommand, PoseStamped};
 use super::node::{RosNode, Validator, runtime, shutdown_signal};
-use super::topics::{
-    CLOCK, FLEET_STATUS, UavTopic, qos_clock, qos_reliable, resolve, uav_topic,
-};
+use super::topics::{CLOCK, FLEET_STATUS, UavTopic, qos_clock, qos_reliable, resolve, uav_topic};
 
 /// The node's name.
 pub const NODE_NAME: &str = "fleet_sim";
@@ -66,8 +64,13 @@ impl FleetSimOptions {
     }
 
     /// The ROS parameter names, in ROS.md's order.
-    pub const PARAMETERS: [&'static str; 5] =
-        ["scenario", "use_sim_time", "lockstep", "command_timeout", "record"];
+    pub const PARAMETERS: [&'static str; 5] = [
+        "scenario",
+        "use_sim_time",
+        "lockstep",
+        "command_timeout",
+        "record",
+    ];
 }
 
 fn validator() -> Validator {
@@ -163,8 +166,16 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary> {
         scenario.name(),
         names.len(),
         fleet.env().users().len(),
-        if opts.lockstep { "lockstep" } else { "real time" },
-        if opts.use_sim_time { "simulated time" } else { "wall time" }
+        if opts.lockstep {
+            "lockstep"
+        } else {
+            "real time"
+        },
+        if opts.use_sim_time {
+            "simulated time"
+        } else {
+            "wall time"
+        }
     ));
 
     // Wall-clock stamps (use_sim_time false) start at the next whole epoch.

@@ -20,9 +20,7 @@ use super::args::ToParameter;
 use super::decide::{Decider, DeciderConfig, Ingest, Reading};
 use super::msg::{BatteryState, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
 use super::node::{RosNode, Validator, runtime, shutdown_signal};
-use super::topics::{
-    FLEET_STATUS, UavTopic, default_names, qos_reliable, resolve, uav_topic,
-};
+use super::topics::{FLEET_STATUS, UavTopic, default_names, qos_reliable, resolve, uav_topic};
 
 /// The node's name.
 pub const NODE_NAME: &str = "ground_control";
@@ -225,10 +223,8 @@ pub fn run(
         altitudes.push(ros.subscription::<Float64>(&t(UavTopic::Altitude)?, &qos)?);
         cmds.push(ros.publisher::<MoveCommand>(&t(UavTopic::Cmd)?, &qos)?);
     }
-    let status_sub = ros.subscription::<FleetStatus>(
-        &resolve(&ns, FLEET_STATUS).map_err(|e| anyhow!(e))?,
-        &qos,
-    )?;
+    let status_sub = ros
+        .subscription::<FleetStatus>(&resolve(&ns, FLEET_STATUS).map_err(|e| anyhow!(e))?, &qos)?;
     let policy_name = opts.policy.display().to_string();
     ros.info(&format!(
         "driving {} UAVs ({}) with {policy_name}; epoch {} s, sim time {}",
@@ -452,4 +448,3 @@ fn decider_stale_after(node: &ros2_client::Node) -> u32 {
         _ => 3,
     }
 }
-

@@ -45,8 +45,7 @@ impl Time {
 
     /// Seconds since zero; `None` when `nanosec` is out of range.
     pub fn to_secs(self) -> Option<f64> {
-        (self.nanosec < 1_000_000_000)
-            .then(|| f64::from(self.sec) + f64::from(self.nanosec) * 1e-9)
+        (self.nanosec < 1_000_000_000).then(|| f64::from(self.sec) + f64::from(self.nanosec) * 1e-9)
     }
 }
 
@@ -279,8 +278,7 @@ pub trait RosMessage: Serialize + for<'de> Deserialize<'de> + Clone + Send + 'st
 const TIME_MSG: &str = "int32 sec\nuint32 nanosec\n";
 const HEADER_MSG: &str = "builtin_interfaces/Time stamp\nstring frame_id\n";
 const POINT_MSG: &str = "float64 x\nfloat64 y\nfloat64 z\n";
-const QUATERNION_MSG: &str =
-    "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n";
+const QUATERNION_MSG: &str = "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n";
 const POSE_MSG: &str = "Point position\nQuaternion orientation\n";
 const POSE_STAMPED_MSG: &str = "std_msgs/Header header\nPose pose\n";
 const BATTERY_STATE_MSG: &str = "\
@@ -427,7 +425,10 @@ pub fn to_cdr<M: Serialize>(msg: &M) -> Result<Vec<u8>, String> {
 pub fn from_cdr<M: for<'de> Deserialize<'de>>(bytes: &[u8]) -> Result<M, String> {
     use ros2_client::dds::rustdds::cdr_encoding::from_bytes;
     if bytes.len() < 4 {
-        return Err(format!("CDR payload of {} bytes has no header", bytes.len()));
+        return Err(format!(
+            "CDR payload of {} bytes has no header",
+            bytes.len()
+        ));
     }
     let (body, rep) = (&bytes[4..], [bytes[0], bytes[1]]);
     let r = match rep {
@@ -435,7 +436,8 @@ pub fn from_cdr<M: for<'de> Deserialize<'de>>(bytes: &[u8]) -> Result<M, String>
         [0x00, 0x00] => from_bytes::<M, byteorder::BigEndian>(body),
         other => return Err(format!("unsupported CDR representation {other:02x?}")),
     };
-    r.map(|(m, _)| m).map_err(|e| format!("CDR deserialisation failed: {e}"))
+    r.map(|(m, _)| m)
+        .map_err(|e| format!("CDR deserialisation failed: {e}"))
 }
 
 #[cfg(test)]
@@ -449,13 +451,23 @@ mod tests {
         assert_eq!(t.nanosec, 456_789_012);
         assert_eq!(Time::from_nanos(t.to_nanos()), t);
         assert_eq!(Time::from_secs(f64::NAN), Time::default());
-        assert!(Time { sec: 1, nanosec: 2_000_000_000 }.to_secs().is_none());
+        assert!(
+            Time {
+                sec: 1,
+                nanosec: 2_000_000_000
+            }
+            .to_secs()
+            .is_none()
+        );
     }
 
     #[test]
     fn cdr_layout_of_a_move_command() {
         let m = MoveCommand {
-            header: Header::map(Time { sec: 10, nanosec: 0 }),
+            header: Header::map(Time {
+                sec: 10,
+                nanosec: 0,
+            }),
             epoch: 1,
             direction: 0.5,
             distance: 100.0,

@@ -1,0 +1,73 @@
+//! Shared by the ROS tests: the Python peers' interpreter, unique DDS
+//! domains, and running `uavreg` as a child process.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+/// The repository root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The interpreter of the Python peers (cyclonedds, rosbags): from
+/// `UAVREG_ROS_PYTHON` (set by bringup/ros-py-env.sh) or the default venv.
+pub fn ros_python() -> PathBuf {
+    if let Ok(p) = std::env::var("UAVREG_ROS_PYTHON")
+        && !p.is_empty()
+    {
+        return PathBuf::from(p);
+    }
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg("source bringup/ros-py-env.sh && printf %s \"$UAVREG_ROS_PYTHON\"")
+        .current_dir(root())
+        .output()
+        .expect("bash");
+    let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).to_string());
+    assert!(
+        p.exists(),
+        "{} is missing: run `bash bringup/setup.sh --ros-py` first",
+        p.display()
+    );
+    p
+}
+
+/// A DDS domain no other test uses at the same time: `slot` (0..10) tells
+/// the tests of one binary apart (they run in parallel threads, and DDS
+/// discovery would join them), the process id runs apart from a stale run.
+/// Stays ≤ 209 (domains above 232 have no ports).
+pub fn unique_domain(slot: u16) -> u16 {
+    assert!(slot < 10);
+    10 + (std::process::id() % 20) as u16 * 10 + slot
+}
+
+/// `uavreg ARGS` on domain `domain`, stdout and stderr piped.
+pub fn uavreg(domain: u16, args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_uavreg"));
+    c.args(args)
+        .current_dir(root())
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// Sends `sig` (e.g. libc SIGINT = 2) to a child.
+pub fn signal(child: &Child, sig: i32) {
+    let _ = Command::new("kill")
+        .arg(format!("-{sig}"))
+        .arg(child.id().to_string())
+        .status();
+}
+
+/// A file under the repository.
+pub fn file(rel: &str) -> PathBuf {
+    root().join(rel)
+}
+
+/// Path as &str.
+pub fn s(p: &Path) -> &str {
+    p.to_str().expect("utf-8 path")
+}

@@ -1,0 +1,402 @@
+//! The quit scenario replayed end to end over DDS on loopback, in lockstep:
+//! `uavreg ground-control` and `uavreg fleet-sim` as separate processes, as
+//! a user starts them; the recording read back by PyPI `rosbags`; an
+//! independent DDS (PyPI `cyclonedds`) talking to ground_control; start-up
+//! refusals. Each test runs on its own DDS domain.
+
+mod common;
+
+use std::io::Read;
+use std::process::Child;
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+use uavreg::control::policy::PolicyController;
+use uavreg::env::Env;
+use uavreg::episode::run_episode;
+use uavreg::policy::Policy;
+use uavreg::ros::decide::{Decider, DeciderConfig, Reading};
+use uavreg::ros::msg::Time;
+use uavreg::scenario::Scenario;
+
+const SCENARIO: &str = "bringup/scenarios/quit-n5.toml";
+const POLICY: &str = "policies/quit-n5.toml";
+
+/// Waits for `child` (at most `limit`), then returns (success, stdout, stderr).
+fn finish(mut child: Child, limit: Duration) -> (bool, String, String) {
+    let t0 = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            break child.wait().unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut out = String::new();
+    let mut err = String::new();
+    if let Some(mut o) = child.stdout.take() {
+        o.read_to_string(&mut out).unwrap();
+    }
+    if let Some(mut e) = child.stderr.take() {
+        e.read_to_string(&mut err).unwrap();
+    }
+    (status.success(), out, err)
+}
+
+#[test]
+fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
+    let domain = common::unique_domain(0);
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("gc.json");
+    let bag = dir.path().join("quit-run");
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            POLICY,
+            "--quiet",
+            "--report-json",
+            common::s(&report),
+            "--ros-args",
+            "-p",
+            "use_sim_time:=true",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            SCENARIO,
+            "--record",
+            common::s(&bag),
+            "--compare",
+            "passive",
+            "--json",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let (ok, out, err) = finish(fleet, Duration::from_secs(120));
+    common::signal(&gc, 2); // SIGINT: a clean shutdown
+    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    assert!(ok, "fleet-sim failed:\n{err}");
+    assert!(gc_ok, "ground-control did not exit cleanly:\n{gc_err}");
+    assert!(gc_err.is_empty() || !gc_err.contains("ERROR"), "{gc_err}");
+    let run: Value = serde_json::from_str(out.trim()).unwrap();
+
+    // All 100 epochs, a command for every UAV in every epoch.
+    let served: Vec<usize> = serde_json::from_value(run["served"].clone()).unwrap();
+    assert_eq!(served.len(), 101);
+    let commands: Vec<usize> = serde_json::from_value(run["commands"].clone()).unwrap();
+    assert_eq!(commands, vec![5; 100], "{err}");
+    // UAV 1 quits.
+    let changes = run["changes"].as_array().unwrap();
+    assert!(
+        changes
+            .iter()
+            .any(|c| c["uav"] == "uav1" && c["status"] == "quit"),
+        "{changes:?}"
+    );
+    let quit_at = changes[0]["epoch"].as_u64().unwrap() as usize;
+    // The UAVs move before the quit.
+    let pos: Vec<Vec<[f64; 2]>> = serde_json::from_value(run["positions"].clone()).unwrap();
+    let moved = (1..5).any(|k| {
+        let a = pos[quit_at - 4][k];
+        let b = pos[quit_at - 1][k];
+        ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt() > 0.1
+    });
+    assert!(
+        moved,
+        "no UAV moved in the epochs before the quit at {quit_at}"
+    );
+    // The loop adds no error: the same served users as `uavreg eval` runs
+    // in-process with the same policy.
+    let s = Scenario::load(&common::file(SCENARIO)).unwrap();
+    let policy = Policy::load(&common::file(POLICY)).unwrap();
+    let mut env = Env::new(s.config.clone());
+    let ep = run_episode(&mut env, &mut PolicyController::new(policy));
+    assert_eq!(served, ep.served);
+    // Beating passive reaction over the transition window.
+    let gain = run["gain"].as_f64().unwrap();
+    assert!(gain > 0.0, "transition gain {gain}");
+
+    // ground_control decided every epoch on its states, not on timeouts.
+    let rep: Value = serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_eq!(rep["timeouts"], 0);
+    assert_eq!(rep["dropped"], 0);
+    assert_eq!(rep["stopped_by"], "SIGINT");
+    assert!(rep["decisions"].as_u64().unwrap() >= 100);
+
+    // The recording, read back by rosbags: every topic, every message.
+    let py = std::process::Command::new(common::ros_python())
+        .arg(common::file("tests/py/bag_check.py"))
+        .arg(&bag)
+        .output()
+        .unwrap();
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    let b: Value = serde_json::from_slice(&py.stdout).unwrap();
+    let topics = b["topics"].as_object().unwrap();
+    assert_eq!(topics.len(), 1 + 5 * 4 + 1, "{topics:?}");
+    for k in 1..=5 {
+        for (leaf, ty, n) in [
+            ("pose", "geometry_msgs/msg/PoseStamped", 101),
+            ("battery", "sensor_msgs/msg/BatteryState", 101),
+            ("altitude", "std_msgs/msg/Float64", 101),
+            ("cmd", "uavreg_msgs/msg/MoveCommand", 100),
+        ] {
+            let t = &topics[&format!("/uav{k}/{leaf}")];
+            assert_eq!(t["type"], ty);
+            assert_eq!(t["count"], n, "/uav{k}/{leaf}");
+        }
+    }
+    assert_eq!(topics["/clock"]["type"], "rosgraph_msgs/msg/Clock");
+    assert_eq!(topics["/fleet/status"]["count"], 101);
+    assert_eq!(b["decoded"], b["message_count"]);
+    let bag_served: Vec<usize> = b["status"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["served"].as_u64().unwrap() as usize)
+        .collect();
+    assert_eq!(bag_served, served);
+    let cmd1 = b["cmds"]["uav1"].as_array().unwrap();
+    assert_eq!(cmd1.len(), 100);
+    assert!(
+        cmd1.iter()
+            .enumerate()
+            .all(|(t, c)| c[0].as_u64() == Some(t as u64))
+    );
+}
+
+fn peer_state(x: &str, y: f64, pct: f64) -> Value {
+    serde_json::json!({"x": x, "y": y, "z": 300.0, "percentage": pct, "altitude": 300.0})
+}
+
+#[test]
+fn an_independent_dds_sees_our_commands_and_its_states_drive_them() {
+    let domain = common::unique_domain(1);
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            POLICY,
+            "--decision-timeout",
+            "1.0",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    // Epoch 0, then epoch 1 with UAV 2 and 5 elsewhere and UAV 1's pose NaN.
+    let e0 = vec![
+        peer_state("200", 300.0, 0.175),
+        peer_state("500", 500.0, 1.0),
+        peer_state("700", 200.0, 1.0),
+        peer_state("300", 700.0, 1.0),
+        peer_state("800", 800.0, 1.0),
+    ];
+    let mut e1 = e0.clone();
+    e1[0] = peer_state("nan", 300.0, 0.17);
+    e1[1] = peer_state("100", 100.0, 0.9);
+    e1[4] = peer_state("990", 990.0, 1.0);
+    let plan = serde_json::json!({
+        "uavs": ["uav1", "uav2", "uav3", "uav4", "uav5"],
+        "timeout": 30,
+        "epochs": [{"epoch": 0, "states": e0}, {"epoch": 1, "states": e1}],
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let plan_path = dir.path().join("plan.json");
+    let out_path = dir.path().join("out.json");
+    std::fs::write(&plan_path, plan.to_string()).unwrap();
+    let py = std::process::Command::new(common::ros_python())
+        .arg(common::file("tests/py/dds_peer.py"))
+        .arg(&plan_path)
+        .arg(&out_path)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .output()
+        .unwrap();
+    common::signal(&gc, 15); // SIGTERM: a clean shutdown too
+    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    assert!(gc_ok, "{gc_err}");
+    assert!(gc_err.contains("stopped (SIGTERM)"), "{gc_err}");
+    let got: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    assert_eq!(
+        got["matched"], true,
+        "cyclonedds never matched ground_control"
+    );
+    assert_eq!(got["type"], "uavreg_msgs::msg::dds_::MoveCommand_");
+
+    // What ground_control must have sent: the same logic in-process.
+    let policy = Policy::load(&common::file(POLICY)).unwrap();
+    let mut d = Decider::new(
+        DeciderConfig {
+            uavs: (1..=5).map(|k| format!("uav{k}")).collect(),
+            epoch_period: 10.0,
+            battery_capacity: 2000.0,
+            stale_after: 3,
+            unit_m: 100.0,
+            area_side: 10.0,
+            max_altitude: 6.0,
+        },
+        PolicyController::new(policy),
+    )
+    .unwrap();
+    let mut want = Vec::new();
+    for (t, states) in [
+        (0u32, &plan["epochs"][0]["states"]),
+        (1, &plan["epochs"][1]["states"]),
+    ] {
+        let stamp = Some(Time::from_secs(f64::from(t) * 10.0));
+        for (k, s) in states.as_array().unwrap().iter().enumerate() {
+            let x: f64 = s["x"].as_str().unwrap().parse().unwrap();
+            let pct = s["percentage"].as_f64().unwrap() as f32;
+            let _ = d.ingest(
+                k,
+                stamp,
+                Reading::Pose {
+                    x,
+                    y: s["y"].as_f64().unwrap(),
+                    z: 300.0,
+                },
+            );
+            d.ingest(k, stamp, Reading::Battery { percentage: pct })
+                .unwrap();
+            d.ingest(k, None, Reading::Altitude { metres: 300.0 })
+                .unwrap();
+        }
+        want.push(d.decide(t).unwrap());
+    }
+    for k in 0..5 {
+        let cmds = got["cmds"][format!("uav{}", k + 1)].as_array().unwrap();
+        assert_eq!(cmds.len(), 2, "uav{}: {cmds:?}", k + 1);
+        for (t, c) in cmds.iter().enumerate() {
+            let w = &want[t].commands[k];
+            assert_eq!(c[0].as_u64(), Some(t as u64));
+            // (1e-12: serde_json's float parsing may be one ulp off)
+            let (dir, dist) = (c[1].as_f64().unwrap(), c[2].as_f64().unwrap());
+            assert!(
+                (dir - w.direction).abs() < 1e-12,
+                "uav{} epoch {t}: {dir} vs {}",
+                k + 1,
+                w.direction
+            );
+            assert!(
+                (dist - w.distance).abs() < 1e-9,
+                "uav{} epoch {t}: {dist} vs {}",
+                k + 1,
+                w.distance
+            );
+            assert_eq!(c[3].as_u64(), Some(10 * t as u64), "stamp = start of epoch");
+            assert_eq!(c[4], "map");
+        }
+    }
+    // Its states changed the commands (UAVs 2 and 5 were moved).
+    assert_ne!(want[0].commands[1], want[1].commands[1]);
+    let differs = (0..5).any(|k| {
+        got["cmds"][format!("uav{}", k + 1)][0][1] != got["cmds"][format!("uav{}", k + 1)][1][1]
+            || got["cmds"][format!("uav{}", k + 1)][0][2]
+                != got["cmds"][format!("uav{}", k + 1)][1][2]
+    });
+    assert!(differs);
+    // The NaN pose was dropped with a warning, on stderr and on /rosout.
+    assert!(gc_err.contains("dropped uav1/pose"), "{gc_err}");
+    let rosout = got["rosout"].as_array().unwrap();
+    assert!(
+        rosout.iter().any(|m| m["level"] == 30
+            && m["name"] == "ground_control"
+            && m["msg"].as_str().unwrap().contains("dropped uav1/pose")),
+        "{rosout:?}"
+    );
+}
+
+#[test]
+fn a_bad_or_mismatched_policy_stops_ground_control_in_one_line() {
+    let domain = common::unique_domain(2);
+    let dir = tempfile::tempdir().unwrap();
+    let corrupt = dir.path().join("bad.toml");
+    std::fs::write(&corrupt, "format = \"uavreg-policy/1\"\nname = [\n").unwrap();
+    let weights_gone = dir.path().join("gone.toml");
+    let text = std::fs::read_to_string(common::file(POLICY)).unwrap();
+    std::fs::write(&weights_gone, text).unwrap(); // its .safetensors is not beside it
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["--policy", common::s(&corrupt)],
+            "not a policy sidecar",
+        ),
+        (vec!["--policy", common::s(&weights_gone)], "cannot read"),
+        (vec!["--policy", "policies/none.toml"], "cannot read"),
+        (
+            vec!["--policy", POLICY, "--uavs", "uav1,uav2"],
+            "drives 5 UAVs but the fleet has 2",
+        ),
+        (
+            vec!["--policy", POLICY, "--ros-args", "-p", "uavs:=[a, b, c]"],
+            "drives 5 UAVs but the fleet has 3",
+        ),
+        (
+            vec!["--policy", POLICY, "--ros-args", "-p", "bogus:=1"],
+            "unknown parameter",
+        ),
+        (vec!["--ros-args", "-p", "stale_after:=2"], "needs --policy"),
+    ];
+    for (args, want) in cases {
+        let mut all = vec!["ground-control"];
+        all.extend(args.iter());
+        let child = common::uavreg(domain, &all).spawn().unwrap();
+        let (ok, _, err) = finish(child, Duration::from_secs(20));
+        assert!(!ok, "{args:?} was accepted");
+        let lines: Vec<&str> = err.lines().collect();
+        assert_eq!(lines.len(), 1, "{args:?}: {err}");
+        assert!(lines[0].contains(want), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn ground_control_stops_when_the_fleet_is_not_the_policys() {
+    let domain = common::unique_domain(3);
+    // A 4-UAV fleet under a 5-UAV policy: the first /fleet/status tells.
+    let gc = common::uavreg(domain, &["ground-control", "--policy", POLICY, "--quiet"])
+        .spawn()
+        .unwrap();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            "bringup/scenarios/quit-n4.toml",
+            "--command-timeout",
+            "0.05",
+            "--wait-for-control",
+            "10",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let (ok, _, err) = finish(gc, Duration::from_secs(30));
+    common::signal(&fleet, 15);
+    let _ = finish(fleet, Duration::from_secs(20));
+    assert!(!ok, "ground_control kept running on a mismatched fleet");
+    let last = err.lines().last().unwrap_or_default();
+    assert!(
+        last.contains("the fleet reports UAVs [uav1, uav2, uav3, uav4] but the policy drives"),
+        "{err}"
+    );
+}
