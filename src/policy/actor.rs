@@ -146,12 +146,12 @@ impl Actor {
             weights: w
                 .layers
                 .iter()
-                .map(|l| DMatrix::from_row_slice(l.out, l.inp, &l.weight))
+                .map(|l| DMatrix::from_row_slice(l.out, l.inp, &flush_denormals(&l.weight)))
                 .collect(),
             biases: w
                 .layers
                 .iter()
-                .map(|l| DVector::from_column_slice(&l.bias))
+                .map(|l| DVector::from_column_slice(&flush_denormals(&l.bias)))
                 .collect(),
         })
     }
@@ -170,21 +170,89 @@ impl Actor {
     /// state `state` (its length must be [`Actor::input_dim`]).
     pub fn act(&self, state: &[f64]) -> Vec<f64> {
         assert_eq!(state.len(), self.input_dim(), "state dimension");
-        let mut x = DVector::from_iterator(state.len(), state.iter().map(|&v| v as f32));
-        x -= &self.mean;
-        x.component_mul_assign(&self.inv_scale);
+        let mut x: Vec<f32> = state
+            .iter()
+            .zip(self.mean.iter().zip(self.inv_scale.iter()))
+            .map(|(&v, (m, s))| (v as f32 - m) * s)
+            .collect();
         let last = self.weights.len() - 1;
+        let mut y = Vec::new();
         for (i, (w, b)) in self.weights.iter().zip(&self.biases).enumerate() {
-            let mut y = b.clone();
-            y.gemv(1.0, w, &x, 1.0);
+            affine(w, b.as_slice(), &x, &mut y);
             if i < last {
-                y.apply(|v| *v = v.max(0.0));
+                // ReLU, negligible values to zero (see `NEGLIGIBLE`)
+                y.iter_mut()
+                    .for_each(|v| *v = if *v >= NEGLIGIBLE { *v } else { 0.0 });
             } else {
-                y.apply(|v| *v = v.tanh());
+                y.iter_mut().for_each(|v| *v = v.tanh());
             }
-            x = y;
+            std::mem::swap(&mut x, &mut y);
         }
         x.iter().map(|&v| f64::from(v)).collect()
+    }
+}
+
+/// Below this magnitude a weight or hidden activation is taken as zero.
+///
+/// L2 decay leaves ~40% of a trained actor's weights dead at 1e-30 and
+/// below; their products with small activations are subnormal floats, which
+/// cost the CPU ~100 cycles each and made the forward pass 2× slower,
+/// depending on the state. With weights and activations ≥ 1e-15 every
+/// product stays normal; what is dropped adds at most ~1e-9 to an output
+/// (400 inputs × 1e-15 × |x| ≤ 1e3), far below f32's resolution there.
+pub const NEGLIGIBLE: f32 = 1e-15;
+
+/// `v` with every |x| < [`NEGLIGIBLE`] set to zero.
+fn flush_denormals(v: &[f32]) -> Vec<f32> {
+    v.iter()
+        .map(|&x| if x.abs() < NEGLIGIBLE { 0.0 } else { x })
+        .collect()
+}
+
+/// y = W·x + b for W stored column-major (nalgebra's layout): b plus one
+/// axpy per input, columns taken 4 at a time so that the inner loop is a
+/// long, branch-free, vectorisable sweep over the outputs.
+fn affine(w: &DMatrix<f32>, b: &[f32], x: &[f32], y: &mut Vec<f32>) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has AVX2 and FMA (checked just above).
+        unsafe { affine_avx2(w, b, x, y) };
+        return;
+    }
+    affine_body(w, b, x, y);
+}
+
+/// [`affine`] compiled for AVX2 + FMA (8 floats per instruction).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn affine_avx2(w: &DMatrix<f32>, b: &[f32], x: &[f32], y: &mut Vec<f32>) {
+    affine_body(w, b, x, y);
+}
+
+#[inline(always)]
+fn affine_body(w: &DMatrix<f32>, b: &[f32], x: &[f32], y: &mut Vec<f32>) {
+    let rows = w.nrows();
+    y.clear();
+    y.extend_from_slice(b);
+    let data = w.as_slice();
+    let mut j = 0;
+    while j + 4 <= x.len() {
+        let (x0, x1, x2, x3) = (x[j], x[j + 1], x[j + 2], x[j + 3]);
+        let c0 = &data[j * rows..(j + 1) * rows];
+        let c1 = &data[(j + 1) * rows..(j + 2) * rows];
+        let c2 = &data[(j + 2) * rows..(j + 3) * rows];
+        let c3 = &data[(j + 3) * rows..(j + 4) * rows];
+        for ((((o, a), b), c), d) in y.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+            *o += x0 * a + x1 * b + x2 * c + x3 * d;
+        }
+        j += 4;
+    }
+    while j < x.len() {
+        let xj = x[j];
+        for (o, a) in y.iter_mut().zip(&data[j * rows..(j + 1) * rows]) {
+            *o += xj * a;
+        }
+        j += 1;
     }
 }
 

@@ -45,6 +45,8 @@ pub struct FleetSimOptions {
     pub node_name: String,
     /// Log only warnings and errors to stderr.
     pub quiet: bool,
+    /// DDS domain; `None` = `ROS_DOMAIN_ID` (default 0).
+    pub domain: Option<u16>,
 }
 
 impl FleetSimOptions {
@@ -60,6 +62,7 @@ impl FleetSimOptions {
             namespace: "/".into(),
             node_name: NODE_NAME.into(),
             quiet: false,
+            domain: None,
         }
     }
 
@@ -124,6 +127,7 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary> {
         },
     ];
     let mut ros = RosNode::start(
+        opts.domain,
         &opts.node_name,
         &opts.namespace,
         params,

@@ -48,6 +48,8 @@ pub struct GroundControlOptions {
     pub node_name: String,
     /// Log only warnings and errors to stderr.
     pub quiet: bool,
+    /// DDS domain; `None` = `ROS_DOMAIN_ID` (default 0).
+    pub domain: Option<u16>,
 }
 
 impl GroundControlOptions {
@@ -65,6 +67,7 @@ impl GroundControlOptions {
             namespace: "/".into(),
             node_name: NODE_NAME.into(),
             quiet: false,
+            domain: None,
         }
     }
 
@@ -200,6 +203,7 @@ pub fn run(
         },
     ];
     let mut ros = RosNode::start(
+        opts.domain,
         &opts.node_name,
         &opts.namespace,
         params,

@@ -44,10 +44,12 @@ pub struct RosNode {
 }
 
 impl RosNode {
-    /// Starts node `name` in `namespace` with the parameters `params`
+    /// Starts node `name` in `namespace` on DDS domain `domain` (`None`:
+    /// `ROS_DOMAIN_ID`) with the parameters `params`
     /// (settable through the parameter services but for `read_only`;
     /// `validator` refuses a bad value with its reason).
     pub fn start(
+        domain: Option<u16>,
         name: &str,
         namespace: &str,
         params: Vec<Parameter>,
@@ -65,7 +67,10 @@ impl RosNode {
             }
             validator(name, value)
         });
-        let domain = domain_id()?;
+        let domain = match domain {
+            Some(d) => d,
+            None => domain_id()?,
+        };
         let context = Context::with_options(ContextOptions::new().domain_id(domain))
             .map_err(|e| anyhow!("cannot start DDS on domain {domain}: {e:?}"))?;
         let node_name = NodeName::new(namespace, name)
