@@ -11,6 +11,8 @@
 //! scenario file ──► scenario ──► env (on model) ◄──► control (a Controller)
 //!                                   │                       │
 //!                                   └──► episode ──► measure (SC, gain)
+//!
+//! ros::fleet_sim (env over DDS) ◄──► ros::ground_control (policy actor)
 //! ```
 //!
 //! - [`model`]: the paper's equations; pure, no I/O.
@@ -24,6 +26,7 @@
 //! - [`points`]: `x,y` CSV point lists.
 //! - [`policy`]: trained policies: file format and nalgebra inference.
 //! - [`report`]: the results page (Markdown + SVG) beside the paper's.
+//! - [`ros`]: the ROS 2 nodes `ground_control` and `fleet_sim` (the edge).
 //! - [`cli`]: the `uavreg` command line.
 
 pub mod cli;

@@ -1,0 +1,80 @@
+//! bringup/uavreg.launch.py, checked without a ROS 2 install: stand-ins for
+//! the `launch` API render the two command lines it starts, and those very
+//! command lines are run: they must drive the whole quit episode.
+
+mod common;
+
+use std::time::Duration;
+
+use serde_json::Value;
+
+#[test]
+fn the_launch_file_starts_a_working_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("launched");
+    let out = std::process::Command::new(common::ros_python())
+        .arg(common::file("tests/py/launch_check.py"))
+        .arg(common::file("bringup/uavreg.launch.py"))
+        .arg(format!("record:={}", bag.display()))
+        .arg(format!("uavreg:={}", env!("CARGO_BIN_EXE_uavreg")))
+        .arg("command_timeout:=3.0")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let argv = |name: &str| -> Vec<String> {
+        v["processes"][name]
+            .as_array()
+            .unwrap_or_else(|| panic!("no {name} in {v}"))
+            .iter()
+            .map(|a| a.as_str().unwrap().to_string())
+            .collect()
+    };
+    let gc_argv = argv("ground_control");
+    let fs_argv = argv("fleet_sim");
+    assert!(gc_argv.iter().any(|a| a.starts_with("policy:=")));
+    assert!(fs_argv.iter().any(|a| a == "command_timeout:=3.0"));
+    let domain = common::unique_domain(0);
+    let run = |argv: &[String]| {
+        let mut c = std::process::Command::new(&argv[0]);
+        c.args(&argv[1..])
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped());
+        c.spawn().unwrap()
+    };
+    let gc = run(&gc_argv);
+    let mut fs = run(&fs_argv);
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = fs.try_wait().unwrap() {
+            break s;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "fleet_sim hangs");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    common::signal(&gc, 2);
+    let gc_out = gc.wait_with_output().unwrap();
+    let fs_out = fs.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&fs_out.stdout);
+    assert!(
+        status.success(),
+        "{}",
+        String::from_utf8_lossy(&fs_out.stderr)
+    );
+    assert!(
+        gc_out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&gc_out.stderr)
+    );
+    assert!(
+        text.contains("commands for 500 of 500 UAV-epochs"),
+        "{text}"
+    );
+    assert!(text.contains("epoch 21: uav1 quit"), "{text}");
+    assert!(bag.join("metadata.yaml").exists());
+}
