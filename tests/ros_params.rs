@@ -1,0 +1,154 @@
+//! ground_control's parameters through the ROS 2 parameter services
+//! (rcl_interfaces get/set_parameters, as `ros2 param` calls them): values
+//! given on the command line are read back, a valid change is taken, a bad
+//! value and a read-only parameter are refused with a reason.
+
+mod common;
+
+use std::time::Duration;
+
+use ros2_client::rcl_interfaces::{
+    GetParametersRequest, GetParametersResponse, SetParametersRequest, SetParametersResponse,
+};
+use ros2_client::{
+    Context, ContextOptions, Message, Name, NodeName, NodeOptions, Parameter, ParameterValue,
+    QosProfile, ServiceMapping, ServiceTypeName, qos::History, service::Client,
+};
+
+async fn call<Req: Message + 'static, Resp: Message + 'static>(
+    node: &ros2_client::Node,
+    client: &Client<Req, Resp>,
+    req: Req,
+) -> Resp {
+    tokio::time::timeout(Duration::from_secs(20), client.wait_for_service(node))
+        .await
+        .expect("the service appears");
+    let id = client.async_send_request(req).await.expect("sent");
+    tokio::time::timeout(Duration::from_secs(20), client.async_receive_response(id))
+        .await
+        .expect("a response in time")
+        .expect("a response")
+}
+
+#[test]
+fn parameters_are_served_and_settable() {
+    let domain = common::unique_domain(0);
+    let mut gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            "policies/quit-n5.toml",
+            "--quiet",
+            "--ros-args",
+            "-p",
+            "decision_timeout:=1.5",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let ctx = Context::with_options(ContextOptions::new().domain_id(domain)).unwrap();
+    let mut node = ctx
+        .new_node(
+            NodeName::new("/", "param_probe").unwrap(),
+            NodeOptions::new(),
+        )
+        .unwrap();
+    let spinner = node.spinner().unwrap();
+    std::thread::spawn(move || futures::executor::block_on(spinner.spin()));
+    let qos = QosProfile::publisher_default().history(History::KeepLast { depth: 1 });
+    let get = node
+        .create_client::<GetParametersRequest, GetParametersResponse>(
+            ServiceMapping::Enhanced,
+            &Name::new("/ground_control", "get_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "GetParameters"),
+            qos.clone(),
+            qos.clone(),
+        )
+        .unwrap();
+    let set = node
+        .create_client::<SetParametersRequest, SetParametersResponse>(
+            ServiceMapping::Enhanced,
+            &Name::new("/ground_control", "set_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+            qos.clone(),
+            qos,
+        )
+        .unwrap();
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        let names: Vec<String> = [
+            "decision_timeout",
+            "stale_after",
+            "policy",
+            "uavs",
+            "use_sim_time",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let r = call(
+            &node,
+            &get,
+            GetParametersRequest {
+                names: names.clone(),
+            },
+        )
+        .await;
+        let v: Vec<ParameterValue> = r.values.into_iter().map(ParameterValue::from).collect();
+        assert_eq!(v[0], ParameterValue::Double(1.5));
+        assert_eq!(v[1], ParameterValue::Integer(3));
+        assert_eq!(v[2], ParameterValue::String("policies/quit-n5.toml".into()));
+        assert_eq!(
+            v[3],
+            ParameterValue::StringArray((1..=5).map(|k| format!("uav{k}")).collect())
+        );
+        assert_eq!(v[4], ParameterValue::Boolean(false));
+        let req = |name: &str, value: ParameterValue| SetParametersRequest {
+            parameter: vec![
+                Parameter {
+                    name: name.into(),
+                    value,
+                }
+                .into(),
+            ],
+        };
+        let ok = call(&node, &set, req("stale_after", ParameterValue::Integer(5))).await;
+        assert!(ok.results[0].successful, "{}", ok.results[0].reason);
+        let bad = call(
+            &node,
+            &set,
+            req("decision_timeout", ParameterValue::Double(-1.0)),
+        )
+        .await;
+        assert!(!bad.results[0].successful);
+        assert!(bad.results[0].reason.contains("decision_timeout"));
+        let ro = call(
+            &node,
+            &set,
+            req("policy", ParameterValue::String("x.toml".into())),
+        )
+        .await;
+        assert!(!ro.results[0].successful);
+        assert!(
+            ro.results[0].reason.contains("read-only"),
+            "{}",
+            ro.results[0].reason
+        );
+        let r = call(&node, &get, GetParametersRequest { names }).await;
+        let v: Vec<ParameterValue> = r.values.into_iter().map(ParameterValue::from).collect();
+        assert_eq!(v[1], ParameterValue::Integer(5));
+        assert_eq!(
+            v[0],
+            ParameterValue::Double(1.5),
+            "the refused value did not stick"
+        );
+        assert_eq!(v[2], ParameterValue::String("policies/quit-n5.toml".into()));
+    });
+    common::signal(&gc, 2);
+    assert!(gc.wait().unwrap().success());
+    let _ = gc.kill();
+}
