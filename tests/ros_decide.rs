@@ -242,3 +242,68 @@ fn a_policy_for_another_fleet_is_refused_in_one_line() {
     assert!(e.contains("drives 5 UAVs but the fleet has 4"), "{e}");
     assert!(!e.contains('\n'));
 }
+
+mod fleet {
+    use uavreg::ros::fleet::{CommandOutcome, Fleet};
+    use uavreg::ros::msg::{Header, MoveCommand, Time};
+    use uavreg::scenario::Scenario;
+
+    fn cmd(epoch: u32, direction: f64, distance: f64) -> MoveCommand {
+        MoveCommand {
+            header: Header::map(Time::default()),
+            epoch,
+            direction,
+            distance,
+        }
+    }
+
+    #[test]
+    fn fleet_sim_takes_one_good_command_per_uav_and_epoch() {
+        let s = Scenario::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/bringup/scenarios/quit-n5.toml"
+        )))
+        .unwrap();
+        let mut f = Fleet::new(s.config.clone());
+        let m = f.messages();
+        assert_eq!(m.poses.len(), 5);
+        assert_eq!(m.status.uav_names[0], "uav1");
+        assert_eq!(m.status.uav_status, vec![2; 5]);
+        assert!((m.batteries[0].percentage - 350.0 / 2000.0).abs() < 1e-6);
+        assert!(m.batteries[0].voltage.is_nan() && m.batteries[0].present);
+        let x0 = m.poses[1].pose.position.x;
+        assert!(matches!(
+            f.command(0, &cmd(1, 0.0, 10.0)),
+            CommandOutcome::OtherEpoch(1)
+        ));
+        assert!(matches!(
+            f.command(0, &cmd(0, f64::NAN, 10.0)),
+            CommandOutcome::Invalid(_)
+        ));
+        assert!(matches!(
+            f.command(0, &cmd(0, 0.0, 150.0)),
+            CommandOutcome::Invalid(_)
+        ));
+        assert!(matches!(
+            f.command(0, &cmd(0, 0.0, -1.0)),
+            CommandOutcome::Invalid(_)
+        ));
+        assert!(!f.all_commanded());
+        // UAV 2 flies 50 m east; the others have no command and hover.
+        assert_eq!(f.command(1, &cmd(0, 0.0, 50.0)), CommandOutcome::Accepted);
+        assert_eq!(f.command(1, &cmd(0, 3.0, 90.0)), CommandOutcome::Duplicate);
+        f.step();
+        let m = f.messages();
+        assert_eq!(m.epoch, 1);
+        assert_eq!(
+            m.status.header.stamp,
+            Time {
+                sec: 10,
+                nanosec: 0
+            }
+        );
+        assert!((m.poses[1].pose.position.x - (x0 + 50.0)).abs() < 1e-9);
+        assert_eq!(f.summary().commands, vec![1]);
+        assert_eq!(f.summary().served.len(), 2);
+    }
+}

@@ -400,3 +400,63 @@ fn ground_control_stops_when_the_fleet_is_not_the_policys() {
         "{err}"
     );
 }
+
+#[test]
+fn real_time_mode_steps_on_the_wall_clock() {
+    // quit-n5 with 0.25 s epochs and 8 of them, so that real time is quick.
+    let domain = common::unique_domain(4);
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
+    assert!(!base.contains("[params]"));
+    let fast = dir.path().join("fast.toml");
+    std::fs::write(
+        &fast,
+        format!(
+            "{base}\n[params]\nslot_s = 0.25\nmax_move_time_s = 0.225\nspeed_kmh = 2000.0\nhorizon = 8\n"
+        ),
+    )
+    .unwrap();
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            POLICY,
+            "--epoch-period",
+            "0.25",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(500)); // real time does not wait for it
+    let t0 = Instant::now();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            common::s(&fast),
+            "--lockstep",
+            "false",
+            "--json",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let (ok, out, err) = finish(fleet, Duration::from_secs(60));
+    let wall = t0.elapsed().as_secs_f64();
+    common::signal(&gc, 2);
+    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    assert!(ok, "{err}");
+    assert!(gc_ok, "{gc_err}");
+    let run: Value = serde_json::from_str(out.trim()).unwrap();
+    let commands: Vec<usize> = serde_json::from_value(run["commands"].clone()).unwrap();
+    assert_eq!(commands.len(), 8);
+    assert!(commands.iter().all(|&c| c == 5), "{commands:?}\n{err}");
+    assert!(
+        wall >= 8.0 * 0.25,
+        "stepped faster than real time: {wall} s"
+    );
+}

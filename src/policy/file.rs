@@ -168,7 +168,7 @@ fn le_bytes(v: &[f32]) -> Vec<u8> {
 }
 
 /// Serialises actor weights as safetensors (`layers.{i}.weight` [out, in],
-/// `layers.{i}.bias` [out], F32).
+/// `layers.{i}.bias` \[out\], F32).
 pub fn weights_to_safetensors(w: &ActorWeights) -> Result<Vec<u8>, String> {
     let bufs: Vec<(String, Vec<usize>, Vec<u8>)> = w
         .layers

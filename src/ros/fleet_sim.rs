@@ -37,7 +37,8 @@ pub struct FleetSimOptions {
     pub command_timeout: f64,
     /// `record`: rosbag2 MCAP folder to write; `None` = no recording.
     pub record: Option<PathBuf>,
-    /// How long to wait for ground_control to appear before epoch 0, s.
+    /// How long to wait for ground_control to appear before epoch 0, s
+    /// (either mode; then it starts anyway, with a warning).
     pub wait_for_control: f64,
     /// Namespace ("/" = root).
     pub namespace: String,
@@ -196,9 +197,9 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary> {
     let outcome: Result<String> = rt.block_on(async {
         let signal = shutdown_signal();
         tokio::pin!(signal);
-        // Wait for ground_control: every cmd topic has a writer and every
-        // state topic a reader (lockstep only; real time just starts).
-        if opts.lockstep {
+        // Wait for ground_control before epoch 0: every cmd topic has a
+        // writer and every state topic a reader (at most wait_for_control).
+        {
             let t0 = Instant::now();
             loop {
                 let ready = cmds.iter().all(|s| s.get_publisher_count(&ros.node) > 0)
