@@ -240,3 +240,33 @@ fn the_planner_moves_before_the_change_and_beats_passive_over_the_window() {
     .unwrap();
     assert!(g.gain > 0.10, "{g:?}");
 }
+
+#[test]
+fn a_sweeping_quitter_lasts_longer_and_the_others_still_move_first() {
+    use uavreg::control::planner::Planner;
+    let s = load("quit-n5");
+    let p = &s.config.params;
+    let mut env = Env::new(s.config.clone());
+    let passive = run_episode(&mut env, &mut Passive::default());
+    let ep = run_episode(
+        &mut env,
+        &mut Planner::new(1, SearchConfig::default()).sweeping(),
+    );
+    // UAV 1 flies d_max every slot (7.48 instead of 10 unit·s): 350 → 150
+    // takes 27 slots, not 20.
+    assert_eq!(ep.changes, vec![27]);
+    for t in 2..26 {
+        let (a, b) = (ep.frames[t][0].pos, ep.frames[t + 1][0].pos);
+        assert!(
+            (a.dist(b) - p.d_max).abs() < 1e-9,
+            "epoch {t}: UAV 1 sweeps"
+        );
+    }
+    // It stays near its place: the sweep ends are d_max apart.
+    assert!(ep.frames[10][0].pos.dist(ep.frames[12][0].pos) < 1e-9);
+    // The others move in the slot before the quit (lead 1).
+    assert!((1..5).any(|k| ep.frames[27][k].pos != ep.frames[26][k].pos));
+    assert!((1..5).all(|k| ep.frames[26][k].pos == ep.frames[20][k].pos));
+    let g = transition_gain(&passive.served, &passive.changes, &ep.served, p.beta).unwrap();
+    assert!(g.gain > 0.20, "{g:?}");
+}

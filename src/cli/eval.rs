@@ -27,8 +27,9 @@ pub struct Args {
     /// Scenario file (TOML).
     #[arg(long)]
     pub scenario: PathBuf,
-    /// Controller: `hold`, `passive`, `planner[:LEAD]` (proactive, LEAD epochs
-    /// ahead, default 2) or `policy:FILE` (a policy sidecar).
+    /// Controller: `hold`, `passive`, `planner[:LEAD[:sweep]]` (proactive,
+    /// LEAD epochs ahead, default 2; `sweep`: the next UAV to quit sweeps
+    /// across its place) or `policy:FILE` (a policy sidecar).
     #[arg(long)]
     pub controller: String,
     /// Also run this controller and report the transition gain over it
@@ -67,16 +68,24 @@ pub fn controller(
         "hold" => Ok(Box::new(Hold)),
         "passive" => Ok(Box::new(Passive::new(search))),
         s if s == "planner" || s.starts_with("planner:") => {
-            let lead = match s.strip_prefix("planner:") {
+            let mut parts = s.split(':').skip(1);
+            let lead = match parts.next() {
                 None => 2,
                 Some(l) => l.parse().map_err(|_| {
                     anyhow::anyhow!("--controller {s}: the lead must be a whole number of epochs")
                 })?,
             };
-            Ok(Box::new(Planner::new(lead, search)))
+            let planner = Planner::new(lead, search);
+            match parts.next() {
+                None => Ok(Box::new(planner)),
+                Some("sweep") => Ok(Box::new(planner.sweeping())),
+                Some(other) => {
+                    bail!("--controller {s}: unknown planner option `{other}` (expected sweep)")
+                }
+            }
         }
         other => bail!(
-            "--controller: unknown controller `{other}` (expected hold, passive, planner[:LEAD] or policy:FILE)"
+            "--controller: unknown controller `{other}` (expected hold, passive, planner[:LEAD[:sweep]] or policy:FILE)"
         ),
     }
 }

@@ -5,6 +5,12 @@
 //! serve after the change to their places in the post-change optimum. A
 //! launched UAV flies to its post-join place while it climbs. It supplies the
 //! trainer's demonstrations.
+//!
+//! With `sweep`, the next UAV to quit does not hover at its place but sweeps
+//! back and forth across it, d_max each slot, along the axis that loses the
+//! fewest users: MODEL.md's level flight at v costs 0.72 of the hover power,
+//! so a full-length sweep slot costs 7.5 instead of 10 unit·s and the quit
+//! comes about a third later (quit-n*: epoch 27 instead of 20).
 
 use std::collections::HashMap;
 
@@ -24,7 +30,10 @@ type Targets = Vec<(usize, Point)>;
 #[derive(Debug, Clone)]
 pub struct Planner {
     lead: u32,
+    sweep: bool,
     search: SearchConfig,
+    /// Sweep axis (unit vector) per (set, snapshot, UAV).
+    axes: HashMap<(PlanKey, usize), Point>,
     access: Option<AccessModel>,
     /// Optimum (matched to the UAVs when first computed) per (set, snapshot).
     cache: HashMap<PlanKey, Targets>,
@@ -36,16 +45,83 @@ impl Planner {
     pub fn new(lead: u32, search: SearchConfig) -> Self {
         Self {
             lead,
+            sweep: false,
             search,
+            axes: HashMap::new(),
             access: None,
             cache: HashMap::new(),
             users: Vec::new(),
         }
     }
 
+    /// The same planner, the next UAV to quit sweeping (see the module).
+    pub fn sweeping(mut self) -> Self {
+        self.sweep = true;
+        self
+    }
+
     /// Epochs it moves ahead of a change.
     pub fn lead(&self) -> u32 {
         self.lead
+    }
+
+    /// Whether the next UAV to quit sweeps.
+    pub fn sweeps(&self) -> bool {
+        self.sweep
+    }
+
+    /// The sweep axis for UAV `i` placed at `targets` over the users of
+    /// `users_epoch`: of 8 directions, the one whose two sweep ends (±d_max/2)
+    /// inside the area keep the most users served at the worse end.
+    fn axis_for(
+        &mut self,
+        view: &View<'_>,
+        set: &[bool],
+        users_epoch: u32,
+        targets: &Targets,
+        i: usize,
+    ) -> Point {
+        let crowd = &view.config.crowd;
+        let key = ((set.to_vec(), crowd.snapshot_at(users_epoch)), i);
+        if let Some(a) = self.axes.get(&key) {
+            return *a;
+        }
+        let p = &view.config.params;
+        let access = self.access.get_or_insert_with(|| AccessModel::new(p));
+        crowd.positions_at(users_epoch, &mut self.users);
+        let half = p.d_max / 2.0;
+        let centre = targets.iter().find(|(j, _)| *j == i).map(|(_, q)| *q);
+        let mut best = (i64::MIN, Point::new(1.0, 0.0));
+        if let Some(q) = centre {
+            let mut eval = crate::model::Evaluator::new();
+            for k in 0..8 {
+                let ang = std::f64::consts::PI * f64::from(k) / 8.0;
+                let u = Point::new(ang.cos(), ang.sin());
+                let ends = [
+                    Point::new(q.x + half * u.x, q.y + half * u.y),
+                    Point::new(q.x - half * u.x, q.y - half * u.y),
+                ];
+                if !ends.iter().all(|e| e.inside_square(p.area_side)) {
+                    continue;
+                }
+                let worst = ends
+                    .iter()
+                    .map(|e| {
+                        let pos: Vec<Point> = targets
+                            .iter()
+                            .map(|(j, t)| if *j == i { *e } else { *t })
+                            .collect();
+                        eval.served(access, &pos, &self.users) as i64
+                    })
+                    .min()
+                    .unwrap_or(0);
+                if worst > best.0 {
+                    best = (worst, u);
+                }
+            }
+        }
+        self.axes.insert(key, best.1);
+        best.1
     }
 
     /// Targets for the UAVs of `set` over the users of `users_epoch`,
@@ -77,8 +153,8 @@ impl Planner {
 }
 
 /// The serving set after the next lineup change and the epoch of that change,
-/// as predicted at `view` (quits at hover consumption).
-fn next_change(view: &View<'_>, hover_cost: f64) -> Option<(u32, Vec<bool>)> {
+/// as predicted at `view` (quits at `costs[i]` unit·s per slot).
+fn next_change(view: &View<'_>, costs: &[f64]) -> Option<(u32, Vec<bool>)> {
     let p = &view.config.params;
     let t = view.epoch;
     let climb_slots = |alt: f64| {
@@ -89,9 +165,10 @@ fn next_change(view: &View<'_>, hover_cost: f64) -> Option<(u32, Vec<bool>)> {
     let when: Vec<Option<u32>> = view
         .uavs
         .iter()
-        .map(|u| match u.status {
+        .zip(costs)
+        .map(|(u, &cost)| match u.status {
             Status::Serving => {
-                Some(t + ((u.energy - p.e_thre) / hover_cost - 1e-9).ceil().max(1.0) as u32)
+                Some(t + ((u.energy - p.e_thre) / cost - 1e-9).ceil().max(1.0) as u32)
             }
             Status::Ascending => Some(t + climb_slots(u.altitude)),
             Status::Waiting => u.launch.map(|l| l + climb_slots(p.h_min)),
@@ -122,23 +199,54 @@ impl Controller for Planner {
 
     fn reset(&mut self) {
         self.cache.clear();
+        self.axes.clear();
     }
 
     fn act(&mut self, view: &View<'_>) -> Vec<Move> {
         let p = &view.config.params;
         let crowd = &view.config.crowd;
-        let hover = EnergyModel::new(p).slot(0.0);
+        let energy = EnergyModel::new(p);
+        let hover = energy.slot(0.0);
         let now: Vec<bool> = view
             .uavs
             .iter()
             .map(|u| u.status == Status::Serving)
             .collect();
         let t = view.epoch;
+        // The next UAV to quit (within the horizon, at hover consumption)
+        // sweeps, when sweeping; its quit then comes at the sweep's cost.
+        let sweeper = if self.sweep {
+            view.uavs
+                .iter()
+                .enumerate()
+                .filter(|(_, u)| u.status == Status::Serving)
+                .map(|(i, u)| {
+                    (
+                        i,
+                        t + ((u.energy - p.e_thre) / hover).ceil().max(1.0) as u32,
+                    )
+                })
+                .filter(|&(_, q)| q <= p.horizon)
+                .min_by_key(|&(_, q)| q)
+                .map(|(i, _)| i)
+        } else {
+            None
+        };
+        let costs: Vec<f64> = (0..view.uavs.len())
+            .map(|i| {
+                if Some(i) == sweeper {
+                    energy.slot(p.d_max)
+                } else {
+                    hover
+                }
+            })
+            .collect();
+        let change = next_change(view, &costs);
         // Which set to place, over which users: the post-change set within
         // `lead` of a lineup change, else the next snapshot within `lead` of a
         // user move, else now.
-        let (set, users_epoch) = match next_change(view, hover) {
-            Some((tc, after)) if tc <= t + self.lead => (after, tc),
+        let (set, users_epoch) = match &change {
+            Some((tc, after)) if *tc <= t + self.lead => (after.clone(), *tc),
             _ => {
                 let soon =
                     (t + 1..=t + self.lead).find(|&e| crowd.snapshot_at(e) != crowd.snapshot_at(t));
@@ -146,9 +254,19 @@ impl Controller for Planner {
             }
         };
         let targets = self.targets_for(view, &set, users_epoch);
+        // The sweeper sweeps around its place in the current set until it
+        // quits, even while the others already head for theirs after it.
+        let sweep_move = sweeper.map(|i| {
+            let mine = self.targets_for(view, &now, t);
+            let axis = self.axis_for(view, &now, t, &mine, i);
+            let q = mine.iter().find(|(j, _)| *j == i).map(|(_, q)| *q);
+            q.map_or(Move::HOVER, |q| {
+                sweep_step(view.uavs[i].pos, q, axis, p.d_max)
+            })
+        });
         // A climbing UAV heads for its place after it joins, whatever else.
         let climbing = view.uavs.iter().any(|u| u.status == Status::Ascending);
-        let join_targets = match next_change(view, hover) {
+        let join_targets = match change {
             Some((tc, after)) if climbing => self.targets_for(view, &after, tc),
             _ => Vec::new(),
         };
@@ -156,6 +274,11 @@ impl Controller for Planner {
             .iter()
             .enumerate()
             .map(|(i, u)| {
+                if Some(i) == sweeper
+                    && let Some(m) = sweep_move
+                {
+                    return m;
+                }
                 let target = match u.status {
                     Status::Serving => targets.iter().find(|(j, _)| *j == i).map(|(_, q)| *q),
                     Status::Ascending => {
@@ -166,5 +289,25 @@ impl Controller for Planner {
                 target.map_or(Move::HOVER, |q| fly_toward(u.pos, q, p.d_max))
             })
             .collect()
+    }
+}
+
+/// One slot of a sweep across `centre` along `axis` between the ends
+/// centre ± d_max/2: from the + end (or anywhere on the + half) to the − end,
+/// otherwise to the + end; off the sweep line it first flies to the + end.
+fn sweep_step(pos: Point, centre: Point, axis: Point, d_max: f64) -> Move {
+    let half = d_max / 2.0;
+    let rel = Point::new(pos.x - centre.x, pos.y - centre.y);
+    let along = rel.x * axis.x + rel.y * axis.y;
+    let off = (rel.x - along * axis.x).hypot(rel.y - along * axis.y);
+    let plus = Point::new(centre.x + half * axis.x, centre.y + half * axis.y);
+    let minus = Point::new(centre.x - half * axis.x, centre.y - half * axis.y);
+    if off > 1e-6 || along.abs() > half + 1e-6 {
+        return fly_toward(pos, plus, d_max);
+    }
+    if along > half / 2.0 {
+        fly_toward(pos, minus, d_max)
+    } else {
+        fly_toward(pos, plus, d_max)
     }
 }

@@ -85,6 +85,10 @@ pub struct TrainConfig {
     pub bc_updates: u64,
     /// Planner leads tried; the best by episode score demonstrates.
     pub planner_leads: Vec<u32>,
+    /// Whether the demonstrating planner lets the next UAV to quit sweep
+    /// across its place (level flight costs 0.72 of hover in MODEL.md, so
+    /// its quit comes later; paper: none).
+    pub planner_sweep: bool,
     /// DAgger rounds after the demonstrations: the warm-started actor acts,
     /// the planner labels (Ross et al. 2011).
     pub dagger_rounds: u64,
@@ -127,6 +131,7 @@ impl TrainConfig {
             demo_noise: 0.2,
             bc_updates: 0,
             planner_leads: vec![0, 1, 2, 3, 4],
+            planner_sweep: false,
             dagger_rounds: 0,
             bc_lr: 1e-3,
             bc_weight: 0.0,

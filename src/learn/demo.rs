@@ -55,8 +55,12 @@ impl Teacher {
         let search = SearchConfig::default();
         let mut env = Env::new(Arc::clone(config));
         let (mut lead, mut score) = (cfg.planner_leads[0], f64::NEG_INFINITY);
+        let planner = |l: u32| {
+            let p = Planner::new(l, search);
+            if cfg.planner_sweep { p.sweeping() } else { p }
+        };
         for &l in &cfg.planner_leads {
-            let ep = run_episode(&mut env, &mut Planner::new(l, search));
+            let ep = run_episode(&mut env, &mut planner(l));
             let sc = episode_score(&ep.served, p.beta, p.horizon);
             if sc > score {
                 (lead, score) = (l, sc);
@@ -64,7 +68,7 @@ impl Teacher {
         }
         Self {
             env,
-            planner: Planner::new(lead, search),
+            planner: planner(lead),
             norm: Normalization::for_scenario(config),
             rng: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xDE30),
             noise: Normal::new(0.0, cfg.demo_noise.max(1e-12)).expect("valid"),
