@@ -40,6 +40,8 @@ struct Row {
     name: String,
     passive: Episode,
     planner: Episode,
+    /// The planner with the next UAV to quit sweeping (quit scenarios).
+    sweeper: Option<Episode>,
     policy: Option<(Policy, Episode)>,
     scenario: Scenario,
 }
@@ -79,6 +81,12 @@ fn run_row(name: &str, inputs: &Inputs) -> Result<Row, String> {
     let mut env = Env::new(Arc::clone(&scenario.config));
     let passive = run_episode(&mut env, &mut Passive::default());
     let planner = run_episode(&mut env, &mut Planner::new(1, SearchConfig::default()));
+    let sweeper = name.starts_with("quit").then(|| {
+        run_episode(
+            &mut env,
+            &mut Planner::new(1, SearchConfig::default()).sweeping(),
+        )
+    });
     let side = inputs.policies.join(format!("{name}.toml"));
     let policy = if side.exists() {
         let p = Policy::load(&side)?;
@@ -93,6 +101,7 @@ fn run_row(name: &str, inputs: &Inputs) -> Result<Row, String> {
         name: name.into(),
         passive,
         planner,
+        sweeper,
         policy,
         scenario,
     })
@@ -235,7 +244,7 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
     // 3. Quit and join: epoch-wise served and gains.
     let _ = writeln!(
         w,
-        "## UAV quit and join: epoch-wise served users and transition gain\n\n| scenario | window | passive SC (window) | planner gain | policy gain | paper |\n|---|---|---|---|---|---|"
+        "## UAV quit and join: epoch-wise served users and transition gain\n\n*sweeping planner*: the planner with the next UAV to quit sweeping d_max across its place each slot (MODEL.md's level flight costs 0.72 of hover), which delays its quit from 20 to 27. The gain is over passive reaction's window; the whole-episode SC (epochs 1..100) is given beside it, because a controller that delays the quit past the window is not charged there for what the delay costs before it.\n\n| scenario | window | passive SC (window) | planner gain | sweeping planner gain | policy gain | paper | passive SC (episode) | policy SC (episode) |\n|---|---|---|---|---|---|---|---|---|"
     );
     for r in rows
         .iter()
@@ -257,6 +266,17 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
                 transition_gain(&r.passive.served, &r.passive.changes, &ep.served, beta)
             })
             .map_or("—".into(), |g| format!("{:+.2}%", 100.0 * g.gain));
+        let sweep = r
+            .sweeper
+            .as_ref()
+            .and_then(|ep| transition_gain(&r.passive.served, &r.passive.changes, &ep.served, beta))
+            .map_or("—".into(), |g| format!("{:+.2}%", 100.0 * g.gain));
+        let p = &r.scenario.config.params;
+        let passive_sc = episode_score(&r.passive.served, beta, p.horizon);
+        let policy_sc = r
+            .policy
+            .as_ref()
+            .map_or("—".into(), |(_, ep)| format!("{:.0}", episode_score(&ep.served, beta, p.horizon)));
         let paper = if r.name.starts_with("quit") {
             if r.name.ends_with('4') {
                 "marginal"
@@ -268,7 +288,7 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
         };
         let _ = writeln!(
             w,
-            "| {} | {}..{} | {:.0} | {:+.2}% | {pol} | {paper} |",
+            "| {} | {}..{} | {:.0} | {:+.2}% | {sweep} | {pol} | {paper} | {passive_sc:.0} | {policy_sc} |",
             r.name,
             g.from,
             g.to,
@@ -279,6 +299,9 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
             served_series("passive", &r.passive.served),
             served_series("planner", &r.planner.served),
         ];
+        if let Some(ep) = &r.sweeper {
+            series.push(served_series("sweeping planner", &ep.served));
+        }
         if let Some((_, ep)) = &r.policy {
             series.push(served_series("policy", &ep.served));
         }
