@@ -307,3 +307,22 @@ mod fleet {
         assert_eq!(f.summary().served.len(), 2);
     }
 }
+
+#[test]
+fn a_new_run_from_epoch_zero_is_recognised() {
+    let mut d = Decider::new(config(5), PolicyController::new(quit_n5())).unwrap();
+    for t in 0..10 {
+        for k in 0..5 {
+            feed(&mut d, k, t, 100.0 * (k + 1) as f64, 500.0);
+        }
+        assert!(d.decide(t).is_some());
+    }
+    assert!(!d.is_time_jump_back(8), "a late state is not a new run");
+    assert!(d.is_time_jump_back(0));
+    d.restart();
+    for k in 0..5 {
+        feed(&mut d, k, 0, 100.0 * (k + 1) as f64, 500.0);
+    }
+    assert!(d.ready(0));
+    assert_eq!(d.decide(0).unwrap().epoch, 0);
+}

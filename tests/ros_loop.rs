@@ -460,3 +460,30 @@ fn real_time_mode_steps_on_the_wall_clock() {
         "stepped faster than real time: {wall} s"
     );
 }
+
+#[test]
+fn one_ground_control_serves_two_runs_in_a_row() {
+    // A restarted simulation starts again at epoch 0: ground_control sees
+    // time go back and starts over instead of waiting for epoch 101.
+    let domain = common::unique_domain(5);
+    let gc = common::uavreg(domain, &["ground-control", "--policy", POLICY, "--quiet"])
+        .spawn()
+        .unwrap();
+    for run in 0..2 {
+        let fleet = common::uavreg(
+            domain,
+            &["fleet-sim", "--scenario", SCENARIO, "--json", "--quiet"],
+        )
+        .spawn()
+        .unwrap();
+        let (ok, out, err) = finish(fleet, Duration::from_secs(120));
+        assert!(ok, "run {run}: {err}");
+        let v: Value = serde_json::from_str(out.trim()).unwrap();
+        let commands: Vec<usize> = serde_json::from_value(v["commands"].clone()).unwrap();
+        assert_eq!(commands, vec![5; 100], "run {run}: {err}");
+    }
+    common::signal(&gc, 2);
+    let (ok, _, err) = finish(gc, Duration::from_secs(20));
+    assert!(ok, "{err}");
+    assert!(err.contains("time went back from epoch 100 to 0"), "{err}");
+}

@@ -273,10 +273,9 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
             .map_or("—".into(), |g| format!("{:+.2}%", 100.0 * g.gain));
         let p = &r.scenario.config.params;
         let passive_sc = episode_score(&r.passive.served, beta, p.horizon);
-        let policy_sc = r
-            .policy
-            .as_ref()
-            .map_or("—".into(), |(_, ep)| format!("{:.0}", episode_score(&ep.served, beta, p.horizon)));
+        let policy_sc = r.policy.as_ref().map_or("—".into(), |(_, ep)| {
+            format!("{:.0}", episode_score(&ep.served, beta, p.horizon))
+        });
         let paper = if r.name.starts_with("quit") {
             if r.name.ends_with('4') {
                 "marginal"

@@ -205,6 +205,20 @@ impl Decider {
         Ok(())
     }
 
+    /// Forgets every state and decision (time went backwards: a new run).
+    pub fn restart(&mut self) {
+        self.held.iter_mut().for_each(|h| *h = Held::default());
+        self.start = None;
+        self.decided = None;
+    }
+
+    /// Whether a reading stamped in `epoch` means time went backwards: more
+    /// than `stale_after` epochs before the newest epoch decided.
+    pub fn is_time_jump_back(&self, epoch: u32) -> bool {
+        self.decided
+            .is_some_and(|d| epoch.saturating_add(self.config.stale_after.max(1)) < d)
+    }
+
     /// The newest epoch decided.
     pub fn decided(&self) -> Option<u32> {
         self.decided

@@ -358,6 +358,17 @@ pub fn run(
                             }
                         }
                         Input::Reading(k, Ok((stamp, reading))) => {
+                            if let Some(e) = stamp.and_then(|s| decider.epoch_of(s))
+                                && decider.is_time_jump_back(e)
+                            {
+                                ros.warn(&format!(
+                                    "time went back from epoch {} to {e}: a new run, starting over",
+                                    decider.decided().unwrap_or(0)
+                                ));
+                                decider.restart();
+                                pending.clear();
+                                checked_fleet = false;
+                            }
                             match decider.ingest(k, stamp, reading) {
                                 Err(w) => {
                                     report.dropped += 1;
