@@ -29,4 +29,9 @@ stop_gc() {
   wait "$gc" 2>/dev/null || true
 }
 trap stop_gc EXIT
+# A policy that does not load stops ground_control at once: say so and stop.
+sleep 0.5
+if ! kill -0 "$gc" 2>/dev/null; then
+  wait "$gc" || exit $?
+fi
 "$bin" fleet-sim --scenario "$scenario" --compare passive --quiet "$@"

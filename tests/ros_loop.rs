@@ -391,8 +391,16 @@ fn ground_control_stops_when_the_fleet_is_not_the_policys() {
     .spawn()
     .unwrap();
     let (ok, _, err) = finish(gc, Duration::from_secs(30));
-    common::signal(&fleet, 15);
-    let _ = finish(fleet, Duration::from_secs(20));
+    // Its controller gone, lockstep fleet_sim stops with one line.
+    let (fleet_ok, _, fleet_err) = finish(fleet, Duration::from_secs(30));
+    assert!(!fleet_ok, "fleet_sim kept running without a controller");
+    assert!(
+        fleet_err
+            .lines()
+            .last()
+            .is_some_and(|l| l.contains("no controller publishes on any /uavK/cmd any more")),
+        "{fleet_err}"
+    );
     assert!(!ok, "ground_control kept running on a mismatched fleet");
     let last = err.lines().last().unwrap_or_default();
     assert!(

@@ -323,6 +323,11 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary> {
                     }
                     _ = tokio::time::sleep_until(deadline) => {
                         if opts.lockstep {
+                            if cmds.iter().all(|s| s.get_publisher_count(&ros.node) == 0) {
+                                return Err(anyhow!(
+                                    "epoch {ros_epoch}: no controller publishes on any /uavK/cmd any more; stopping"
+                                ));
+                            }
                             ros.warn(&format!(
                                 "epoch {ros_epoch}: no command from every UAV within the command timeout; the rest hover"
                             ));
@@ -337,13 +342,22 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary> {
             }
         }
     });
-    let why = outcome?;
-    let summary = fleet.summary().clone();
+    // The recording is finished whatever ended the run.
     if let Some(b) = bag.take() {
         let n = b.message_count();
         let dir = b.finish()?;
         ros.info(&format!("recorded {n} messages to {}", dir.display()));
     }
+    let why = match outcome {
+        Ok(why) => why,
+        Err(e) => {
+            ros.error(&format!("{e:#}"));
+            drop((poses, batteries, altitudes, cmds, status_pub, clock_pub));
+            ros.shutdown();
+            return Err(e);
+        }
+    };
+    let summary = fleet.summary().clone();
     ros.info(&format!(
         "stopped ({why}) at epoch {}: SC {:.0}",
         fleet.epoch(),
