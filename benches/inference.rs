@@ -29,15 +29,7 @@ fn bench(c: &mut Criterion) {
             |b| b.iter(|| policy.actor.act(black_box(&state))),
         );
     }
-    let config = DeciderConfig {
-        uavs: (1..=n).map(|k| format!("uav{k}")).collect(),
-        epoch_period: 10.0,
-        battery_capacity: 2000.0,
-        stale_after: 3,
-        unit_m: 100.0,
-        area_side: 10.0,
-        max_altitude: 6.0,
-    };
+    let config = DeciderConfig::defaults((1..=n).map(|k| format!("uav{k}")).collect());
     let mut d = Decider::new(config, PolicyController::new(policy)).expect("decider");
     let mut t = 0u32;
     c.bench_function("decision/N=6 (ingest 18 readings + decide)", |b| {

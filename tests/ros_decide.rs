@@ -11,15 +11,7 @@ use uavreg::ros::decide::{Decider, DeciderConfig, Ingest, Reading};
 use uavreg::ros::msg::Time;
 
 fn config(n: usize) -> DeciderConfig {
-    DeciderConfig {
-        uavs: (1..=n).map(|k| format!("uav{k}")).collect(),
-        epoch_period: 10.0,
-        battery_capacity: 2000.0,
-        stale_after: 3,
-        unit_m: 100.0,
-        area_side: 10.0,
-        max_altitude: 6.0,
-    }
+    DeciderConfig::defaults((1..=n).map(|k| format!("uav{k}")).collect())
 }
 
 fn quit_n5() -> Policy {

@@ -246,15 +246,7 @@ fn an_independent_dds_sees_our_commands_and_its_states_drive_them() {
     // What ground_control must have sent: the same logic in-process.
     let policy = Policy::load(&common::file(POLICY)).unwrap();
     let mut d = Decider::new(
-        DeciderConfig {
-            uavs: (1..=5).map(|k| format!("uav{k}")).collect(),
-            epoch_period: 10.0,
-            battery_capacity: 2000.0,
-            stale_after: 3,
-            unit_m: 100.0,
-            area_side: 10.0,
-            max_altitude: 6.0,
-        },
+        DeciderConfig::defaults((1..=5).map(|k| format!("uav{k}")).collect()),
         PolicyController::new(policy),
     )
     .unwrap();

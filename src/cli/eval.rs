@@ -186,17 +186,7 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(t) = ep.terminated_at {
         outln!(out, "terminated at epoch {t}: a move left the area");
     }
-    outln!(out, "served per epoch:");
-    for (row, chunk) in ep.served.chunks(10).enumerate() {
-        let line: Vec<String> = chunk.iter().map(|n| format!("{n:3}")).collect();
-        outln!(
-            out,
-            "  {:3}-{:3}: {}",
-            row * 10,
-            row * 10 + chunk.len() - 1,
-            line.join(" ")
-        );
-    }
+    super::write_served(&mut out, &ep.served)?;
     match gain {
         None => {}
         Some(None) => outln!(

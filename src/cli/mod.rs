@@ -89,6 +89,23 @@ fn load(path: &Path) -> Result<Scenario> {
     Ok(Scenario::load(path)?)
 }
 
+/// Writes `served` (epoch 0 first) as rows of ten, each headed by its
+/// epoch range: the "served per epoch" block of `eval` and `fleet-sim`.
+fn write_served(out: &mut impl std::io::Write, served: &[usize]) -> std::io::Result<()> {
+    writeln!(out, "served per epoch:")?;
+    for (row, chunk) in served.chunks(10).enumerate() {
+        let line: Vec<String> = chunk.iter().map(|n| format!("{n:3}")).collect();
+        writeln!(
+            out,
+            "  {:3}-{:3}: {}",
+            row * 10,
+            row * 10 + chunk.len() - 1,
+            line.join(" ")
+        )?;
+    }
+    Ok(())
+}
+
 /// Whether `e` is a write to a closed pipe (`uavreg … | head`), which ends
 /// the command quietly.
 pub fn is_broken_pipe(e: &anyhow::Error) -> bool {

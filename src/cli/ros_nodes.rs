@@ -236,17 +236,7 @@ fn print_summary(s: &RunSummary, gain: Gain, as_json: bool) -> Result<()> {
             .collect();
         outln!(out, "lineup changes: {}", c.join("; "));
     }
-    outln!(out, "served per epoch:");
-    for (row, chunk) in s.served.chunks(10).enumerate() {
-        let line: Vec<String> = chunk.iter().map(|n| format!("{n:3}")).collect();
-        outln!(
-            out,
-            "  {:3}-{:3}: {}",
-            row * 10,
-            row * 10 + chunk.len() - 1,
-            line.join(" ")
-        );
-    }
+    super::write_served(&mut out, &s.served)?;
     if let Some((g, ps)) = gain {
         match g {
             None => outln!(

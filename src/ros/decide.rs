@@ -39,6 +39,23 @@ pub struct DeciderConfig {
     pub max_altitude: f64,
 }
 
+impl DeciderConfig {
+    /// ROS.md's defaults for the UAVs `uavs` in MODEL.md's area: T = 10 s,
+    /// E_cap = 2000 unit·s, stale after 3 epochs, altitudes up to 2H.
+    pub fn defaults(uavs: Vec<String>) -> Self {
+        let p = crate::model::Params::default();
+        Self {
+            uavs,
+            epoch_period: p.slot_s,
+            battery_capacity: p.e_cap,
+            stale_after: 3,
+            unit_m: p.unit_m,
+            area_side: p.area_side,
+            max_altitude: 2.0 * p.altitude,
+        }
+    }
+}
+
 /// One reading from a UAV topic, as it arrived (metres, fraction).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Reading {

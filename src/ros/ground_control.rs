@@ -145,13 +145,10 @@ pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider> {
     let names = opts.uavs.clone().unwrap_or_else(|| default_names(n));
     let p = Params::default();
     let config = DeciderConfig {
-        uavs: names,
         epoch_period: opts.epoch_period,
         battery_capacity: opts.battery_capacity,
         stale_after: opts.stale_after.max(1),
-        unit_m: p.unit_m,
-        area_side: p.area_side,
-        max_altitude: 2.0 * p.altitude,
+        ..DeciderConfig::defaults(names)
     };
     if policy.meta.action.d_max > p.d_max + 1e-12 {
         return Err(anyhow!(
