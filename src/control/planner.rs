@@ -293,21 +293,42 @@ impl Controller for Planner {
 }
 
 /// One slot of a sweep across `centre` along `axis` between the ends
-/// centre ± d_max/2: from the + end (or anywhere on the + half) to the − end,
-/// otherwise to the + end; off the sweep line it first flies to the + end.
+/// centre ± d_max/2: from the + half of the sweep (the side of the
+/// perpendicular through `centre` that the + end is on) to the − end,
+/// otherwise to the + end. The rule only looks at which side `pos` is on, so
+/// a UAV a little off the line or past an end (exploration noise, an actor
+/// imitating it) still gets a consistent label: fly to the far end.
 fn sweep_step(pos: Point, centre: Point, axis: Point, d_max: f64) -> Move {
     let half = d_max / 2.0;
-    let rel = Point::new(pos.x - centre.x, pos.y - centre.y);
-    let along = rel.x * axis.x + rel.y * axis.y;
-    let off = (rel.x - along * axis.x).hypot(rel.y - along * axis.y);
+    let along = (pos.x - centre.x) * axis.x + (pos.y - centre.y) * axis.y;
     let plus = Point::new(centre.x + half * axis.x, centre.y + half * axis.y);
     let minus = Point::new(centre.x - half * axis.x, centre.y - half * axis.y);
-    if off > 1e-6 || along.abs() > half + 1e-6 {
-        return fly_toward(pos, plus, d_max);
-    }
-    if along > half / 2.0 {
+    if along > 1e-9 {
         fly_toward(pos, minus, d_max)
     } else {
         fly_toward(pos, plus, d_max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sweep_labels_are_consistent_off_the_line() {
+        let c = Point::new(5.0, 5.0);
+        let axis = Point::new(1.0, 0.0);
+        // On the line: centre → + end (half a slot), ends → the other end.
+        let m = sweep_step(c, c, axis, 1.0);
+        assert!((m.distance - 0.5).abs() < 1e-12 && m.direction.abs() < 1e-12);
+        let m = sweep_step(Point::new(5.5, 5.0), c, axis, 1.0);
+        assert!((m.distance - 1.0).abs() < 1e-12);
+        assert!((m.direction - std::f64::consts::PI).abs() < 1e-12);
+        // Slightly off the line near the + end: still heads for the − end.
+        let m = sweep_step(Point::new(5.45, 5.03), c, axis, 1.0);
+        assert!((m.direction - std::f64::consts::PI).abs() < 0.1, "{m:?}");
+        // Past the − end: heads back for the + end.
+        let m = sweep_step(Point::new(4.3, 4.98), c, axis, 1.0);
+        assert!(m.direction.cos() > 0.99, "{m:?}");
     }
 }

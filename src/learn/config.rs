@@ -94,6 +94,12 @@ pub struct TrainConfig {
     pub dagger_rounds: u64,
     /// Actor learning rate during the warm start.
     pub bc_lr: f64,
+    /// L2 factor (Adam weight decay) of the actor during the warm start; `l2`
+    /// applies again after it. Adam scales the decay up on weights whose
+    /// gradients are small, so 1e-4 keeps the actor from fitting sharp
+    /// demonstrations (quit-n5's sweep: imitation loss 0.12 with 1e-4, 0.03
+    /// with 0 after the same 12k updates).
+    pub bc_l2: f64,
     /// Weight of the imitation loss kept in the actor's loss after the warm
     /// start (Nair et al. 2018; paper: none). 0 drops it.
     pub bc_weight: f64,
@@ -134,6 +140,7 @@ impl TrainConfig {
             planner_sweep: false,
             dagger_rounds: 0,
             bc_lr: 1e-3,
+            bc_l2: 1e-4,
             bc_weight: 0.0,
             bc_batch: 128,
         }
@@ -154,8 +161,10 @@ impl TrainConfig {
         pos("max_minutes", self.max_minutes)?;
         pos("updates_per_step", self.updates_per_step)?;
         pos("bc_lr", self.bc_lr)?;
-        if !(self.l2.is_finite() && self.l2 >= 0.0) {
-            return Err(format!("train.l2: must be >= 0 (got {})", self.l2));
+        for (name, v) in [("l2", self.l2), ("bc_l2", self.bc_l2)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("train.{name}: must be >= 0 (got {v})"));
+            }
         }
         if !(0.0..=1.0).contains(&self.gamma) || !(0.0..=1.0).contains(&self.noise_decay) {
             return Err("train.gamma and train.noise_decay must be in [0, 1]".into());

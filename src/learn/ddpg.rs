@@ -120,6 +120,11 @@ impl Learner {
         self.actor_opt.set_lr(lr);
     }
 
+    /// Sets the actor's L2 factor (Adam weight decay).
+    pub fn set_actor_l2(&mut self, l2: f64) {
+        self.actor_opt.set_weight_decay(l2);
+    }
+
     /// Gradient updates made so far.
     pub fn updates(&self) -> u64 {
         self.updates

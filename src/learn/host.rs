@@ -133,6 +133,24 @@ impl Book<'_> {
         self.candidates.truncate(self.cfg.keep.max(1) * 2);
     }
 
+    /// Runs a greedy test of `w`; keeps it as a candidate when it beats the
+    /// best test so far. Returns its SC and whether it did.
+    fn test_and_keep(&mut self, w: Arc<ActorWeights>, version: u64) -> (f64, bool) {
+        let (sc, _) = greedy_score(self.config, &w, self.norm, self.cfg);
+        if sc <= self.best_test {
+            return (sc, false);
+        }
+        self.best_test = sc;
+        // Normalised like a reward sum so it ranks with the others.
+        let nu = self.config.crowd.len() as f64;
+        self.keep(Candidate {
+            weights: w,
+            merit: sc / nu.powf(self.config.params.beta) + 1e6,
+            version,
+        });
+        (sc, true)
+    }
+
     /// Logs an episode; returns whether training should stop (converged).
     #[allow(clippy::too_many_arguments)]
     fn episode(
@@ -169,19 +187,11 @@ impl Book<'_> {
         let mut test_score = None;
         let mut stop = false;
         if episode.is_multiple_of(self.cfg.eval_every) && learner.updates() > 0 {
-            let w = Arc::new(learner.actor_weights());
-            let (sc, _) = greedy_score(self.config, &w, self.norm, self.cfg);
+            let (sc, better) =
+                self.test_and_keep(Arc::new(learner.actor_weights()), learner.updates());
             test_score = Some(sc);
-            if sc > self.best_test {
-                self.best_test = sc;
+            if better {
                 self.since_best = 0;
-                // Normalised like a reward sum so it ranks with the others.
-                let nu = self.config.crowd.len() as f64;
-                self.keep(Candidate {
-                    weights: w,
-                    merit: sc / nu.powf(self.config.params.beta) + 1e6,
-                    version: learner.updates(),
-                });
             } else {
                 self.since_best += 1;
                 stop = self.cfg.patience > 0 && self.since_best >= self.cfg.patience;
@@ -258,6 +268,7 @@ pub fn run(
         let width = 3 * n;
         let per_round = cfg.bc_updates / (cfg.dagger_rounds + 1);
         learner.set_actor_lr(cfg.bc_lr);
+        learner.set_actor_l2(cfg.bc_l2);
         for round in 0..=cfg.dagger_rounds {
             if round > 0 {
                 let actor = Actor::new(&learner.actor_weights(), &norm)?;
@@ -287,6 +298,10 @@ pub fn run(
             }
         }
         learner.set_actor_lr(cfg.actor_lr);
+        learner.set_actor_l2(cfg.l2);
+        // The warm-started actor is the first candidate: DDPG proper has to
+        // beat its greedy test to replace it.
+        book.test_and_keep(Arc::new(learner.actor_weights()), learner.updates());
         book.demo = Some((demos.lead, demos.score, pushed));
         imitation = Some((pushed, demos.labels));
     }
