@@ -71,8 +71,12 @@ impl Planner {
     }
 
     /// The sweep axis for UAV `i` placed at `targets` over the users of
-    /// `users_epoch`: of 8 directions, the one whose two sweep ends (±d_max/2)
-    /// inside the area keep the most users served at the worse end.
+    /// `users_epoch`: of 7 directions (k·π/8, k = 1..7), the one whose two
+    /// sweep ends (±d_max/2) inside the area keep the most users served at the
+    /// worse end. The east–west axis (k = 0) is left out: flying east is
+    /// α = 0 ≡ 2π, where the actor's α = π(a + 1) needs a saturated tanh
+    /// (a = ±1), and an actor imitating an east–west sweep did not learn it
+    /// (quit-n6: imitation loss 0.30, the sweeper hovered).
     fn axis_for(
         &mut self,
         view: &View<'_>,
@@ -94,7 +98,7 @@ impl Planner {
         let mut best = (i64::MIN, Point::new(1.0, 0.0));
         if let Some(q) = centre {
             let mut eval = crate::model::Evaluator::new();
-            for k in 0..8 {
+            for k in 1..8 {
                 let ang = std::f64::consts::PI * f64::from(k) / 8.0;
                 let u = Point::new(ang.cos(), ang.sin());
                 let ends = [
