@@ -75,6 +75,15 @@ fn the_launch_file_starts_a_working_loop() {
         text.contains("commands for 500 of 500 UAV-epochs"),
         "{text}"
     );
-    assert!(text.contains("epoch 21: uav1 quit"), "{text}");
+    // UAV 1 (E = 350) quits, at the earliest when hovering would make it
+    // quit (epoch 20); the shipped policy keeps it flying longer.
+    let quit_at: u32 = text
+        .find(": uav1 quit")
+        .and_then(|end| {
+            let start = text[..end].rfind("epoch ")? + "epoch ".len();
+            text[start..end].parse().ok()
+        })
+        .unwrap_or_else(|| panic!("no quit of uav1 in:\n{text}"));
+    assert!(quit_at >= 20, "uav1 quit at {quit_at}:\n{text}");
     assert!(bag.join("metadata.yaml").exists());
 }

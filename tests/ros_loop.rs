@@ -106,11 +106,14 @@ fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
         "{changes:?}"
     );
     let quit_at = changes[0]["epoch"].as_u64().unwrap() as usize;
-    // The UAVs move before the quit.
+    // The survivors move before the quit: the positions at the quit epoch
+    // are where the commands of the epoch before it took them, decided
+    // before any quit could be seen (passive reaction's survivors are still
+    // where they were three epochs earlier).
     let pos: Vec<Vec<[f64; 2]>> = serde_json::from_value(run["positions"].clone()).unwrap();
     let moved = (1..5).any(|k| {
-        let a = pos[quit_at - 4][k];
-        let b = pos[quit_at - 1][k];
+        let a = pos[quit_at - 3][k];
+        let b = pos[quit_at][k];
         ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt() > 0.1
     });
     assert!(

@@ -244,7 +244,7 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
     // 3. Quit and join: epoch-wise served and gains.
     let _ = writeln!(
         w,
-        "## UAV quit and join: epoch-wise served users and transition gain\n\n*sweeping planner*: the planner with the next UAV to quit sweeping d_max across its place each slot (MODEL.md's level flight costs 0.72 of hover), which delays its quit from 20 to 27. The gain is over passive reaction's window; the whole-episode SC (epochs 1..100) is given beside it, because a controller that delays the quit past the window is not charged there for what the delay costs before it.\n\n| scenario | window | passive SC (window) | planner gain | sweeping planner gain | policy gain | paper | passive SC (episode) | policy SC (episode) |\n|---|---|---|---|---|---|---|---|---|"
+        "## UAV quit and join: epoch-wise served users and transition gain\n\n*sweeping planner*: the planner with the next UAV to quit sweeping d_max across its place each slot (MODEL.md's level flight costs 0.72 of hover), which delays its quit from 20 to 27. The gain is over passive reaction's window; the whole-episode SC (epochs 1..100) is given beside it, because a controller that delays the quit past the window is not charged there for what the delay costs before it.\n\n*change at* is the epoch of the lineup change (the quit, or the joiner's first serving epoch) in the passive run and in the policy's.\n\n| scenario | window | passive SC (window) | planner gain | sweeping planner gain | policy gain | paper | change at (passive / policy) | passive SC (episode) | policy SC (episode) |\n|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in rows
         .iter()
@@ -276,6 +276,14 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
         let policy_sc = r.policy.as_ref().map_or("—".into(), |(_, ep)| {
             format!("{:.0}", episode_score(&ep.served, beta, p.horizon))
         });
+        let first = |changes: &[u32]| changes.first().map_or("—".into(), |t| t.to_string());
+        let change_at = format!(
+            "{} / {}",
+            first(&r.passive.changes),
+            r.policy
+                .as_ref()
+                .map_or("—".into(), |(_, ep)| first(&ep.changes))
+        );
         let paper = if r.name.starts_with("quit") {
             if r.name.ends_with('4') {
                 "marginal"
@@ -287,7 +295,7 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
         };
         let _ = writeln!(
             w,
-            "| {} | {}..{} | {:.0} | {:+.2}% | {sweep} | {pol} | {paper} | {passive_sc:.0} | {policy_sc} |",
+            "| {} | {}..{} | {:.0} | {:+.2}% | {sweep} | {pol} | {paper} | {change_at} | {passive_sc:.0} | {policy_sc} |",
             r.name,
             g.from,
             g.to,
