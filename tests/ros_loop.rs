@@ -488,5 +488,12 @@ fn one_ground_control_serves_two_runs_in_a_row() {
     common::signal(&gc, 2);
     let (ok, _, err) = finish(gc, Duration::from_secs(20));
     assert!(ok, "{err}");
-    assert!(err.contains("time went back from epoch 100 to 0"), "{err}");
+    // The last decision is epoch 100's, or 99's when fleet_sim exits before
+    // its final states (epoch 100, after which nothing steps) reach
+    // ground_control: seen once with the whole suite running.
+    assert!(
+        err.contains("time went back from epoch 100 to 0")
+            || err.contains("time went back from epoch 99 to 0"),
+        "{err}"
+    );
 }
