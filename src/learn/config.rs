@@ -97,8 +97,8 @@ pub struct TrainConfig {
     /// L2 factor (Adam weight decay) of the actor during the warm start; `l2`
     /// applies again after it. Adam scales the decay up on weights whose
     /// gradients are small, so 1e-4 keeps the actor from fitting sharp
-    /// demonstrations (quit-n5's sweep: imitation loss 0.12 with 1e-4, 0.03
-    /// with 0 after the same 12k updates).
+    /// demonstrations (quit-n5's sweep, same demonstrations and 12k updates:
+    /// imitation loss 0.12 with 1e-4, 0.03 with 0).
     pub bc_l2: f64,
     /// Weight of the imitation loss kept in the actor's loss after the warm
     /// start (Nair et al. 2018; paper: none). 0 drops it.
