@@ -7,7 +7,7 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use uavreg::control::policy::PolicyController;
+use uavreg::control::trained::PolicyController;
 use uavreg::policy::Policy;
 use uavreg::ros::decide::{Decider, DeciderConfig, Reading};
 use uavreg::ros::msg::Time;

@@ -18,23 +18,70 @@ use crate::model::users::{Crowd, CrowdLayout, Motion};
 /// (README, "Calibration").
 pub const DEFAULT_SIGMA: f64 = 1.1;
 
-/// The 14 scenarios of MODEL.md's table, as named in `bringup/scenarios/`.
-pub const TABLE: [&str; 14] = [
-    "static-n3",
-    "static-n4",
-    "static-n5",
-    "static-n6",
-    "quit-n4",
-    "quit-n5",
-    "quit-n6",
-    "join-n3",
-    "join-n4",
-    "join-n5",
-    "dyn-n4",
-    "dyn-n5",
-    "dyn-quit-n5",
-    "dyn-join-n4",
+/// What happens to the lineup in a scenario.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// No lineup change; the users stand still.
+    Static,
+    /// One UAV quits (battery low).
+    Quit,
+    /// One UAV joins (launched, climbs, serves).
+    Join,
+    /// The users move (and the lineup may change too).
+    Dynamic,
+}
+
+/// One scenario of MODEL.md's table: its name in `bringup/scenarios/`, its
+/// kind and what the paper reports for it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Entry {
+    /// Name (`bringup/scenarios/NAME.toml`, `policies/NAME.toml`).
+    pub name: &'static str,
+    /// Kind.
+    pub kind: Kind,
+    /// The paper's claim for it, in words.
+    pub paper: &'static str,
+}
+
+const fn entry(name: &'static str, kind: Kind, paper: &'static str) -> Entry {
+    Entry { name, kind, paper }
+}
+
+/// The 14 scenarios of MODEL.md's table.
+pub const TABLE: [Entry; 14] = [
+    entry("static-n3", Kind::Static, "56 served"),
+    entry("static-n4", Kind::Static, "71 served"),
+    entry("static-n5", Kind::Static, "80 served"),
+    entry("static-n6", Kind::Static, "88 served"),
+    entry("quit-n4", Kind::Quit, "marginal gain"),
+    entry("quit-n5", Kind::Quit, "gain up to +20%"),
+    entry("quit-n6", Kind::Quit, "gain up to +20%"),
+    entry("join-n3", Kind::Join, "gain ≥ +10%"),
+    entry("join-n4", Kind::Join, "gain ≥ +10%"),
+    entry("join-n5", Kind::Join, "gain ≥ +10%"),
+    entry("dyn-n4", Kind::Dynamic, "follows the hot spots"),
+    entry("dyn-n5", Kind::Dynamic, "follows the hot spots"),
+    entry(
+        "dyn-quit-n5",
+        Kind::Dynamic,
+        "follows the hot spots through a quit",
+    ),
+    entry(
+        "dyn-join-n4",
+        Kind::Dynamic,
+        "follows the hot spots through a join",
+    ),
 ];
+
+/// The entry of `name` in [`TABLE`].
+pub fn entry_of(name: &str) -> Option<&'static Entry> {
+    TABLE.iter().find(|e| e.name == name)
+}
+
+/// The names of [`TABLE`], in order.
+pub fn names() -> Vec<&'static str> {
+    TABLE.iter().map(|e| e.name).collect()
+}
 
 /// Seed of the default user draw.
 pub const DEFAULT_USER_SEED: u64 = 1;

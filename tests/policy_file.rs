@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use uavreg::env::{Block, StateLayout};
+use uavreg::env::{ActionDecoding, Block, StateLayout};
 use uavreg::policy::file::{
     ActionMeta, ActorMeta, EvalMeta, FORMAT, NormMeta, PolicyMeta, ScenarioRef, TrainingMeta,
 };
@@ -57,6 +57,7 @@ fn meta(name: &str, uavs: usize) -> PolicyMeta {
         action: ActionMeta {
             d_max: 1.0,
             edge: EdgeRule::Shorten,
+            decoding: ActionDecoding::Polar,
         },
         actor: ActorMeta {
             hidden: vec![16, 8],
@@ -101,6 +102,52 @@ fn round_trip_keeps_meta_and_outputs() {
     assert_eq!(a.len(), 10);
     assert!(a.iter().all(|v| v.abs() <= 1.0));
     assert!(back.check_fits(&s.config, None).unwrap().is_none());
+}
+
+#[test]
+fn both_decodings_round_trip_and_old_sidecars_load_as_polar() {
+    use uavreg::control::trained::PolicyController;
+    use uavreg::model::Point;
+    let dir = tempfile::tempdir().unwrap();
+    let w = weights(15, 10, 7);
+    let state: Vec<f64> = (0..15)
+        .map(|i| if i < 10 { 1.0 + i as f64 * 0.8 } else { 900.0 })
+        .collect();
+    let at: Vec<Point> = (0..5).map(|i| Point::new(state[i], state[5 + i])).collect();
+    let mut moves = Vec::new();
+    for decoding in [ActionDecoding::Polar, ActionDecoding::Cartesian] {
+        let side = dir.path().join(format!("{}.toml", decoding.name()));
+        let mut m = meta(decoding.name(), 5);
+        m.weights = format!("{}.safetensors", decoding.name());
+        m.action.decoding = decoding;
+        Policy::save(&side, &m, &w).unwrap();
+        let back = Policy::load(&side).unwrap();
+        assert_eq!(back.meta.action.decoding, decoding);
+        // The controller decodes with the policy's own decoding.
+        let c = PolicyController::new(back.clone());
+        let got = c.moves_for(&state, &at, 10.0);
+        let want = decoding.decode(&back.actor.act(&state), 1.0);
+        assert_eq!(got, want);
+        moves.push(got);
+    }
+    assert_ne!(
+        moves[0], moves[1],
+        "the decodings differ on the same output"
+    );
+    // A sidecar written before the field existed is polar.
+    let text = std::fs::read_to_string(dir.path().join("cartesian.toml")).unwrap();
+    let old: String = text
+        .lines()
+        .filter(|l| !l.starts_with("decoding"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert!(!old.contains("decoding"));
+    let side = dir.path().join("old.toml");
+    std::fs::write(&side, old).unwrap();
+    assert_eq!(
+        Policy::load(&side).unwrap().meta.action.decoding,
+        ActionDecoding::Polar
+    );
 }
 
 #[test]
@@ -193,9 +240,11 @@ fn eval_runs_a_policy_and_refuses_a_misfit_in_one_line() {
 
 #[test]
 fn every_shipped_policy_loads_fits_its_scenario_and_runs() {
-    use uavreg::control::policy::PolicyController;
+    use uavreg::control::passive::Passive;
+    use uavreg::control::trained::PolicyController;
     use uavreg::env::Env;
     use uavreg::episode::run_episode;
+    use uavreg::measure::transition_gain;
     use uavreg::policy::file::sha256_hex;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut names = Vec::new();
@@ -233,6 +282,39 @@ fn every_shipped_policy_loads_fits_its_scenario_and_runs() {
             path.display(),
             p.meta.evaluation.score
         );
+        // So are its passive score, gain and window, re-derived here.
+        let passive = run_episode(&mut env, &mut Passive::default());
+        let e = &p.meta.evaluation;
+        let ps = uavreg::measure::episode_score(&passive.served, pp.beta, pp.horizon);
+        assert!(
+            (ps - e.passive_score).abs() < 1e-6,
+            "{}: passive {ps} vs {}",
+            path.display(),
+            e.passive_score
+        );
+        let g = transition_gain(
+            &passive.served,
+            &passive.changes,
+            &ep.served,
+            &ep.changes,
+            pp.beta,
+        );
+        assert_eq!(
+            g.map(|g| [g.from, g.to]),
+            e.window,
+            "{}: window",
+            path.display()
+        );
+        match (g, e.gain) {
+            (Some(g), Some(want)) => assert!(
+                (g.gain - want).abs() < 1e-12,
+                "{}: gain {} vs {want}",
+                path.display(),
+                g.gain
+            ),
+            (None, None) => {}
+            (g, want) => panic!("{}: gain {g:?} vs {want:?}", path.display()),
+        }
         names.push(p.meta.name.clone());
     }
     assert!(

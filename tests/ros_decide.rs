@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use uavreg::control::policy::PolicyController;
+use uavreg::control::trained::PolicyController;
 use uavreg::policy::Policy;
 use uavreg::policy::actor::{Actor, Normalization};
 use uavreg::ros::decide::{Decider, DeciderConfig, Ingest, Reading};

@@ -11,7 +11,7 @@ use std::process::Child;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
-use uavreg::control::policy::PolicyController;
+use uavreg::control::trained::PolicyController;
 use uavreg::env::Env;
 use uavreg::episode::run_episode;
 use uavreg::policy::Policy;

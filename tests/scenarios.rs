@@ -12,7 +12,9 @@ use uavreg::measure::{episode_score, transition_gain};
 use uavreg::model::{AccessModel, Evaluator, Point};
 use uavreg::scenario::{Scenario, TABLE};
 
-const NAMES: [&str; 14] = TABLE;
+fn names() -> Vec<&'static str> {
+    TABLE.iter().map(|e| e.name).collect()
+}
 
 fn path(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -37,8 +39,8 @@ fn every_scenario_of_the_table_loads_with_its_layout() {
                 .is_some_and(|x| x == "toml")
         })
         .count();
-    assert_eq!(files, NAMES.len());
-    for name in NAMES {
+    assert_eq!(files, names().len());
+    for name in names() {
         let s = load(name);
         assert_eq!(s.name(), name);
         let c = &s.config;
@@ -66,7 +68,7 @@ fn every_scenario_of_the_table_loads_with_its_layout() {
 #[test]
 fn all_scenarios_share_the_default_users_at_epoch_0() {
     let first = load("static-n3");
-    for name in NAMES {
+    for name in names() {
         assert_eq!(
             load(name).config.crowd.initial(),
             first.config.crowd.initial(),
@@ -180,13 +182,28 @@ fn passive_reaction_beats_hold_after_the_quit_and_recovers() {
         episode_score(&passive.served, p.beta, p.horizon)
             > episode_score(&hold.served, p.beta, p.horizon)
     );
-    let g = transition_gain(&passive.served, &passive.changes, &hold.served, p.beta).unwrap();
-    assert_eq!(g.change_epoch, 20);
+    let g = transition_gain(
+        &passive.served,
+        &passive.changes,
+        &hold.served,
+        &hold.changes,
+        p.beta,
+    )
+    .unwrap();
+    assert_eq!(g.passive.change_epoch, 20);
+    assert_eq!(g.controller.change_epoch, 20);
     assert!(
         g.gain < 0.0,
         "hold should lose to passive over the window: {g:?}"
     );
-    let same = transition_gain(&passive.served, &passive.changes, &passive.served, p.beta).unwrap();
+    let same = transition_gain(
+        &passive.served,
+        &passive.changes,
+        &passive.served,
+        &passive.changes,
+        p.beta,
+    )
+    .unwrap();
     assert_eq!(same.gain, 0.0);
 }
 
@@ -221,7 +238,14 @@ fn the_planner_moves_before_the_change_and_beats_passive_over_the_window() {
     assert_eq!(planner.frames[17], passive.frames[17]);
     assert_ne!(planner.frames[19][1].pos, passive.frames[19][1].pos);
     assert_eq!(planner.changes, vec![20]);
-    let g = transition_gain(&passive.served, &passive.changes, &planner.served, p.beta).unwrap();
+    let g = transition_gain(
+        &passive.served,
+        &passive.changes,
+        &planner.served,
+        &planner.changes,
+        p.beta,
+    )
+    .unwrap();
     assert!(g.gain > 0.0, "{g:?}");
     // A joiner flies to its place while it climbs: join-n3 gains > 10%.
     let s = load("join-n3");
@@ -235,6 +259,7 @@ fn the_planner_moves_before_the_change_and_beats_passive_over_the_window() {
         &passive.served,
         &passive.changes,
         &planner.served,
+        &planner.changes,
         s.config.params.beta,
     )
     .unwrap();
@@ -267,6 +292,13 @@ fn a_sweeping_quitter_lasts_longer_and_the_others_still_move_first() {
     // The others move in the slot before the quit (lead 1).
     assert!((1..5).any(|k| ep.frames[27][k].pos != ep.frames[26][k].pos));
     assert!((1..5).all(|k| ep.frames[26][k].pos == ep.frames[20][k].pos));
-    let g = transition_gain(&passive.served, &passive.changes, &ep.served, p.beta).unwrap();
+    let g = transition_gain(
+        &passive.served,
+        &passive.changes,
+        &ep.served,
+        &ep.changes,
+        p.beta,
+    )
+    .unwrap();
     assert!(g.gain > 0.20, "{g:?}");
 }

@@ -143,3 +143,99 @@ fn ddpg_learns_one_uav_to_90_percent_of_its_optimum_in_60_s() {
         "settled at {best} of {optimum}"
     );
 }
+
+#[test]
+fn td3_target_takes_the_smaller_twin_and_clips_its_smoothing() {
+    use tch::Tensor;
+    let (sdim, adim) = (3, 2);
+    let cfg = TrainConfig {
+        td3: true,
+        target_noise: 0.0,
+        hidden: vec![8, 8],
+        ..TrainConfig::default()
+    };
+    let learner = Learner::new(&cfg, sdim, adim).unwrap();
+    let s2 = Tensor::from_slice(&[0.1f32, -0.2, 0.3, 0.5, 0.4, -0.9]).view([2, 3]);
+    let r = Tensor::from_slice(&[1.0f32, 0.25]).view([2, 1]);
+    let disc = Tensor::from_slice(&[0.9f32, 0.0]).view([2, 1]);
+    // By hand: y = r + disc · min(Q'_1, Q'_2)(s', μ'(s')), noise off.
+    let a2 = learner.target_action(&s2);
+    let q = learner.target_critics(&s2, &a2);
+    assert_eq!(q.len(), 2, "twin critics");
+    let q1 = Vec::<f32>::try_from(q[0].flatten(0, -1)).unwrap();
+    let q2 = Vec::<f32>::try_from(q[1].flatten(0, -1)).unwrap();
+    assert_ne!(q1, q2, "the twins start apart");
+    let y = Vec::<f32>::try_from(learner.td_target(&r, &disc, &s2).flatten(0, -1)).unwrap();
+    let want = [1.0 + 0.9 * q1[0].min(q2[0]), 0.25];
+    for (a, b) in y.iter().zip(want) {
+        assert!((a - b).abs() < 1e-6, "{y:?} vs {want:?}");
+    }
+    // Smoothing: noise of sd 10 clipped to ±0.05 around μ'(s'), in [−1, 1].
+    let noisy = Learner::new(
+        &TrainConfig {
+            target_noise: 10.0,
+            target_noise_clip: 0.05,
+            ..cfg.clone()
+        },
+        sdim,
+        adim,
+    )
+    .unwrap();
+    let mu = Vec::<f32>::try_from(noisy.target_action(&s2).flatten(0, -1)).unwrap();
+    let clean = Vec::<f32>::try_from(a2.flatten(0, -1)).unwrap();
+    assert_eq!(mu.len(), clean.len());
+    // Same seed, same nets: μ' is the same; the noise moves it by ≤ 0.05.
+    for (m, c) in mu.iter().zip(&clean) {
+        let d = (m - c).abs();
+        assert!(d <= 0.05 + 1e-6 && d > 0.0, "{m} vs {c}");
+    }
+    // DDPG has one target critic.
+    let ddpg = Learner::new(&TrainConfig { td3: false, ..cfg }, sdim, adim).unwrap();
+    assert_eq!(ddpg.target_critics(&s2, &a2).len(), 1);
+}
+
+#[test]
+fn warm_start_then_search_never_ends_below_the_clone() {
+    use uavreg::learn::search::{SearchSettings, search};
+    let s = scenario("tests/data/one-uav.toml");
+    let cfg = small(TrainConfig {
+        demo_episodes: 2,
+        dagger_rounds: 1,
+        bc_updates: 200,
+        teachers: vec!["passive".into()],
+        episodes: 0,
+        ..TrainConfig::default()
+    });
+    let r = host::run(&s.config, &cfg, &AtomicBool::new(false), &mut |_| {}).unwrap();
+    assert_eq!(r.stopped, "warm start only");
+    assert!(
+        !r.candidates.is_empty(),
+        "every DAgger round is a candidate"
+    );
+    let norm = Normalization::for_scenario(&s.config);
+    let start = &r.candidates[0].weights;
+    let (start_sc, _) = host::greedy_score(&s.config, start, &norm, &cfg);
+    let out = search(
+        &s.config,
+        &norm,
+        &cfg.action_space(&s.config),
+        start,
+        &SearchSettings {
+            generations: 20,
+            directions: 4,
+            sigma: 0.02,
+            step: 0.5,
+            top: 2,
+            threads: 2,
+            seed: 3,
+            max_seconds: 0.0,
+        },
+        &AtomicBool::new(false),
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(out.start_score, start_sc);
+    assert!(out.score >= start_sc);
+    let (again, _) = host::greedy_score(&s.config, &out.weights, &norm, &cfg);
+    assert_eq!(again, out.score, "the reported score is the weights' own");
+}

@@ -56,4 +56,18 @@ done
   optimum 4
   printf "\n"; printf '[[uavs]]\nx = 5.0\ny = 5.0\nlaunch = 6\n'
 } > dyn-join-n4.toml
+# The dynamic scenarios' training settings (see the comment in the files).
+for f in dyn-n4 dyn-n5 dyn-quit-n5 dyn-join-n4; do
+  cat >> "$f.toml" <<'TRAIN'
+
+# The training recipe's settings for this scenario (the defaults otherwise).
+# A clone of the planner's per-segment moves needs a wider actor and more
+# updates than the static and quit/join scenarios.
+[train]
+hidden = [256, 256]
+bc_updates = 30000
+dagger_rounds = 5
+teachers = ["planner:1"]
+TRAIN
+done
 echo "wrote $(ls ./*.toml | wc -l) scenarios"

@@ -9,11 +9,9 @@ use serde_json::json;
 
 use super::SearchArgs;
 use crate::control::Controller;
-use crate::control::hold::Hold;
 use crate::control::optimum::SearchConfig;
 use crate::control::passive::Passive;
-use crate::control::planner::Planner;
-use crate::control::policy::PolicyController;
+use crate::control::trained::PolicyController;
 use crate::env::Env;
 use crate::episode::{Episode, run_episode};
 use crate::measure::{episode_score, transition_gain};
@@ -64,30 +62,15 @@ pub fn controller(
         }
         return Ok(Box::new(PolicyController::new(policy)));
     }
-    match spec {
-        "hold" => Ok(Box::new(Hold)),
-        "passive" => Ok(Box::new(Passive::new(search))),
-        s if s == "planner" || s.starts_with("planner:") => {
-            let mut parts = s.split(':').skip(1);
-            let lead = match parts.next() {
-                None => 2,
-                Some(l) => l.parse().map_err(|_| {
-                    anyhow::anyhow!("--controller {s}: the lead must be a whole number of epochs")
-                })?,
-            };
-            let planner = Planner::new(lead, search);
-            match parts.next() {
-                None => Ok(Box::new(planner)),
-                Some("sweep") => Ok(Box::new(planner.sweeping())),
-                Some(other) => {
-                    bail!("--controller {s}: unknown planner option `{other}` (expected sweep)")
-                }
-            }
-        }
-        other => bail!(
-            "--controller: unknown controller `{other}` (expected hold, passive, planner[:LEAD[:sweep]] or policy:FILE)"
-        ),
+    let known = ["hold", "passive", "planner"];
+    if !known.contains(&spec.split(':').next().unwrap_or("")) {
+        bail!(
+            "--controller: unknown controller `{spec}` (expected hold, passive, planner[:LEAD[:sweep]] or policy:FILE)"
+        );
     }
+    crate::control::model_based(spec, search)
+        .map(|c| c as Box<dyn Controller>)
+        .map_err(|e| anyhow::anyhow!("--controller {e}"))
 }
 
 fn write_csv(path: &PathBuf, ep: &Episode, beta: f64) -> Result<()> {
@@ -143,7 +126,13 @@ pub fn run(a: Args) -> Result<()> {
         None => None,
         Some(mut passive) => {
             let pe = run_episode(&mut env, &mut passive);
-            Some(transition_gain(&pe.served, &pe.changes, &ep.served, p.beta))
+            Some(transition_gain(
+                &pe.served,
+                &pe.changes,
+                &ep.served,
+                &ep.changes,
+                p.beta,
+            ))
         }
     };
     if let Some(path) = &a.csv {
@@ -191,16 +180,18 @@ pub fn run(a: Args) -> Result<()> {
         None => {}
         Some(None) => outln!(
             out,
-            "transition gain vs passive: none (no lineup change in the passive run)"
+            "transition gain vs passive: none (no lineup change in one of the runs)"
         ),
         Some(Some(g)) => outln!(
             out,
-            "transition gain vs passive: {:+.2}% over epochs {}..{} (change at {}, settles after {}; SC {:.0} vs {:.0})",
+            "transition gain vs passive: {:+.2}% over epochs {}..{} (change at {} vs passive's {}, settles after {} vs {}; SC {:.0} vs {:.0})",
             100.0 * g.gain,
             g.from,
             g.to,
-            g.change_epoch,
-            g.settle,
+            g.controller.change_epoch,
+            g.passive.change_epoch,
+            g.controller.settle,
+            g.passive.settle,
             g.score,
             g.passive_score
         ),

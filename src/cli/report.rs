@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Result, anyhow};
 
 use crate::report::{Inputs, build};
-use crate::scenario::TABLE;
+use crate::scenario::names;
 
 /// Options of `report`.
 #[derive(Debug, clap::Args)]
@@ -29,7 +29,7 @@ pub fn run(a: Args) -> Result<()> {
             policies: a.policies,
             out: a.out,
         },
-        &TABLE,
+        &names(),
     )
     .map_err(|e| anyhow!(e))?;
     println!("wrote {}", page.display());

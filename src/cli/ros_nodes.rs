@@ -193,7 +193,13 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
         let beta = s.config.params.beta;
         let ps = crate::measure::episode_score(&pe.served, beta, s.config.params.horizon);
         Some((
-            transition_gain(&pe.served, &pe.changes, &summary.served, beta),
+            transition_gain(
+                &pe.served,
+                &pe.changes,
+                &summary.served,
+                &summary.changes.iter().map(|c| c.epoch).collect::<Vec<_>>(),
+                beta,
+            ),
             ps,
         ))
     } else {

@@ -9,8 +9,10 @@ use std::sync::{Arc, OnceLock};
 use anyhow::{Context, Result, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::learn::config::{Algorithm, TrainConfig};
+use crate::learn::config::TrainConfig;
+use crate::learn::search::{SearchOutcome, SearchSettings, search};
 use crate::learn::{export, host};
+use crate::policy::{ActorWeights, Normalization};
 use crate::scenario::Scenario;
 
 /// Options of `train`.
@@ -140,19 +142,43 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(err) = log_error {
         return Err(anyhow!("{}: cannot write: {err}", log_path.display()));
     }
-    let chosen = export::choose(&scenario, &cfg, &result);
-    let alg = match cfg.algorithm {
-        Algorithm::Apc => "apc",
-        Algorithm::Ddpg => "ddpg",
+    let (start_score, start) = export::best_candidate(&scenario, &cfg, &result);
+    let (weights, summary) = if cfg.search_generations > 0 {
+        let searched = direct_search(&a, &scenario, &cfg, &start)?;
+        println!(
+            "direct search: SC {:.0} -> {:.0} in {} generations, {} episodes, {:.0} s",
+            searched.start_score,
+            searched.score,
+            searched.generations,
+            searched.episodes,
+            searched.wall_s
+        );
+        debug_assert!(searched.score >= start_score);
+        let summary = export::SearchSummary {
+            generations: searched.generations,
+            episodes: searched.episodes,
+            wall_s: searched.wall_s,
+        };
+        (Arc::new(searched.weights), Some(summary))
+    } else {
+        (start, None)
     };
+    let chosen = export::evaluate(&scenario, &cfg, weights, summary);
     let mut command = format!(
-        "uavreg train --scenario {} --out {} --algorithm {alg} --workers {} --episodes {} --seed {}",
+        "uavreg train --scenario {} --out {}",
         a.scenario.display(),
         a.out.display(),
-        cfg.worker_count(),
-        cfg.episodes,
-        cfg.seed
     );
+    for (flag, given) in [
+        ("--algorithm", a.algorithm.clone()),
+        ("--workers", a.workers.map(|w| w.to_string())),
+        ("--episodes", a.episodes.map(|e| e.to_string())),
+    ] {
+        if let Some(v) = given {
+            command += &format!(" {flag} {v}");
+        }
+    }
+    command += &format!(" --seed {}", cfg.seed);
     if a.paper {
         command += " --paper";
     }
@@ -196,4 +222,71 @@ pub fn run(a: Args) -> Result<()> {
         println!("interrupted: kept the best agent found so far");
     }
     Ok(())
+}
+
+/// The direct-search stage: from the best trained actor, on the episode
+/// score; writes OUT.search.csv (generation, episodes, elapsed_s, score).
+fn direct_search(
+    a: &Args,
+    scenario: &Scenario,
+    cfg: &TrainConfig,
+    start: &ActorWeights,
+) -> Result<SearchOutcome> {
+    let name = a
+        .out
+        .file_name()
+        .and_then(|s| s.to_str())
+        .unwrap_or("policy");
+    let path = a.out.with_file_name(format!("{name}.search.csv"));
+    let mut log = std::io::BufWriter::new(
+        std::fs::File::create(&path)
+            .with_context(|| format!("{}: cannot create", path.display()))?,
+    );
+    writeln!(log, "generation,episodes,elapsed_s,score,generation_best")?;
+    let bar = ProgressBar::new(cfg.search_generations);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] search generation {pos}/{len} {msg} (ETA {eta})",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    let mut log_error = None;
+    let settings = SearchSettings {
+        generations: cfg.search_generations,
+        directions: cfg.search_directions,
+        sigma: cfg.search_sigma,
+        step: cfg.search_step,
+        top: cfg.search_top,
+        threads: cfg.search_threads,
+        seed: cfg.seed,
+        max_seconds: cfg.search_max_minutes * 60.0,
+    };
+    let norm = Normalization::for_scenario(&scenario.config);
+    let out = search(
+        &scenario.config,
+        &norm,
+        &cfg.action_space(&scenario.config),
+        start,
+        &settings,
+        &STOP,
+        &mut |g| {
+            if let Err(e) = writeln!(
+                log,
+                "{},{},{:.3},{},{}",
+                g.generation, g.episodes, g.elapsed_s, g.score, g.generation_best
+            ) {
+                log_error.get_or_insert(e);
+            }
+            bar.set_position(g.generation);
+            bar.set_message(format!("SC {:.0}, {} episodes", g.score, g.episodes));
+        },
+    )
+    .map_err(|e| anyhow!(e))?;
+    bar.finish_and_clear();
+    log.flush()?;
+    if let Some(e) = log_error {
+        return Err(anyhow!("{}: cannot write: {e}", path.display()));
+    }
+    Ok(out)
 }

@@ -6,7 +6,7 @@
 //! - [`optimum`]: the seeded global search for the static optimum.
 //! - [`matching`]: least-total-distance assignment of targets to UAVs.
 //! - [`planner`]: a proactive planner that moves before a known change.
-//! - [`policy`]: a trained actor.
+//! - [`trained`]: a trained actor.
 //! - [`targets`]: matched optimum targets and straight flight, shared.
 
 pub mod hold;
@@ -14,8 +14,8 @@ pub mod matching;
 pub mod optimum;
 pub mod passive;
 pub mod planner;
-pub mod policy;
 pub mod targets;
+pub mod trained;
 
 use crate::env::{Env, EnvConfig, Move, Uav};
 use crate::model::Point;
@@ -62,4 +62,37 @@ pub trait Controller {
 
     /// The moves for epoch `view.epoch`, one per UAV of the scenario.
     fn act(&mut self, view: &View<'_>) -> Vec<Move>;
+}
+
+/// The model-based controller named `spec`: `hold`, `passive`, or
+/// `planner[:LEAD[:sweep]]` (LEAD epochs ahead, default 2; `sweep`: the next
+/// UAV to quit sweeps across its place). The error is one line.
+pub fn model_based(
+    spec: &str,
+    search: optimum::SearchConfig,
+) -> Result<Box<dyn Controller + Send>, String> {
+    match spec {
+        "hold" => Ok(Box::new(hold::Hold)),
+        "passive" => Ok(Box::new(passive::Passive::new(search))),
+        s if s == "planner" || s.starts_with("planner:") => {
+            let mut parts = s.split(':').skip(1);
+            let lead = match parts.next() {
+                None => 2,
+                Some(l) => l
+                    .parse()
+                    .map_err(|_| format!("{s}: the lead must be a whole number of epochs"))?,
+            };
+            let planner = planner::Planner::new(lead, search);
+            match parts.next() {
+                None => Ok(Box::new(planner)),
+                Some("sweep") => Ok(Box::new(planner.sweeping())),
+                Some(other) => Err(format!(
+                    "{s}: unknown planner option `{other}` (expected sweep)"
+                )),
+            }
+        }
+        other => Err(format!(
+            "unknown controller `{other}` (expected hold, passive or planner[:LEAD[:sweep]])"
+        )),
+    }
 }

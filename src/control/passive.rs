@@ -19,6 +19,9 @@ pub struct Passive {
     users: Vec<Point>,
     targets: Vec<Option<Point>>,
     replans: u32,
+    /// With [`Passive::memoized`]: the targets of every (serving set, users)
+    /// seen, kept across episodes.
+    memo: Option<Vec<(Vec<bool>, Vec<Point>, Vec<Option<Point>>)>>,
 }
 
 impl Passive {
@@ -31,7 +34,20 @@ impl Passive {
             users: Vec::new(),
             targets: Vec::new(),
             replans: 0,
+            memo: None,
         }
+    }
+
+    /// The same controller, remembering its targets per (serving set, users)
+    /// across episodes: in a situation seen before it flies to the targets
+    /// it chose then, wherever the UAVs are now. A teacher that labels the
+    /// states a student visits (DAgger) needs labels that are one function
+    /// of the state; plain passive reaction re-searches from wherever the
+    /// student left the UAVs. Within its first episode it is passive
+    /// reaction exactly, unless a situation comes back.
+    pub fn memoized(mut self) -> Self {
+        self.memo = Some(Vec::new());
+        self
     }
 
     /// How many times the targets were recomputed this episode.
@@ -40,6 +56,16 @@ impl Passive {
     }
 
     fn replan(&mut self, view: &View<'_>, serving: Vec<bool>) {
+        if let Some(memo) = &self.memo
+            && let Some((_, _, t)) = memo
+                .iter()
+                .find(|m| m.0 == serving && m.1.as_slice() == view.users)
+        {
+            self.targets = t.clone();
+            self.serving = serving;
+            self.users = view.users.to_vec();
+            return;
+        }
         let p = &view.config.params;
         let access = self.access.get_or_insert_with(|| AccessModel::new(p));
         let idx: Vec<usize> = (0..serving.len()).filter(|&i| serving[i]).collect();
@@ -52,6 +78,13 @@ impl Passive {
         self.serving = serving;
         self.users = view.users.to_vec();
         self.replans += 1;
+        if let Some(memo) = &mut self.memo {
+            memo.push((
+                self.serving.clone(),
+                self.users.clone(),
+                self.targets.clone(),
+            ));
+        }
     }
 }
 

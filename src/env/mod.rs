@@ -1,7 +1,7 @@
 //! The environment: the UAV status machine stepped on the model, with
 //! Gymnasium's reset/step contract (MODEL.md, "One step, in order").
 
-pub mod codec;
+pub mod spaces;
 pub mod uav;
 
 use std::sync::Arc;
@@ -11,7 +11,9 @@ use crate::model::energy::EnergyModel;
 use crate::model::users::Crowd;
 use crate::model::{Evaluator, Params, Point};
 
-pub use codec::{Block, Move, StateLayout, decode_action, encode_action, shorten_to_area};
+pub use spaces::{
+    ActionDecoding, ActionSpace, Block, EdgeRule, Move, StateLayout, shorten_to_area,
+};
 pub use uav::{Status, Uav, UavInit};
 
 /// How far past the area's edge (units) a move may end and still count as
@@ -110,11 +112,6 @@ impl Env {
         &self.config
     }
 
-    /// The shared configuration (cheap to clone).
-    pub fn config_arc(&self) -> Arc<EnvConfig> {
-        Arc::clone(&self.config)
-    }
-
     /// The model constants.
     pub fn params(&self) -> &Params {
         &self.config.params
@@ -180,12 +177,6 @@ impl Env {
         );
         self.evaluator
             .served(&self.access, &self.serving, &self.users)
-    }
-
-    /// Applies the actor output a ∈ [−1, 1]^{2N} (decoded as the paper does).
-    pub fn step_action(&mut self, action: &[f64]) -> Step {
-        let moves = decode_action(action, self.config.params.d_max);
-        self.step(&moves)
     }
 
     /// Applies one move per UAV (missing ones hover) and advances one slot, in

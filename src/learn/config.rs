@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::policy::EdgeRule;
+use crate::env::{ActionDecoding, EdgeRule};
 
 /// The training algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -83,12 +83,10 @@ pub struct TrainConfig {
     /// Warm-start updates on the demonstrations (critic TD, actor regressed
     /// onto the planner's moves) before DDPG proper (paper: none).
     pub bc_updates: u64,
-    /// Planner leads tried; the best by episode score demonstrates.
-    pub planner_leads: Vec<u32>,
-    /// Whether the demonstrating planner lets the next UAV to quit sweep
-    /// across its place (level flight costs 0.72 of hover in MODEL.md, so
-    /// its quit comes later; paper: none).
-    pub planner_sweep: bool,
+    /// The model-based controllers tried as teachers (`passive`,
+    /// `planner:LEAD`, `planner:LEAD:sweep`); the one with the best episode
+    /// score demonstrates and labels.
+    pub teachers: Vec<String>,
     /// DAgger rounds after the demonstrations: the warm-started actor acts,
     /// the planner labels (Ross et al. 2011).
     pub dagger_rounds: u64,
@@ -105,6 +103,46 @@ pub struct TrainConfig {
     pub bc_weight: f64,
     /// Demonstrated transitions per update for that loss.
     pub bc_batch: usize,
+    /// Per-update factor on `bc_weight` during fine-tuning (1 keeps it).
+    pub bc_decay: f64,
+    /// Apply the imitation term only where the critic rates the
+    /// demonstrated action above the actor's (Q-filter, Nair et al. 2018).
+    pub q_filter: bool,
+    /// How the actor's output is decoded into moves. Paper: `polar`.
+    /// Default `cartesian`: hovering is the zero output and no direction
+    /// wraps, so a clone of the teacher fits far closer.
+    pub decoding: ActionDecoding,
+    /// TD3 instead of DDPG for fine-tuning (Fujimoto et al. 2018): twin
+    /// critics, target policy smoothing, delayed actor updates.
+    pub td3: bool,
+    /// TD3: critic updates per actor update.
+    pub policy_delay: u64,
+    /// TD3: standard deviation of the target policy's smoothing noise.
+    pub target_noise: f64,
+    /// TD3: the smoothing noise is clipped to ±this.
+    pub target_noise_clip: f64,
+    /// Steps per return: r_t + γ r_{t+1} + … + γ^n Q'(s_{t+n}) (paper: 1).
+    pub n_step: usize,
+    /// Critic-only updates on the warm-started actor's own rollouts before
+    /// the first actor update (WSRL; paper: none).
+    pub critic_warmup: u64,
+    /// Generations of the direct search on the episode score after
+    /// fine-tuning (0: no search; paper: none).
+    pub search_generations: u64,
+    /// Mirrored perturbation pairs per generation.
+    pub search_directions: usize,
+    /// Standard deviation of a perturbation of every actor weight.
+    pub search_sigma: f64,
+    /// Step size of the search's update along its best directions, in
+    /// units of `search_sigma`.
+    pub search_step: f64,
+    /// Directions (by the better of each pair) the update uses.
+    pub search_top: usize,
+    /// Threads that run the search's episodes (0 = one per core).
+    pub search_threads: usize,
+    /// Wall-clock budget of the search, minutes (0 = none: the generation
+    /// budget alone, which reproduces a run exactly).
+    pub search_max_minutes: f64,
 }
 
 impl TrainConfig {
@@ -136,13 +174,28 @@ impl TrainConfig {
             demo_episodes: 0,
             demo_noise: 0.2,
             bc_updates: 0,
-            planner_leads: vec![0, 1, 2, 3, 4],
-            planner_sweep: false,
+            teachers: vec!["planner:1".into()],
             dagger_rounds: 0,
             bc_lr: 1e-3,
             bc_l2: 1e-4,
             bc_weight: 0.0,
             bc_batch: 128,
+            bc_decay: 1.0,
+            q_filter: false,
+            decoding: ActionDecoding::Polar,
+            td3: false,
+            policy_delay: 2,
+            target_noise: 0.2,
+            target_noise_clip: 0.5,
+            n_step: 1,
+            critic_warmup: 0,
+            search_generations: 0,
+            search_directions: 8,
+            search_sigma: 0.002,
+            search_step: 0.5,
+            search_top: 4,
+            search_threads: 0,
+            search_max_minutes: 0.0,
         }
     }
 
@@ -190,15 +243,68 @@ impl TrainConfig {
                 self.demo_noise
             ));
         }
-        if self.demo_episodes > 0 && self.planner_leads.is_empty() {
-            return Err(
-                "train.planner_leads: needs at least one lead when demo_episodes > 0".into(),
-            );
+        if self.demo_episodes > 0 && self.teachers.is_empty() {
+            return Err("train.teachers: needs at least one teacher when demo_episodes > 0".into());
         }
-        if self.episodes == 0 || self.eval_every == 0 {
-            return Err("train.episodes and train.eval_every must be >= 1".into());
+        if self.eval_every == 0 {
+            return Err("train.eval_every must be >= 1".into());
+        }
+        if !(self.bc_decay > 0.0 && self.bc_decay <= 1.0) {
+            return Err(format!(
+                "train.bc_decay: must be in (0, 1] (got {})",
+                self.bc_decay
+            ));
+        }
+        if self.policy_delay == 0 || self.n_step == 0 || self.n_step > 100 {
+            return Err("train.policy_delay must be >= 1 and train.n_step in 1..=100".into());
+        }
+        for (name, v) in [
+            ("target_noise", self.target_noise),
+            ("target_noise_clip", self.target_noise_clip),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("train.{name}: must be >= 0 (got {v})"));
+            }
+        }
+        if !(self.search_max_minutes.is_finite() && self.search_max_minutes >= 0.0) {
+            return Err(format!(
+                "train.search_max_minutes: must be >= 0 (got {})",
+                self.search_max_minutes
+            ));
+        }
+        if self.search_generations > 0 {
+            pos("search_sigma", self.search_sigma)?;
+            pos("search_step", self.search_step)?;
+            if self.search_directions == 0
+                || self.search_top == 0
+                || self.search_top > self.search_directions
+            {
+                return Err(
+                    "train.search_directions must be >= 1 and train.search_top in 1..=search_directions"
+                        .into(),
+                );
+            }
+        }
+        const MAX_SEARCH: u64 = 10_000_000;
+        if self
+            .search_generations
+            .saturating_mul(self.search_directions as u64)
+            > MAX_SEARCH
+        {
+            return Err(format!(
+                "train.search_generations × search_directions: at most {MAX_SEARCH} episode pairs"
+            ));
         }
         Ok(())
+    }
+
+    /// The action space policies trained with this config use on `config`.
+    pub fn action_space(&self, config: &crate::env::EnvConfig) -> crate::env::ActionSpace {
+        crate::env::ActionSpace {
+            decoding: self.decoding,
+            d_max: config.params.d_max,
+            edge: self.edge,
+        }
     }
 
     /// Workers to run: `workers`, or the core count when 0 (1 for DDPG).
@@ -239,11 +345,23 @@ impl Default for TrainConfig {
     fn default() -> Self {
         Self {
             edge: EdgeRule::Shorten,
+            decoding: ActionDecoding::Cartesian,
+            hidden: vec![128, 128],
+            batch: 256,
             patience: 30,
             demo_episodes: 16,
-            demo_noise: 0.3,
-            bc_updates: 3000,
+            demo_noise: 0.1,
+            teachers: vec![
+                "passive".into(),
+                "planner:1".into(),
+                "planner:1:sweep".into(),
+            ],
+            dagger_rounds: 4,
+            bc_updates: 10_000,
+            bc_l2: 0.0,
             bc_weight: 2.0,
+            episodes: 0,
+            search_generations: 10_000,
             ..Self::paper()
         }
     }

@@ -1,11 +1,15 @@
 //! The DDPG learner (Lillicrap et al.; paper, section "Preliminaries"): actor
-//! μ, critic Q, their targets μ', Q', Adam, soft target updates.
+//! μ, critic Q, their targets μ', Q', Adam, soft target updates; with `td3`
+//! the TD3 variant (Fujimoto et al. 2018): twin critics, target policy
+//! smoothing and delayed actor updates. The imitation term of the warm start
+//! can stay in the actor's loss, decayed and Q-filtered.
 
 use tch::{Device, Kind, Tensor, nn, nn::OptimizerConfig};
 
 use super::config::TrainConfig;
 use super::nets::{ActorNet, CriticNet};
 use super::replay::Batch;
+use crate::env::ActionDecoding;
 use crate::policy::ActorWeights;
 
 /// Makes this thread's SSE arithmetic flush denormal floats to zero (FTZ and
@@ -45,8 +49,16 @@ pub struct Learner {
     critic_t: CriticNet,
     actor_opt: nn::Optimizer,
     critic_opt: nn::Optimizer,
-    gamma: f64,
+    /// TD3's second critic: its store, network, target and optimiser.
+    twin: Option<Twin>,
     tau: f64,
+    decoding: ActionDecoding,
+    policy_delay: u64,
+    target_noise: f64,
+    target_noise_clip: f64,
+    critic_warmup: u64,
+    q_filter: bool,
+    bc_decay: f64,
     sdim: i64,
     adim: i64,
     updates: u64,
@@ -58,6 +70,15 @@ impl std::fmt::Debug for Learner {
             .field("updates", &self.updates)
             .finish()
     }
+}
+
+/// TD3's second critic.
+struct Twin {
+    vs: nn::VarStore,
+    t_vs: nn::VarStore,
+    net: CriticNet,
+    t_net: CriticNet,
+    opt: nn::Optimizer,
 }
 
 fn soft_update(target: &mut nn::VarStore, source: &nn::VarStore, tau: f64) {
@@ -96,6 +117,23 @@ impl Learner {
         };
         let actor_opt = adam(cfg.actor_lr, &actor_vs)?;
         let critic_opt = adam(cfg.critic_lr, &critic_vs)?;
+        let twin = if cfg.td3 {
+            let vs = nn::VarStore::new(dev);
+            let mut t_vs = nn::VarStore::new(dev);
+            let net = CriticNet::new(&vs.root(), sdim, &cfg.hidden, adim);
+            let t_net = CriticNet::new(&t_vs.root(), sdim, &cfg.hidden, adim);
+            t_vs.copy(&vs).map_err(|e| e.to_string())?;
+            let opt = adam(cfg.critic_lr, &vs)?;
+            Some(Twin {
+                vs,
+                t_vs,
+                net,
+                t_net,
+                opt,
+            })
+        } else {
+            None
+        };
         Ok(Self {
             actor_vs,
             critic_vs,
@@ -107,8 +145,15 @@ impl Learner {
             critic_t,
             actor_opt,
             critic_opt,
-            gamma: cfg.gamma,
+            twin,
             tau: cfg.tau,
+            decoding: cfg.decoding,
+            policy_delay: if cfg.td3 { cfg.policy_delay } else { 1 },
+            target_noise: if cfg.td3 { cfg.target_noise } else { 0.0 },
+            target_noise_clip: cfg.target_noise_clip,
+            critic_warmup: cfg.critic_warmup,
+            q_filter: cfg.q_filter,
+            bc_decay: cfg.bc_decay,
             sdim: sdim as i64,
             adim: adim as i64,
             updates: 0,
@@ -130,24 +175,87 @@ impl Learner {
         self.updates
     }
 
-    /// The critic's TD step on `b`: Q(s, a) toward
-    /// y = r + γ·(1 − done)·Q'(s', μ'(s')). Returns the loss.
+    /// The target policy's action at `s2`: μ'(s') under DDPG; under TD3
+    /// μ'(s') plus Gaussian noise (sd `target_noise`) clipped to
+    /// ±`target_noise_clip`, then clamped to [−1, 1] (target policy
+    /// smoothing).
+    pub fn target_action(&self, s2: &Tensor) -> Tensor {
+        tch::no_grad(|| {
+            let a2 = self.actor_t.forward(s2);
+            if self.target_noise > 0.0 {
+                let c = self.target_noise_clip;
+                let eps = (a2.randn_like() * self.target_noise).clamp(-c, c);
+                (a2 + eps).clamp(-1.0, 1.0)
+            } else {
+                a2
+            }
+        })
+    }
+
+    /// Each target critic's Q'(s, a), [B, 1] each: one under DDPG, two
+    /// under TD3.
+    pub fn target_critics(&self, s: &Tensor, a: &Tensor) -> Vec<Tensor> {
+        tch::no_grad(|| {
+            let mut q = vec![self.critic_t.forward(s, a)];
+            if let Some(t) = &self.twin {
+                q.push(t.t_net.forward(s, a));
+            }
+            q
+        })
+    }
+
+    /// The TD target y = r + discount·min_j Q'_j(s', ã'), ã' =
+    /// [`Learner::target_action`], for rewards `r`, bootstrap factors `disc`
+    /// and next states `s2` ([B, 1], [B, 1], [B, sdim]).
+    pub fn td_target(&self, r: &Tensor, disc: &Tensor, s2: &Tensor) -> Tensor {
+        let a2 = self.target_action(s2);
+        let q = self
+            .target_critics(s2, &a2)
+            .into_iter()
+            .reduce(|a, b| a.minimum(&b))
+            .expect("at least one critic");
+        r + disc * q
+    }
+
+    /// The critics' TD step on `b` toward [`Learner::td_target`]. Returns the
+    /// (first) critic's loss.
     fn critic_step(&mut self, b: &Batch) -> f64 {
         let n = b.r.len() as i64;
         let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
         let a = Tensor::from_slice(&b.a).view([n, self.adim]);
         let r = Tensor::from_slice(&b.r).view([n, 1]);
         let s2 = Tensor::from_slice(&b.s2).view([n, self.sdim]);
-        let done = Tensor::from_slice(&b.done).view([n, 1]);
-        let y = tch::no_grad(|| {
-            let q2 = self.critic_t.forward(&s2, &self.actor_t.forward(&s2));
-            &r + (1.0 - &done) * q2 * self.gamma
-        });
+        let disc = Tensor::from_slice(&b.discount).view([n, 1]);
+        let y = self.td_target(&r, &disc, &s2);
         let loss = (self.critic.forward(&s, &a) - &y)
             .square()
             .mean(Kind::Float);
         self.critic_opt.backward_step(&loss);
+        if let Some(t) = &mut self.twin {
+            let l2 = (t.net.forward(&s, &a) - &y).square().mean(Kind::Float);
+            t.opt.backward_step(&l2);
+        }
         loss.double_value(&[])
+    }
+
+    /// The demonstrated actions in actor space for `label` rows ([B, 3N]).
+    fn demo_actions(&self, lab: &Tensor) -> Tensor {
+        let k = self.adim / 2;
+        let (cos_t, sin_t, ad_t) = (
+            lab.narrow(1, 0, k),
+            lab.narrow(1, k, k),
+            lab.narrow(1, 2 * k, k),
+        );
+        match self.decoding {
+            ActionDecoding::Polar => {
+                let alpha = sin_t.atan2(&cos_t).remainder(2.0 * std::f64::consts::PI);
+                Tensor::cat(&[alpha / std::f64::consts::PI - 1.0, ad_t], 1)
+            }
+            ActionDecoding::Cartesian => {
+                let d = (ad_t + 1.0) * 0.5;
+                Tensor::cat(&[&d * cos_t, d * sin_t], 1)
+            }
+        }
     }
 
     /// The imitation loss of the actor on demonstrated states `s` ([B, sdim])
@@ -158,15 +266,24 @@ impl Learner {
     /// output before its tanh. The last term matters: on the tanh output the
     /// gradient toward −1 vanishes, the actor settled at d ≈ 0.05 per slot and
     /// crept off the optimum (quit-n5: 81 → 72 served within 3 epochs).
+    ///
+    /// Under the cartesian decoding the label is the point (a_x*, a_y*) =
+    /// d*/d_max·(cos α*, sin α*) and the loss its squared distance from the
+    /// output: hovering is the zero output, nothing saturates. Returns the
+    /// loss per row, [B].
     fn imitation_loss(&self, s: &Tensor, label: &[f32]) -> Tensor {
         /// tanh(−4) = −0.99933: d ≤ 3.4e-4 units per slot.
         const Z_HOVER: f64 = -4.0;
         let n = s.size()[0];
         let k = self.adim / 2;
+        let lab = Tensor::from_slice(label).view([n, 3 * k]);
         let z = self.actor.0.forward_linear(s);
         let out = z.tanh();
+        if self.decoding == ActionDecoding::Cartesian {
+            let target = self.demo_actions(&lab);
+            return (out - target).square().mean_dim(1, false, Kind::Float);
+        }
         let alpha = (out.narrow(1, 0, k) + 1.0) * std::f64::consts::PI;
-        let lab = Tensor::from_slice(label).view([n, 3 * k]);
         let (cos_t, sin_t, ad_t) = (
             lab.narrow(1, 0, k),
             lab.narrow(1, k, k),
@@ -176,49 +293,81 @@ impl Learner {
         let dir = (alpha.cos() - cos_t).square() + (alpha.sin() - sin_t).square();
         let hover = ad_t.le(-0.999).to_kind(Kind::Float);
         let saturate = hover * (z.narrow(1, k, k) - Z_HOVER).relu().square();
-        (out.narrow(1, k, k) - &ad_t).square().mean(Kind::Float)
-            + (d_t * dir).mean(Kind::Float)
-            + saturate.mean(Kind::Float)
+        (out.narrow(1, k, k) - &ad_t)
+            .square()
+            .mean_dim(1, false, Kind::Float)
+            + (d_t * dir).mean_dim(1, false, Kind::Float)
+            + saturate.mean_dim(1, false, Kind::Float)
     }
 
-    /// One DDPG update on `b`: the critic's TD step, the actor along
-    /// ∇_a Q(s, μ(s)) — plus `weight` × the imitation loss on a demonstrated
-    /// batch when `demos` is given (DDPG from demonstrations) — then
-    /// θ' ← τθ + (1 − τ)θ'.
+    /// One update on `b`: the critics' TD step; then, past the critic
+    /// warm-up and on every `policy_delay`-th update, the actor along
+    /// ∇_a Q(s, μ(s)) — plus `weight`·bc_decay^updates × the imitation loss
+    /// on a demonstrated batch when `demos` is given (DDPG from
+    /// demonstrations; with `q_filter` only on rows where
+    /// Q(s, a_demo) > Q(s, μ(s))) — and θ' ← τθ + (1 − τ)θ'.
     pub fn update(&mut self, b: &Batch, demos: Option<(&Batch, &[f32], f64)>) -> Losses {
         let critic = self.critic_step(b);
-        let n = b.r.len() as i64;
-        let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
-        let mut actor_loss = -self
-            .critic
-            .forward(&s, &self.actor.forward(&s))
-            .mean(Kind::Float);
-        if let Some((d, label, weight)) = demos {
-            let ds = Tensor::from_slice(&d.s).view([d.r.len() as i64, self.sdim]);
-            actor_loss += self.imitation_loss(&ds, label) * weight;
-        }
-        // Only the actor's parameters step; the critic's gradients from this
-        // pass are cleared by its next backward_step.
-        self.actor_opt.backward_step(&actor_loss);
-        soft_update(&mut self.actor_t_vs, &self.actor_vs, self.tau);
-        soft_update(&mut self.critic_t_vs, &self.critic_vs, self.tau);
         self.updates += 1;
-        Losses {
-            critic,
-            actor: actor_loss.double_value(&[]),
+        let warming = self.updates <= self.critic_warmup;
+        let actor_turn = !warming && self.updates.is_multiple_of(self.policy_delay);
+        let mut actor = 0.0;
+        if actor_turn {
+            let n = b.r.len() as i64;
+            let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
+            let q = self.critic.forward(&s, &self.actor.forward(&s));
+            // TD3+BC (Fujimoto & Gu 2021): λ = 1 / mean|Q| keeps the
+            // imitation weight's meaning as Q's scale changes.
+            let lambda = if demos.is_some() {
+                1.0 / q.abs().mean(Kind::Float).double_value(&[]).max(1e-6)
+            } else {
+                1.0
+            };
+            let mut actor_loss = -q.mean(Kind::Float) * lambda;
+            if let Some((d, label, weight)) = demos {
+                let m = d.r.len() as i64;
+                let ds = Tensor::from_slice(&d.s).view([m, self.sdim]);
+                let per_row = self.imitation_loss(&ds, label);
+                let w = weight * self.bc_decay.powf(self.updates as f64);
+                let bc = if self.q_filter {
+                    let lab = Tensor::from_slice(label).view([m, 3 * (self.adim / 2)]);
+                    let mask = tch::no_grad(|| {
+                        let qd = self.critic.forward(&ds, &self.demo_actions(&lab));
+                        let qp = self.critic.forward(&ds, &self.actor.forward(&ds));
+                        qd.gt_tensor(&qp).to_kind(Kind::Float).view([m])
+                    });
+                    (per_row * mask).mean(Kind::Float)
+                } else {
+                    per_row.mean(Kind::Float)
+                };
+                actor_loss += bc * w;
+            }
+            // Only the actor's parameters step; the critic's gradients from
+            // this pass are cleared by its next backward_step.
+            self.actor_opt.backward_step(&actor_loss);
+            soft_update(&mut self.actor_t_vs, &self.actor_vs, self.tau);
+            actor = actor_loss.double_value(&[]);
         }
+        soft_update(&mut self.critic_t_vs, &self.critic_vs, self.tau);
+        if let Some(t) = &mut self.twin {
+            soft_update(&mut t.t_vs, &t.vs, self.tau);
+        }
+        Losses { critic, actor }
     }
 
-    /// A warm-start update: the critic's TD step and the actor regressed onto
-    /// the demonstrations only (the actor's target follows it exactly).
+    /// A warm-start update: the critics' TD step and the actor regressed
+    /// onto the demonstrations only (the actor's target follows it exactly).
     pub fn bc_update(&mut self, b: &Batch, label: &[f32]) -> Losses {
         let critic = self.critic_step(b);
         let n = b.r.len() as i64;
         let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
-        let actor_loss = self.imitation_loss(&s, label);
+        let actor_loss = self.imitation_loss(&s, label).mean(Kind::Float);
         self.actor_opt.backward_step(&actor_loss);
         soft_update(&mut self.actor_t_vs, &self.actor_vs, 1.0);
         soft_update(&mut self.critic_t_vs, &self.critic_vs, self.tau);
+        if let Some(t) = &mut self.twin {
+            soft_update(&mut t.t_vs, &t.vs, self.tau);
+        }
         Losses {
             critic,
             actor: actor_loss.double_value(&[]),

@@ -1,7 +1,7 @@
-//! Demonstrations: episodes of the proactive planner (the lead that scores
-//! best), their transitions for the replay buffer and the planner's moves as
-//! displacement labels for the warm start (DDPG from demonstrations, Vecerik
-//! et al. 2017).
+//! Demonstrations: episodes of the best model-based controller (of the
+//! `teachers` tried, by episode score), their transitions for the replay
+//! buffer and the teacher's moves as labels for the warm start (DDPG from
+//! demonstrations, Vecerik et al. 2017; DAgger, Ross et al. 2011).
 
 use std::sync::Arc;
 
@@ -12,14 +12,14 @@ use rand_distr::{Distribution, Normal};
 use super::config::TrainConfig;
 use super::replay::Transition;
 use crate::control::optimum::SearchConfig;
-use crate::control::planner::Planner;
-use crate::control::{Controller, View};
-use crate::env::{Env, EnvConfig, decode_action, encode_action, shorten_to_area};
+use crate::control::passive::Passive;
+use crate::control::{Controller, View, model_based};
+use crate::env::{ActionSpace, Env, EnvConfig};
 use crate::episode::run_episode;
 use crate::measure::episode_score;
-use crate::policy::{Actor, EdgeRule, Normalization};
+use crate::policy::{Actor, Normalization};
 
-/// Demonstrated transitions and, row by row, the planner's own move as
+/// Demonstrated transitions and, row by row, the teacher's own move as
 /// [cos α_1.., sin α_1.., a_d1..] (a_d = 2d/d_max − 1; see
 /// `Learner::bc_update`).
 #[derive(Debug, Clone, Default)]
@@ -28,71 +28,95 @@ pub struct Demos {
     pub transitions: Vec<Transition>,
     /// Labels, 3N values per transition.
     pub labels: Vec<f32>,
-    /// The planner lead used.
-    pub lead: u32,
-    /// The clean planner episode's score.
+    /// The teacher used.
+    pub teacher: String,
+    /// The clean teacher episode's score.
     pub score: f64,
 }
 
-/// The planner as a teacher: it demonstrates and labels visited states.
-#[derive(Debug)]
+/// A model-based controller as a teacher: it demonstrates and labels
+/// visited states.
 pub struct Teacher {
     env: Env,
-    planner: Planner,
+    teacher: Box<dyn Controller + Send>,
     norm: Normalization,
     rng: ChaCha8Rng,
     noise: Normal<f64>,
-    edge: EdgeRule,
-    lead: u32,
+    space: ActionSpace,
+    gamma: f32,
+    name: String,
     score: f64,
 }
 
+impl std::fmt::Debug for Teacher {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Teacher")
+            .field("teacher", &self.name)
+            .field("score", &self.score)
+            .finish()
+    }
+}
+
 impl Teacher {
-    /// A teacher for `config`, using the planner lead (of
-    /// `cfg.planner_leads`) with the best episode score.
-    pub fn new(config: &Arc<EnvConfig>, cfg: &TrainConfig) -> Self {
+    /// The teachers of `cfg.teachers` for `config`, best episode score
+    /// first; a teacher whose clean episode serves exactly what an earlier
+    /// one does is left out (on a static scenario the planner is passive).
+    pub fn all(config: &Arc<EnvConfig>, cfg: &TrainConfig) -> Result<Vec<Self>, String> {
         let p = &config.params;
         let search = SearchConfig::default();
         let mut env = Env::new(Arc::clone(config));
-        let (mut lead, mut score) = (cfg.planner_leads[0], f64::NEG_INFINITY);
-        let planner = |l: u32| {
-            let p = Planner::new(l, search);
-            if cfg.planner_sweep { p.sweeping() } else { p }
-        };
-        for &l in &cfg.planner_leads {
-            let ep = run_episode(&mut env, &mut planner(l));
-            let sc = episode_score(&ep.served, p.beta, p.horizon);
-            if sc > score {
-                (lead, score) = (l, sc);
+        let mut tried: Vec<(String, f64, Vec<usize>)> = Vec::new();
+        for spec in &cfg.teachers {
+            let mut c = model_based(spec, search).map_err(|e| format!("train.teachers: {e}"))?;
+            let ep = run_episode(&mut env, c.as_mut());
+            if tried.iter().any(|t| t.2 == ep.served) {
+                continue;
             }
+            let sc = episode_score(&ep.served, p.beta, p.horizon);
+            tried.push((spec.clone(), sc, ep.served));
         }
-        Self {
-            env,
-            planner: planner(lead),
-            norm: Normalization::for_scenario(config),
-            rng: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xDE30),
-            noise: Normal::new(0.0, cfg.demo_noise.max(1e-12)).expect("valid"),
-            edge: cfg.edge,
-            lead,
-            score,
-        }
+        tried.sort_by(|a, b| b.1.total_cmp(&a.1));
+        tried
+            .into_iter()
+            .map(|(name, score, _)| {
+                // Labels must be one function of the state across episodes:
+                // the planner keeps its plans between episodes (no reset),
+                // passive reaction its targets (memoized).
+                let teacher: Box<dyn Controller + Send> = if name == "passive" {
+                    Box::new(Passive::new(search).memoized())
+                } else {
+                    model_based(&name, search)?
+                };
+                Ok(Self {
+                    env: Env::new(Arc::clone(config)),
+                    teacher,
+                    norm: Normalization::for_scenario(config),
+                    rng: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0xDE30),
+                    noise: Normal::new(0.0, cfg.demo_noise.max(1e-12)).expect("valid"),
+                    space: cfg.action_space(config),
+                    gamma: cfg.gamma as f32,
+                    name,
+                    score,
+                })
+            })
+            .collect()
     }
 
     /// Runs `episodes` episodes and appends their transitions and the
-    /// planner's labels to `out`. Without `actor` the planner acts (the first
+    /// teacher's labels to `out`. Without `actor` the teacher acts (the first
     /// episode clean, the rest with noise); with it the actor acts (plus
-    /// noise) and the planner only labels (DAgger).
+    /// noise) and the teacher only labels (DAgger).
     pub fn collect(&mut self, episodes: u64, actor: Option<&Actor>, out: &mut Demos) {
         let p = self.env.params().clone();
         let n = self.env.uavs().len();
-        out.lead = self.lead;
+        out.teacher = self.name.clone();
         out.score = self.score;
         for e in 0..episodes {
             let mut state = self.env.reset();
             while !self.env.is_done() {
-                let clean = self.planner.act(&View::of(&self.env));
+                let clean = self.teacher.act(&View::of(&self.env));
                 let mut a = match actor {
-                    None => encode_action(&clean, p.d_max),
+                    None => self.space.decoding.encode(&clean, p.d_max),
                     Some(actor) => actor.act(&state),
                 };
                 if e > 0 || actor.is_some() {
@@ -100,12 +124,8 @@ impl Teacher {
                         *v = (*v + self.noise.sample(&mut self.rng)).clamp(-1.0, 1.0);
                     }
                 }
-                let mut moves = decode_action(&a, p.d_max);
-                if self.edge == EdgeRule::Shorten {
-                    for (m, u) in moves.iter_mut().zip(self.env.uavs()) {
-                        *m = shorten_to_area(u.pos, *m, p.area_side);
-                    }
-                }
+                let positions: Vec<_> = self.env.uavs().iter().map(|u| u.pos).collect();
+                let moves = self.space.moves(&a, &positions, p.area_side);
                 let step = self.env.step(&moves);
                 out.transitions.push(Transition {
                     state: self.norm.apply(&state).iter().map(|&x| x as f32).collect(),
@@ -117,7 +137,7 @@ impl Teacher {
                         .iter()
                         .map(|&x| x as f32)
                         .collect(),
-                    terminal: step.terminated,
+                    discount: if step.terminated { 0.0 } else { self.gamma },
                 });
                 let mut label = vec![0.0f32; 3 * n];
                 for (i, m) in clean.iter().enumerate() {

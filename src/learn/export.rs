@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use super::config::TrainConfig;
 use super::host::{EpisodeLog, RunResult, greedy_score};
+use super::search::greedy_run;
 use crate::control::optimum::{SearchConfig, static_optimum};
 use crate::control::passive::Passive;
 use crate::env::{Env, Status};
@@ -16,7 +17,7 @@ use crate::policy::file::{
     ActionMeta, ActorMeta, EvalMeta, FORMAT, NormMeta, PolicyMeta, ScenarioRef, TrainingMeta,
     sha256_hex,
 };
-use crate::policy::{ActorWeights, Normalization, Policy};
+use crate::policy::{Actor, ActorWeights, Normalization, Policy};
 use crate::scenario::Scenario;
 
 /// The chosen agent and its figures.
@@ -28,30 +29,61 @@ pub struct Chosen {
     pub eval: EvalMeta,
     /// Served per epoch of its greedy episode.
     pub served: Vec<usize>,
+    /// The direct search it came from, if any.
+    pub search: Option<SearchSummary>,
 }
 
-/// Tests every candidate (and the last actor) with one greedy episode and
-/// evaluates the best against passive reaction.
-pub fn choose(scenario: &Scenario, cfg: &TrainConfig, run: &RunResult) -> Chosen {
+/// What the direct search did, for the sidecar.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchSummary {
+    /// Generations run.
+    pub generations: u64,
+    /// Episodes run.
+    pub episodes: u64,
+    /// Wall time, seconds.
+    pub wall_s: f64,
+}
+
+/// The best of the candidates (and the last actor) by the episode score of
+/// one greedy run: its score and weights.
+pub fn best_candidate(
+    scenario: &Scenario,
+    cfg: &TrainConfig,
+    run: &RunResult,
+) -> (f64, Arc<ActorWeights>) {
     let config = &scenario.config;
     let norm = Normalization::for_scenario(config);
-    let mut best: Option<(f64, Arc<ActorWeights>, Vec<usize>)> = None;
+    let mut best: Option<(f64, Arc<ActorWeights>)> = None;
     for w in run
         .candidates
         .iter()
         .map(|c| &c.weights)
         .chain(std::iter::once(&run.last))
     {
-        let (sc, served) = greedy_score(config, w, &norm, cfg);
+        let (sc, _) = greedy_score(config, w, &norm, cfg);
         if best.as_ref().is_none_or(|b| sc > b.0) {
-            best = Some((sc, Arc::clone(w), served));
+            best = Some((sc, Arc::clone(w)));
         }
     }
-    let (score, weights, served) = best.expect("the last actor is always a candidate");
-    let p = &config.params;
+    best.expect("the last actor is always a candidate")
+}
+
+/// Evaluates `weights` greedily on `scenario` against passive reaction.
+pub fn evaluate(
+    scenario: &Scenario,
+    cfg: &TrainConfig,
+    weights: Arc<ActorWeights>,
+    search: Option<SearchSummary>,
+) -> Chosen {
+    let config = &scenario.config;
+    let norm = Normalization::for_scenario(config);
+    let actor = Actor::new(&weights, &norm).expect("trained weights are valid");
     let mut env = Env::new(Arc::clone(config));
+    let (served, changes) = greedy_run(&mut env, &actor, &cfg.action_space(config));
+    let p = &config.params;
+    let score = episode_score(&served, p.beta, p.horizon);
     let passive = run_episode(&mut env, &mut Passive::default());
-    let gain = transition_gain(&passive.served, &passive.changes, &served, p.beta);
+    let gain = transition_gain(&passive.served, &passive.changes, &served, &changes, p.beta);
     // The optimum for the UAVs serving at the end of the passive run.
     let serving_end = passive.frames.last().map_or(0, |f| {
         f.iter().filter(|u| u.status == Status::Serving).count()
@@ -70,6 +102,7 @@ pub fn choose(scenario: &Scenario, cfg: &TrainConfig, run: &RunResult) -> Chosen
     let tail = &served[served.len().saturating_sub(10)..];
     Chosen {
         weights,
+        search,
         served: served.clone(),
         eval: EvalMeta {
             score,
@@ -80,6 +113,29 @@ pub fn choose(scenario: &Scenario, cfg: &TrainConfig, run: &RunResult) -> Chosen
             gain: gain.map(|g| g.gain),
             window: gain.map(|g| [g.from, g.to]),
         },
+    }
+}
+
+/// The run's stages, e.g. `dagger+search` or `dagger+apc-td3+search`.
+pub fn stages(cfg: &TrainConfig) -> String {
+    let mut st = Vec::new();
+    if cfg.demo_episodes > 0 {
+        st.push("dagger".to_string());
+    }
+    if cfg.episodes > 0 {
+        let rule = if cfg.td3 { "td3" } else { "ddpg" };
+        st.push(match cfg.algorithm {
+            crate::learn::Algorithm::Apc => format!("apc-{rule}"),
+            crate::learn::Algorithm::Ddpg => rule.to_string(),
+        });
+    }
+    if cfg.search_generations > 0 {
+        st.push("search".into());
+    }
+    if st.is_empty() {
+        "untrained".into()
+    } else {
+        st.join("+")
     }
 }
 
@@ -137,19 +193,23 @@ pub fn policy_meta(
         action: ActionMeta {
             d_max: config.params.d_max,
             edge: cfg.edge,
+            decoding: cfg.decoding,
         },
         actor: ActorMeta {
             hidden: chosen.weights.hidden(),
         },
         training: TrainingMeta {
             command: command.into(),
-            algorithm: format!("{:?}", cfg.algorithm).to_lowercase(),
+            algorithm: stages(cfg),
             seed: cfg.seed,
             workers: cfg.worker_count(),
             episodes: run.log.len() as u64,
             updates: run.updates,
-            wall_time_s: run.wall_s,
+            wall_time_s: run.wall_s + chosen.search.as_ref().map_or(0.0, |s| s.wall_s),
             commit: commit.into(),
+            search_generations: chosen.search.as_ref().map_or(0, |s| s.generations),
+            search_episodes: chosen.search.as_ref().map_or(0, |s| s.episodes),
+            search_wall_time_s: chosen.search.as_ref().map_or(0.0, |s| s.wall_s),
             hyperparameters: toml::Table::try_from(cfg).map_err(|e| e.to_string())?,
         },
         evaluation: chosen.eval.clone(),

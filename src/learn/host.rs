@@ -2,6 +2,11 @@
 //! trains without pause, while K workers run whole episodes with the newest
 //! actor it handed them (APC); or plain DDPG, one environment stepped in
 //! lockstep with the updates.
+//!
+//! A run has phases, each a method of [`Training`]: the warm start (the
+//! teacher's demonstrations, DAgger rounds), then fine-tuning with DDPG or
+//! TD3 in the APC structure or plainly. The direct search that follows is
+//! `learn::search`.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -13,9 +18,10 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::{Algorithm, TrainConfig};
 use super::ddpg::Learner;
-use super::replay::{Batch, Replay};
+use super::replay::{Batch, Replay, n_step};
 use super::rollout::{EpisodeData, Noise, Rollout};
 use crate::env::{Env, EnvConfig};
+use crate::measure::episode_score;
 use crate::policy::{Actor, ActorWeights, Normalization};
 
 /// One finished training episode, as the host logs it.
@@ -71,8 +77,6 @@ pub struct RunResult {
     pub wall_s: f64,
     /// Why it stopped.
     pub stopped: String,
-    /// The demonstrations: planner lead, its episode score, transitions.
-    pub demo: Option<(u32, f64, usize)>,
 }
 
 /// Called after each logged episode (progress display).
@@ -91,7 +95,7 @@ struct Done {
 }
 
 /// Scores a weight set by one greedy episode (the environment is
-/// deterministic): SC = Σ_{t≥1} n_t^β.
+/// deterministic): SC = Σ_{t≥1} n_t^β, and the served count per epoch.
 pub fn greedy_score(
     config: &Arc<EnvConfig>,
     w: &ActorWeights,
@@ -99,23 +103,16 @@ pub fn greedy_score(
     cfg: &TrainConfig,
 ) -> (f64, Vec<usize>) {
     let actor = Actor::new(w, norm).expect("exported weights are valid");
-    let mut r = Rollout::new(
-        Env::new(Arc::clone(config)),
-        norm.clone(),
-        cfg.edge,
-        Noise::new(0.0, 1.0, 0.0),
-        0,
-    );
-    let ep = r.episode(&actor, true);
-    let beta = config.params.beta;
-    let sc = ep.served[1..].iter().map(|&n| (n as f64).powf(beta)).sum();
-    (sc, ep.served)
+    let mut env = Env::new(Arc::clone(config));
+    let served = super::search::greedy_served(&mut env, &actor, &cfg.action_space(config));
+    let p = &config.params;
+    (episode_score(&served, p.beta, p.horizon), served)
 }
 
-struct Book<'a> {
-    cfg: &'a TrainConfig,
-    config: &'a Arc<EnvConfig>,
-    norm: &'a Normalization,
+struct Book {
+    cfg: TrainConfig,
+    config: Arc<EnvConfig>,
+    norm: Normalization,
     start: Instant,
     log: Vec<EpisodeLog>,
     rewards: std::collections::VecDeque<f64>,
@@ -123,10 +120,9 @@ struct Book<'a> {
     best_test: f64,
     since_best: u64,
     steps: u64,
-    demo: Option<(u32, f64, usize)>,
 }
 
-impl Book<'_> {
+impl Book {
     fn keep(&mut self, c: Candidate) {
         self.candidates.push(c);
         self.candidates.sort_by(|a, b| b.merit.total_cmp(&a.merit));
@@ -136,7 +132,7 @@ impl Book<'_> {
     /// Runs a greedy test of `w`; keeps it as a candidate when it beats the
     /// best test so far. Returns its SC and whether it did.
     fn test_and_keep(&mut self, w: Arc<ActorWeights>, version: u64) -> (f64, bool) {
-        let (sc, _) = greedy_score(self.config, &w, self.norm, self.cfg);
+        let (sc, _) = greedy_score(&self.config, &w, &self.norm, &self.cfg);
         if sc <= self.best_test {
             return (sc, false);
         }
@@ -223,55 +219,129 @@ fn gather_labels(rows: &[usize], labels: &[f32], width: usize, out: &mut Vec<f32
     }
 }
 
-/// Trains on `config` with `cfg` until the episode or time budget, early
-/// convergence, or `stop` (Ctrl-C) ends it.
-pub fn run(
-    config: &Arc<EnvConfig>,
-    cfg: &TrainConfig,
-    stop: &AtomicBool,
-    progress: Progress<'_>,
-) -> Result<RunResult, String> {
-    cfg.validate()?;
-    let norm = Normalization::for_scenario(config);
-    let n = config.uavs.len();
-    let sdim = config.layout.dim(n);
-    let adim = 2 * n;
-    let mut learner = Learner::new(cfg, sdim, adim)?;
-    let mut replay = Replay::new(cfg.buffer, sdim, adim);
-    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5EED);
-    let mut batch = Batch::default();
-    let deadline = Duration::from_secs_f64(cfg.max_minutes * 60.0);
-    let mut book = Book {
-        cfg,
-        config,
-        norm: &norm,
-        start: Instant::now(),
-        log: Vec::new(),
-        rewards: Default::default(),
-        candidates: Vec::new(),
-        best_test: f64::NEG_INFINITY,
-        since_best: 0,
-        steps: 0,
-        demo: None,
-    };
-    // Warm start from the planner's demonstrations (both algorithms): its
-    // episodes, then DAgger rounds in which the warm-started actor acts and
-    // the planner labels; the actor is regressed on all labels so far.
-    let mut imitation: Option<(usize, Vec<f32>)> = None;
-    if cfg.demo_episodes > 0 {
-        let mut teacher = super::demo::Teacher::new(config, cfg);
+/// One training run in progress: the learner, the replay buffer and the book
+/// of episodes and candidates, taken through its phases.
+struct Training {
+    cfg: TrainConfig,
+    config: Arc<EnvConfig>,
+    norm: Normalization,
+    learner: Learner,
+    replay: Replay,
+    rng: ChaCha8Rng,
+    batch: Batch,
+    book: Book,
+    deadline: Duration,
+    /// Demonstrated transitions (the first rows of the buffer) and their
+    /// labels, kept for the imitation term during fine-tuning.
+    imitation: Option<(usize, Vec<f32>)>,
+    demo_batch: Batch,
+    demo_rows: Vec<usize>,
+    demo_labels: Vec<f32>,
+}
+
+impl Training {
+    fn new(config: &Arc<EnvConfig>, cfg: &TrainConfig) -> Result<Self, String> {
+        cfg.validate()?;
+        let norm = Normalization::for_scenario(config);
+        let n = config.uavs.len();
+        let sdim = config.layout.dim(n);
+        let adim = 2 * n;
+        Ok(Self {
+            learner: Learner::new(cfg, sdim, adim)?,
+            replay: Replay::new(cfg.buffer, sdim, adim),
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5EED),
+            batch: Batch::default(),
+            book: Book {
+                cfg: cfg.clone(),
+                config: Arc::clone(config),
+                norm: norm.clone(),
+                start: Instant::now(),
+                log: Vec::new(),
+                rewards: Default::default(),
+                candidates: Vec::new(),
+                best_test: f64::NEG_INFINITY,
+                since_best: 0,
+                steps: 0,
+            },
+            deadline: Duration::from_secs_f64(cfg.max_minutes * 60.0),
+            cfg: cfg.clone(),
+            config: Arc::clone(config),
+            norm,
+            imitation: None,
+            demo_batch: Batch::default(),
+            demo_rows: Vec::new(),
+            demo_labels: Vec::new(),
+        })
+    }
+
+    fn width(&self) -> usize {
+        3 * self.config.uavs.len()
+    }
+
+    fn rollout(&self, seed: u64) -> Rollout {
+        let c = &self.cfg;
+        Rollout::new(
+            Env::new(Arc::clone(&self.config)),
+            self.norm.clone(),
+            c.action_space(&self.config),
+            c.gamma,
+            Noise::new(c.noise_variance, c.noise_decay, c.noise_min_variance),
+            seed,
+        )
+    }
+
+    /// Warm start: each teacher is cloned by a fresh actor, from its
+    /// demonstrations and then DAgger rounds in which the actor acts and the
+    /// teacher labels (the actor regressed on all labels so far). Every
+    /// round's actor is a candidate; fine-tuning goes on from the learner
+    /// of the teacher whose clone scored best.
+    fn warm_start(&mut self, stop: &AtomicBool) -> Result<(), String> {
+        let teachers = super::demo::Teacher::all(&self.config, &self.cfg)?;
+        let mut best: Option<(f64, Learner, Replay, (usize, Vec<f32>))> = None;
+        for teacher in teachers {
+            let n = self.config.uavs.len();
+            let sdim = self.config.layout.dim(n);
+            let mut learner = Learner::new(&self.cfg, sdim, 2 * n)?;
+            let mut replay = Replay::new(self.cfg.buffer, sdim, 2 * n);
+            let (score, imitation) =
+                self.clone_teacher(teacher, &mut learner, &mut replay, stop)?;
+            if best.as_ref().is_none_or(|b| score > b.0) {
+                best = Some((score, learner, replay, imitation));
+            }
+        }
+        if let Some((_, learner, replay, imitation)) = best {
+            self.learner = learner;
+            self.replay = replay;
+            self.imitation = Some(imitation);
+        }
+        self.learner.set_actor_lr(self.cfg.actor_lr);
+        self.learner.set_actor_l2(self.cfg.l2);
+        Ok(())
+    }
+
+    /// Clones `teacher` into `learner` (the demonstrations go into
+    /// `replay`); returns the best round's greedy score and the
+    /// demonstrations' count and labels.
+    fn clone_teacher(
+        &mut self,
+        mut teacher: super::demo::Teacher,
+        learner: &mut Learner,
+        replay: &mut Replay,
+        stop: &AtomicBool,
+    ) -> Result<(f64, (usize, Vec<f32>)), String> {
+        let cfg = self.cfg.clone();
         let mut demos = super::demo::Demos::default();
         teacher.collect(cfg.demo_episodes, None, &mut demos);
         let mut pushed = 0;
-        let mut rows = Vec::new();
         let mut label = Vec::new();
-        let width = 3 * n;
+        let width = self.width();
         let per_round = cfg.bc_updates / (cfg.dagger_rounds + 1);
         learner.set_actor_lr(cfg.bc_lr);
         learner.set_actor_l2(cfg.bc_l2);
+        let mut best = f64::NEG_INFINITY;
         for round in 0..=cfg.dagger_rounds {
             if round > 0 {
-                let actor = Actor::new(&learner.actor_weights(), &norm)?;
+                let actor = Actor::new(&learner.actor_weights(), &self.norm)?;
                 teacher.collect((cfg.demo_episodes / 2).max(1), Some(&actor), &mut demos);
             }
             for t in &demos.transitions[pushed..] {
@@ -283,222 +353,265 @@ pub fn run(
                 if stop.load(Ordering::Relaxed) {
                     break;
                 }
-                replay.sample_first(cfg.batch, pushed, &mut rng, &mut batch, &mut rows);
-                gather_labels(&rows, &demos.labels, width, &mut label);
-                bc_loss = learner.bc_update(&batch, &label).actor;
+                replay.sample_first(
+                    cfg.batch,
+                    pushed,
+                    &mut self.rng,
+                    &mut self.batch,
+                    &mut self.demo_rows,
+                );
+                gather_labels(&self.demo_rows, &demos.labels, width, &mut label);
+                bc_loss = learner.bc_update(&self.batch, &label).actor;
             }
+            let w = Arc::new(learner.actor_weights());
+            let (sc, _) = self.book.test_and_keep(w, learner.updates());
+            best = best.max(sc);
             if std::env::var_os("UAVREG_TRAIN_DEBUG").is_some() {
-                let (sc, served) = greedy_score(config, &learner.actor_weights(), &norm, cfg);
                 eprintln!(
-                    "warm start round {round}: {pushed} labels, loss {bc_loss:.5}; planner lead {} SC {:.0}; actor SC {sc:.0}, served {:?}",
-                    demos.lead,
-                    demos.score,
-                    &served[..served.len().min(30)]
+                    "warm start round {round}: {pushed} labels, loss {bc_loss:.5}; teacher {} SC {:.0}; actor SC {sc:.0}",
+                    demos.teacher, demos.score
                 );
             }
         }
-        learner.set_actor_lr(cfg.actor_lr);
-        learner.set_actor_l2(cfg.l2);
-        // The warm-started actor is the first candidate: DDPG proper has to
-        // beat its greedy test to replace it.
-        book.test_and_keep(Arc::new(learner.actor_weights()), learner.updates());
-        book.demo = Some((demos.lead, demos.score, pushed));
-        imitation = Some((pushed, demos.labels));
+        Ok((best, (pushed, demos.labels)))
     }
-    let noise = || Noise::new(cfg.noise_variance, cfg.noise_decay, cfg.noise_min_variance);
-    let mut demo_batch = Batch::default();
-    let mut demo_rows = Vec::new();
-    let mut demo_labels = Vec::new();
-    let mut update = |learner: &mut Learner, replay: &Replay| {
-        replay.sample(cfg.batch, &mut rng, &mut batch);
-        match &imitation {
-            Some((m, labels)) if cfg.bc_weight > 0.0 => {
-                let width = 3 * n;
-                replay.sample_first(cfg.bc_batch, *m, &mut rng, &mut demo_batch, &mut demo_rows);
-                gather_labels(&demo_rows, labels, width, &mut demo_labels);
-                learner.update(&batch, Some((&demo_batch, &demo_labels, cfg.bc_weight)))
-            }
-            _ => learner.update(&batch, None),
-        };
-    };
-    let stopped;
-    match cfg.algorithm {
-        Algorithm::Ddpg => {
-            let mut rollout = Rollout::new(
-                Env::new(Arc::clone(config)),
-                norm.clone(),
-                cfg.edge,
-                noise(),
-                cfg.seed,
-            );
-            let mut weights = Arc::new(learner.actor_weights());
-            let mut actor = Actor::new(&weights, &norm)?;
-            let mut owed = 0.0;
-            let mut episode_start = Arc::clone(&weights);
-            let mut version = 0;
-            stopped = loop {
-                if stop.load(Ordering::Relaxed) {
-                    break "interrupted".to_string();
-                }
-                if book.start.elapsed() > deadline {
-                    break "time budget".to_string();
-                }
-                let (t, done) = rollout.step(&actor, false);
-                replay.push(&t);
-                if replay.len() >= cfg.warmup.max(cfg.batch) {
-                    owed += cfg.updates_per_step;
-                    while owed >= 1.0 {
-                        update(&mut learner, &replay);
-                        owed -= 1.0;
-                    }
-                    weights = Arc::new(learner.actor_weights());
-                    actor = Actor::new(&weights, &norm)?;
-                }
-                if let Some(ep) = done {
-                    let var = rollout.noise_variance();
-                    let converged = book.episode(
-                        0,
-                        version,
-                        &ep,
-                        var,
-                        &learner,
-                        Some(&episode_start),
-                        &mut *progress,
-                    );
-                    episode_start = Arc::clone(&weights);
-                    version = learner.updates();
-                    if converged {
-                        break "converged".to_string();
-                    }
-                    if book.log.len() as u64 >= cfg.episodes {
-                        break "episode budget".to_string();
-                    }
-                }
-            };
-        }
-        Algorithm::Apc => {
-            let k = cfg.worker_count();
-            let (done_tx, done_rx) = mpsc::channel::<Done>();
-            let mut job_txs = Vec::new();
-            let mut handles = Vec::new();
-            for w in 0..k {
-                let (job_tx, job_rx) = mpsc::channel::<Job>();
-                job_txs.push(job_tx);
-                let done_tx = done_tx.clone();
-                let mut rollout = Rollout::new(
-                    Env::new(Arc::clone(config)),
-                    norm.clone(),
-                    cfg.edge,
-                    noise(),
-                    cfg.seed.wrapping_mul(1_000_003).wrapping_add(w as u64 + 1),
+
+    /// One fine-tuning update on a batch of the buffer, with the imitation
+    /// term on a batch of demonstrations when there are any and it weighs.
+    fn update(&mut self) {
+        self.replay
+            .sample(self.cfg.batch, &mut self.rng, &mut self.batch);
+        match &self.imitation {
+            Some((m, labels)) if self.cfg.bc_weight > 0.0 => {
+                let width = 3 * self.config.uavs.len();
+                self.replay.sample_first(
+                    self.cfg.bc_batch,
+                    *m,
+                    &mut self.rng,
+                    &mut self.demo_batch,
+                    &mut self.demo_rows,
                 );
-                handles.push(std::thread::spawn(move || {
-                    // Run whole episodes with the newest actor, hand them
-                    // over, wait for fresh parameters.
-                    while let Ok(job) = job_rx.recv() {
-                        let data = rollout.episode(&job.actor, false);
-                        let done = Done {
-                            worker: w,
-                            version: job.version,
-                            data,
-                            noise_variance: rollout.noise_variance(),
-                        };
-                        if done_tx.send(done).is_err() {
-                            break;
-                        }
-                    }
-                }));
+                gather_labels(&self.demo_rows, labels, width, &mut self.demo_labels);
+                self.learner.update(
+                    &self.batch,
+                    Some((&self.demo_batch, &self.demo_labels, self.cfg.bc_weight)),
+                );
             }
-            drop(done_tx);
-            let mut weights = Arc::new(learner.actor_weights());
-            let mut actor = Arc::new(Actor::new(&weights, &norm)?);
-            let mut weights_version = 0;
-            let mut used: Vec<Arc<ActorWeights>> = vec![Arc::clone(&weights); k];
-            for tx in &job_txs {
-                let _ = tx.send(Job {
+            _ => {
+                self.learner.update(&self.batch, None);
+            }
+        }
+    }
+
+    /// Why the fine-tuning loop should stop now, if it should.
+    fn out_of_budget(&self, stop: &AtomicBool) -> Option<String> {
+        if stop.load(Ordering::Relaxed) {
+            Some("interrupted".into())
+        } else if self.book.start.elapsed() > self.deadline {
+            Some("time budget".into())
+        } else if self.book.log.len() as u64 >= self.cfg.episodes {
+            Some("episode budget".into())
+        } else {
+            None
+        }
+    }
+
+    /// Plain DDPG/TD3: one environment stepped in lockstep with the updates.
+    fn plain(&mut self, stop: &AtomicBool, progress: Progress<'_>) -> Result<String, String> {
+        let mut rollout = self.rollout(self.cfg.seed);
+        let mut weights = Arc::new(self.learner.actor_weights());
+        let mut actor = Actor::new(&weights, &self.norm)?;
+        let mut owed = 0.0;
+        let mut episode_start = Arc::clone(&weights);
+        let mut version = 0;
+        let warm = self.cfg.warmup.max(self.cfg.batch);
+        loop {
+            if let Some(why) = self.out_of_budget(stop) {
+                return Ok(why);
+            }
+            let (t, done) = rollout.step(&actor, false);
+            if self.cfg.n_step == 1 {
+                self.replay.push(&t);
+            }
+            if self.replay.len() >= warm {
+                owed += self.cfg.updates_per_step;
+                while owed >= 1.0 {
+                    self.update();
+                    owed -= 1.0;
+                }
+                weights = Arc::new(self.learner.actor_weights());
+                actor = Actor::new(&weights, &self.norm)?;
+            }
+            if let Some(ep) = done {
+                if self.cfg.n_step > 1 {
+                    for t in n_step(&ep.transitions, self.cfg.n_step) {
+                        self.replay.push(&t);
+                    }
+                }
+                let var = rollout.noise_variance();
+                let converged = self.book.episode(
+                    0,
+                    version,
+                    &ep,
+                    var,
+                    &self.learner,
+                    Some(&episode_start),
+                    &mut *progress,
+                );
+                episode_start = Arc::clone(&weights);
+                version = self.learner.updates();
+                if converged {
+                    return Ok("converged".into());
+                }
+            }
+        }
+    }
+
+    /// APC: K worker threads run whole episodes with the newest actor they
+    /// were handed; the host trains without pause, keeping at most
+    /// `updates_per_step` updates per collected step.
+    fn apc(&mut self, stop: &AtomicBool, progress: Progress<'_>) -> Result<String, String> {
+        let k = self.cfg.worker_count();
+        let (done_tx, done_rx) = mpsc::channel::<Done>();
+        let mut job_txs = Vec::new();
+        let mut handles = Vec::new();
+        for w in 0..k {
+            let (job_tx, job_rx) = mpsc::channel::<Job>();
+            job_txs.push(job_tx);
+            let done_tx = done_tx.clone();
+            let seed = self
+                .cfg
+                .seed
+                .wrapping_mul(1_000_003)
+                .wrapping_add(w as u64 + 1);
+            let mut rollout = self.rollout(seed);
+            handles.push(std::thread::spawn(move || {
+                // Run whole episodes with the newest actor, hand them over,
+                // wait for fresh parameters.
+                while let Ok(job) = job_rx.recv() {
+                    let data = rollout.episode(&job.actor, false);
+                    let done = Done {
+                        worker: w,
+                        version: job.version,
+                        data,
+                        noise_variance: rollout.noise_variance(),
+                    };
+                    if done_tx.send(done).is_err() {
+                        break;
+                    }
+                }
+            }));
+        }
+        drop(done_tx);
+        let mut weights = Arc::new(self.learner.actor_weights());
+        let mut actor = Arc::new(Actor::new(&weights, &self.norm)?);
+        let mut weights_version = 0;
+        let mut used: Vec<Arc<ActorWeights>> = vec![Arc::clone(&weights); k];
+        for tx in &job_txs {
+            let _ = tx.send(Job {
+                actor: Arc::clone(&actor),
+                version: 0,
+            });
+        }
+        let mut pending: std::collections::VecDeque<usize> = Default::default();
+        let warm = self.cfg.warmup.max(self.cfg.batch);
+        let per_step = self.cfg.updates_per_step;
+        let stopped = loop {
+            if let Some(why) = self.out_of_budget(stop) {
+                break why;
+            }
+            let allowed = per_step * self.book.steps as f64;
+            let train_now = self.replay.len() >= warm && (self.learner.updates() as f64) < allowed;
+            // Finished episodes; wait briefly for one when there is nothing
+            // to train on.
+            let mut incoming = Vec::new();
+            if !train_now && let Ok(d) = done_rx.recv_timeout(Duration::from_millis(20)) {
+                incoming.push(d);
+            }
+            incoming.extend(done_rx.try_iter());
+            let mut converged = false;
+            for d in incoming {
+                if self.book.log.len() as u64 >= self.cfg.episodes {
+                    break; // over budget: the rest are not used
+                }
+                for t in n_step(&d.data.transitions, self.cfg.n_step) {
+                    self.replay.push(&t);
+                }
+                converged |= self.book.episode(
+                    d.worker,
+                    d.version,
+                    &d.data,
+                    d.noise_variance,
+                    &self.learner,
+                    Some(&used[d.worker]),
+                    &mut *progress,
+                );
+                pending.push_back(d.worker);
+            }
+            if converged {
+                break "converged".to_string();
+            }
+            let allowed = per_step * self.book.steps as f64;
+            let can_train = self.replay.len() >= warm;
+            // Hand fresh parameters to waiting workers once the host has
+            // caught up with the steps collected (at once before training).
+            while !pending.is_empty() && (!can_train || self.learner.updates() as f64 >= allowed) {
+                let w = pending.pop_front().expect("non-empty");
+                if weights_version != self.learner.updates() {
+                    weights = Arc::new(self.learner.actor_weights());
+                    actor = Arc::new(Actor::new(&weights, &self.norm)?);
+                    weights_version = self.learner.updates();
+                }
+                used[w] = Arc::clone(&weights);
+                let _ = job_txs[w].send(Job {
                     actor: Arc::clone(&actor),
-                    version: 0,
+                    version: weights_version,
                 });
             }
-            let mut pending: std::collections::VecDeque<usize> = Default::default();
-            let warm = cfg.warmup.max(cfg.batch);
-            stopped = loop {
-                if stop.load(Ordering::Relaxed) {
-                    break "interrupted".to_string();
-                }
-                if book.start.elapsed() > deadline {
-                    break "time budget".to_string();
-                }
-                if book.log.len() as u64 >= cfg.episodes {
-                    break "episode budget".to_string();
-                }
-                let allowed = cfg.updates_per_step * book.steps as f64;
-                let train_now = replay.len() >= warm && (learner.updates() as f64) < allowed;
-                // Finished episodes; wait briefly for one when there is
-                // nothing to train on.
-                let mut incoming = Vec::new();
-                if !train_now && let Ok(d) = done_rx.recv_timeout(Duration::from_millis(20)) {
-                    incoming.push(d);
-                }
-                incoming.extend(done_rx.try_iter());
-                let mut converged = false;
-                for d in incoming {
-                    if book.log.len() as u64 >= cfg.episodes {
-                        break; // over budget: the rest are not used
-                    }
-                    for t in &d.data.transitions {
-                        replay.push(t);
-                    }
-                    converged |= book.episode(
-                        d.worker,
-                        d.version,
-                        &d.data,
-                        d.noise_variance,
-                        &learner,
-                        Some(&used[d.worker]),
-                        &mut *progress,
-                    );
-                    pending.push_back(d.worker);
-                }
-                if converged {
-                    break "converged".to_string();
-                }
-                let allowed = cfg.updates_per_step * book.steps as f64;
-                let can_train = replay.len() >= warm;
-                // Hand fresh parameters to waiting workers once the host has
-                // caught up with the steps collected (at once before training).
-                while !pending.is_empty() && (!can_train || learner.updates() as f64 >= allowed) {
-                    let w = pending.pop_front().expect("non-empty");
-                    if weights_version != learner.updates() {
-                        weights = Arc::new(learner.actor_weights());
-                        actor = Arc::new(Actor::new(&weights, &norm)?);
-                        weights_version = learner.updates();
-                    }
-                    used[w] = Arc::clone(&weights);
-                    let _ = job_txs[w].send(Job {
-                        actor: Arc::clone(&actor),
-                        version: weights_version,
-                    });
-                }
-                if can_train && (learner.updates() as f64) < allowed {
-                    update(&mut learner, &replay);
-                }
-            };
-            drop(job_txs);
-            for h in handles {
-                let _ = h.join();
+            if can_train && (self.learner.updates() as f64) < allowed {
+                self.update();
             }
+        };
+        drop(job_txs);
+        for h in handles {
+            let _ = h.join();
+        }
+        Ok(stopped)
+    }
+
+    fn finish(self, stopped: String) -> RunResult {
+        RunResult {
+            wall_s: self.book.start.elapsed().as_secs_f64(),
+            last: Arc::new(self.learner.actor_weights()),
+            updates: self.learner.updates(),
+            steps: self.book.steps,
+            log: self.book.log,
+            candidates: self.book.candidates,
+            stopped,
         }
     }
-    let last = Arc::new(learner.actor_weights());
-    Ok(RunResult {
-        wall_s: book.start.elapsed().as_secs_f64(),
-        log: book.log,
-        candidates: book.candidates,
-        last,
-        updates: learner.updates(),
-        steps: book.steps,
-        stopped,
-        demo: book.demo,
-    })
+}
+
+/// Trains on `config` with `cfg`: the warm start (when `demo_episodes` > 0),
+/// then fine-tuning (when `episodes` > 0) until its episode or time budget,
+/// early convergence, or `stop` (Ctrl-C) ends it.
+pub fn run(
+    config: &Arc<EnvConfig>,
+    cfg: &TrainConfig,
+    stop: &AtomicBool,
+    progress: Progress<'_>,
+) -> Result<RunResult, String> {
+    let mut t = Training::new(config, cfg)?;
+    if cfg.demo_episodes > 0 {
+        t.warm_start(stop)?;
+    }
+    let stopped = if cfg.episodes == 0 {
+        "warm start only".to_string()
+    } else {
+        match cfg.algorithm {
+            Algorithm::Ddpg => t.plain(stop, progress)?,
+            Algorithm::Apc => t.apc(stop, progress)?,
+        }
+    };
+    Ok(t.finish(stopped))
 }

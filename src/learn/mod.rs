@@ -8,6 +8,7 @@
 //! - `replay`, `rollout`: the replay buffer; a worker's environment + noise.
 //! - `host`: the APC host and workers (Algorithms 1 and 2), or plain DDPG.
 //! - `export`: choosing the best agent, evaluating it, writing the policy.
+//! - [`search`]: the direct search on the episode score (no libtorch).
 
 pub mod config;
 #[cfg(feature = "train")]
@@ -24,5 +25,6 @@ pub mod nets;
 pub mod replay;
 #[cfg(feature = "train")]
 pub mod rollout;
+pub mod search;
 
 pub use config::{Algorithm, TrainConfig};

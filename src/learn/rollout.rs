@@ -7,8 +7,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use super::replay::Transition;
-use crate::env::{Env, decode_action, shorten_to_area};
-use crate::policy::{Actor, EdgeRule, Normalization};
+use crate::env::{ActionSpace, Env};
+use crate::policy::{Actor, Normalization};
 
 /// Zero-mean Gaussian exploration noise whose variance decays per step:
 /// σ²_k = max(σ²_min, σ²_0 · decay^k).
@@ -61,7 +61,8 @@ pub struct EpisodeData {
 pub struct Rollout {
     env: Env,
     norm: Normalization,
-    edge: EdgeRule,
+    space: ActionSpace,
+    gamma: f32,
     noise: Noise,
     rng: ChaCha8Rng,
     state: Vec<f64>,
@@ -73,14 +74,23 @@ fn to_f32(v: &[f64]) -> Vec<f32> {
 }
 
 impl Rollout {
-    /// A rollout on `env`, reset.
-    pub fn new(mut env: Env, norm: Normalization, edge: EdgeRule, noise: Noise, seed: u64) -> Self {
+    /// A rollout on `env`, reset; actor outputs become moves through `space`,
+    /// and each transition bootstraps with `gamma`.
+    pub fn new(
+        mut env: Env,
+        norm: Normalization,
+        space: ActionSpace,
+        gamma: f64,
+        noise: Noise,
+        seed: u64,
+    ) -> Self {
         let state = env.reset();
         let served = vec![env.served()];
         Self {
             env,
             norm,
-            edge,
+            space,
+            gamma: gamma as f32,
             noise,
             rng: ChaCha8Rng::seed_from_u64(seed),
             state,
@@ -105,21 +115,16 @@ impl Rollout {
         if !greedy {
             self.noise.perturb(&mut a, &mut self.rng);
         }
-        let p = self.env.params();
-        let (d_max, side) = (p.d_max, p.area_side);
-        let mut moves = decode_action(&a, d_max);
-        if self.edge == EdgeRule::Shorten {
-            for (m, u) in moves.iter_mut().zip(self.env.uavs()) {
-                *m = shorten_to_area(u.pos, *m, side);
-            }
-        }
+        let side = self.env.params().area_side;
+        let positions: Vec<_> = self.env.uavs().iter().map(|u| u.pos).collect();
+        let moves = self.space.moves(&a, &positions, side);
         let step = self.env.step(&moves);
         let t = Transition {
             state: to_f32(&s_norm),
             action: to_f32(&a),
             reward: step.reward as f32,
             next_state: to_f32(&self.norm.apply(&step.observation)),
-            terminal: step.terminated,
+            discount: if step.terminated { 0.0 } else { self.gamma },
         };
         self.current.reward += step.reward;
         self.current.served.push(step.served);

@@ -9,20 +9,11 @@ use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
 
 use super::actor::{Actor, ActorWeights, LayerWeights, Normalization};
-use crate::env::{EnvConfig, StateLayout};
+pub use crate::env::EdgeRule;
+use crate::env::{ActionDecoding, ActionSpace, EnvConfig, StateLayout};
 
 /// The sidecar's `format` value this version reads and writes.
 pub const FORMAT: &str = "uavreg-policy/1";
-
-/// What a decoded move that would leave the area becomes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum EdgeRule {
-    /// Shortened to stop at the edge (the policy never ends an episode).
-    Shorten,
-    /// Passed on as is: the environment cancels it and terminates (paper).
-    Terminate,
-}
 
 /// `[scenario]`: what the policy was trained on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -56,10 +47,25 @@ pub struct NormMeta {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ActionMeta {
-    /// d_max, units: d_i = d_max·(a_{N+i} + 1)/2, α_i = π·(a_i + 1).
+    /// d_max, units: the longest move per slot.
     pub d_max: f64,
     /// What a move past the edge becomes.
     pub edge: EdgeRule,
+    /// How the actor's output is decoded; sidecars written before the field
+    /// existed are polar.
+    #[serde(default)]
+    pub decoding: ActionDecoding,
+}
+
+impl ActionMeta {
+    /// The action space this describes.
+    pub fn space(&self) -> ActionSpace {
+        ActionSpace {
+            decoding: self.decoding,
+            d_max: self.d_max,
+            edge: self.edge,
+        }
+    }
 }
 
 /// `[actor]`: the network's shape.
@@ -86,10 +92,19 @@ pub struct TrainingMeta {
     pub episodes: u64,
     /// Gradient updates made.
     pub updates: u64,
-    /// Wall time, seconds.
+    /// Wall time of the whole run (training and search), seconds.
     pub wall_time_s: f64,
     /// Git commit of the trainer.
     pub commit: String,
+    /// Direct-search generations run after training (0: none).
+    #[serde(default)]
+    pub search_generations: u64,
+    /// Episodes the direct search ran.
+    #[serde(default)]
+    pub search_episodes: u64,
+    /// Wall time of the direct search, seconds (part of `wall_time_s`).
+    #[serde(default)]
+    pub search_wall_time_s: f64,
     /// Every hyper-parameter, as the trainer's config.
     pub hyperparameters: toml::Table,
 }

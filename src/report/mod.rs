@@ -1,6 +1,7 @@
-//! `uavreg report`: regenerates the results page from the shipped policies
-//! and their logs — our numbers beside the paper's — as Markdown with SVG
-//! figures.
+//! `uavreg report`: regenerates the results page from the shipped policies,
+//! their logs and the experiment tables in `results/` — our numbers beside
+//! the paper's — as Markdown with SVG figures. One function per section of
+//! the page.
 
 pub mod plot;
 
@@ -8,19 +9,19 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use plot::Series;
+use plot::{Ground, Series};
 
 use crate::control::Controller;
 use crate::control::optimum::{SearchConfig, static_optimum};
 use crate::control::passive::Passive;
 use crate::control::planner::Planner;
-use crate::control::policy::PolicyController;
+use crate::control::trained::PolicyController;
 use crate::env::{Env, Status};
 use crate::episode::{Episode, run_episode};
-use crate::measure::{episode_score, transition_gain};
+use crate::measure::{TransitionGain, episode_score, transition_gain};
 use crate::model::AccessModel;
 use crate::policy::Policy;
-use crate::scenario::Scenario;
+use crate::scenario::{Entry, Kind, Scenario, entry_of};
 
 /// The paper's Table 2 (static optimum per N).
 const PAPER_STATIC: [(usize, usize); 4] = [(3, 56), (4, 71), (5, 80), (6, 88)];
@@ -30,20 +31,73 @@ const PAPER_STATIC: [(usize, usize); 4] = [(3, 56), (4, 71), (5, 80), (6, 88)];
 pub struct Inputs {
     /// Scenario files, `NAME.toml`.
     pub scenarios: PathBuf,
-    /// Policies, `NAME.toml` + `NAME.safetensors` + `NAME.log.csv`.
+    /// Policies, `NAME.toml` + `NAME.safetensors` + logs.
     pub policies: PathBuf,
-    /// Output folder: `README.md` and `fig/*.svg`.
+    /// Output folder: `README.md`, `fig/*.svg`, and the experiment tables
+    /// it reads (`ablation.csv`, `network-size.csv`).
     pub out: PathBuf,
 }
 
+/// One scenario's runs.
 struct Row {
-    name: String,
+    entry: Entry,
+    scenario: Scenario,
     passive: Episode,
     planner: Episode,
-    /// The planner with the next UAV to quit sweeping (quit scenarios).
-    sweeper: Option<Episode>,
+    sweeper: Episode,
     policy: Option<(Policy, Episode)>,
-    scenario: Scenario,
+}
+
+impl Row {
+    fn sc(&self, ep: &Episode) -> f64 {
+        let p = &self.scenario.config.params;
+        episode_score(&ep.served, p.beta, p.horizon)
+    }
+
+    /// The better of the two model-based planners by episode score.
+    fn best_planner(&self) -> (&'static str, &Episode) {
+        if self.sc(&self.sweeper) > self.sc(&self.planner) {
+            ("planner:1:sweep", &self.sweeper)
+        } else {
+            ("planner:1", &self.planner)
+        }
+    }
+
+    fn gain(&self, ep: &Episode) -> Option<TransitionGain> {
+        let beta = self.scenario.config.params.beta;
+        transition_gain(
+            &self.passive.served,
+            &self.passive.changes,
+            &ep.served,
+            &ep.changes,
+            beta,
+        )
+    }
+
+    /// The static optima of the UAVs serving before and after the change
+    /// (for the largest possible gain).
+    fn optima_around_change(&self) -> (usize, usize) {
+        let c = &self.scenario.config;
+        let p = &c.params;
+        let access = AccessModel::new(p);
+        let count =
+            |f: &[crate::env::Uav]| f.iter().filter(|u| u.status == Status::Serving).count();
+        let t = self.passive.changes.first().copied().unwrap_or(0) as usize;
+        let before = count(&self.passive.frames[t.saturating_sub(1)]);
+        let after = count(&self.passive.frames[t.min(self.passive.frames.len() - 1)]);
+        let opt = |k: usize| {
+            static_optimum(
+                &access,
+                c.crowd.initial(),
+                k,
+                p.area_side,
+                &SearchConfig::default(),
+                None,
+            )
+            .served
+        };
+        (opt(before), opt(after))
+    }
 }
 
 fn settled(served: &[usize]) -> f64 {
@@ -63,30 +117,29 @@ fn served_series(label: &str, served: &[usize]) -> Series {
     }
 }
 
-fn read_log(path: &Path) -> Option<Vec<(f64, f64)>> {
+/// Rows of a CSV file with a header, as string fields; `None` when absent.
+fn read_csv(path: &Path) -> Option<Vec<Vec<String>>> {
     let text = std::fs::read_to_string(path).ok()?;
-    let mut out = Vec::new();
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() >= 6 {
-            out.push((f[0].parse().ok()?, f[5].parse().ok()?));
-        }
-    }
-    Some(out)
+    Some(
+        text.lines()
+            .skip(1)
+            .filter(|l| !l.trim().is_empty())
+            .map(|l| l.split(',').map(|f| f.trim().to_string()).collect())
+            .collect(),
+    )
 }
 
 fn run_row(name: &str, inputs: &Inputs) -> Result<Row, String> {
+    let entry = *entry_of(name).ok_or_else(|| format!("{name}: not a scenario of the table"))?;
     let scenario = Scenario::load(&inputs.scenarios.join(format!("{name}.toml")))
         .map_err(|e| e.to_string())?;
     let mut env = Env::new(Arc::clone(&scenario.config));
     let passive = run_episode(&mut env, &mut Passive::default());
     let planner = run_episode(&mut env, &mut Planner::new(1, SearchConfig::default()));
-    let sweeper = name.starts_with("quit").then(|| {
-        run_episode(
-            &mut env,
-            &mut Planner::new(1, SearchConfig::default()).sweeping(),
-        )
-    });
+    let sweeper = run_episode(
+        &mut env,
+        &mut Planner::new(1, SearchConfig::default()).sweeping(),
+    );
     let side = inputs.policies.join(format!("{name}.toml"));
     let policy = if side.exists() {
         let p = Policy::load(&side)?;
@@ -98,12 +151,12 @@ fn run_row(name: &str, inputs: &Inputs) -> Result<Row, String> {
         None
     };
     Ok(Row {
-        name: name.into(),
+        entry,
+        scenario,
         passive,
         planner,
         sweeper,
         policy,
-        scenario,
     })
 }
 
@@ -116,19 +169,139 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
         .map(|n| run_row(n, inputs))
         .collect::<Result<_, _>>()?;
     let mut md = String::new();
-    let w = &mut md;
+    intro(&mut md);
+    episode_scores(&mut md, &rows);
+    transitions(&mut md, &rows, &fig)?;
+    static_optimum_table(&mut md, &rows);
+    ablation(&mut md, &inputs.out);
+    network_size(&mut md, &inputs.out);
+    time_to_quality(&mut md, &rows, inputs, &fig)?;
+    dynamic_users(&mut md, &rows, &fig)?;
+    shipped(&mut md, &rows);
+    let page = inputs.out.join("README.md");
+    std::fs::write(&page, md).map_err(|e| format!("{}: {e}", page.display()))?;
+    Ok(page)
+}
+
+fn intro(w: &mut String) {
     let _ = writeln!(
         w,
-        "# Results\n\nRegenerated by `uavreg report` from `policies/` and `bringup/scenarios/`. SC = Σ_{{t=1}}^{{100}} n_t²; the transition gain is MODEL.md's, over passive reaction's window t* − 2 .. t* + s. *planner* is our model-based proactive controller (lead 1), *policy* the shipped trained actor.\n"
+        "# Results\n\nRegenerated by `uavreg report` from `policies/`, `bringup/scenarios/` and the experiment tables beside this page. SC = Σ_{{t=1}}^{{100}} n_t², the paper's objective (its Eq. 1). *passive* is passive reaction, which tracks the static optimum of the UAVs serving now and flies there only after a change (the paper's passive relocates after the change too; ours starts from the known optimum, so it is probably the stronger of the two). *planner* is our model-based proactive controller (lead 1); *sweeping planner* the same with the next UAV to quit sweeping d_max across its place each slot, which costs less than hovering and delays its quit. *policy* is the shipped trained actor.\n"
     );
+}
 
-    // 1. Static optimum.
+/// 1. The primary measure: every scenario's episode score.
+fn episode_scores(w: &mut String, rows: &[Row]) {
+    let _ = writeln!(
+        w,
+        "## Episode score (the primary measure)\n\nA policy meets the target when it scores at least passive reaction and at least 99% of the better planner.\n\n| scenario | passive | planner | sweeping planner | policy | policy / passive | policy / best planner | target | beats the planner |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    let (mut met, mut beats, mut total) = (0, 0, 0);
+    for r in rows {
+        let passive = r.sc(&r.passive);
+        let (_, best) = r.best_planner();
+        let best = r.sc(best);
+        let Some((_, ep)) = &r.policy else {
+            continue;
+        };
+        total += 1;
+        let pol = r.sc(ep);
+        let ok = pol >= passive && pol >= 0.99 * best;
+        met += usize::from(ok);
+        beats += usize::from(pol > best);
+        let _ = writeln!(
+            w,
+            "| {} | {passive:.0} | {:.0} | {:.0} | {pol:.0} | {:.2}% | {:.2}% | {} | {} |",
+            r.entry.name,
+            r.sc(&r.planner),
+            r.sc(&r.sweeper),
+            100.0 * pol / passive,
+            100.0 * pol / best,
+            if ok { "met" } else { "**missed**" },
+            if pol > best { "yes" } else { "no" }
+        );
+    }
+    let _ = writeln!(
+        w,
+        "\nTarget met in {met} of {total} scenarios; the policy beats the better planner in {beats}.\n"
+    );
+}
+
+/// 2. Quit and join: transition gains over MODEL.md's window, the bound,
+/// the paper's claim, and the epoch-wise curves.
+fn transitions(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), String> {
+    let _ = writeln!(
+        w,
+        "## UAV quit and join: transition gain\n\nThe window runs from two epochs before the earlier of the two runs' lineup changes (passive's and the controller's) to the later of their settling epochs, so a controller that delays a quit by flying is charged for its own transition too. The gain is (SC − SC_passive) / SC_passive over that window. The bound is the gain of a controller that held the static optimum of the UAVs serving before the change until the (later) change and that of the UAVs serving after it from then on. *change at* is the epoch of the lineup change in the passive run and in the policy's.\n\n| scenario | window (policy) | planner gain | sweeping planner gain | policy gain | bound | policy / bound | paper | change at (passive / policy) |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    let pct =
+        |g: Option<TransitionGain>| g.map_or("—".into(), |g| format!("{:+.2}%", 100.0 * g.gain));
+    let changing: Vec<&Row> = rows
+        .iter()
+        .filter(|r| matches!(r.entry.kind, Kind::Quit | Kind::Join))
+        .collect();
+    for r in &changing {
+        let beta = r.scenario.config.params.beta;
+        let (before, after) = r.optima_around_change();
+        let pol = r.policy.as_ref().and_then(|(_, ep)| r.gain(ep));
+        let reference = pol.or_else(|| r.gain(&r.planner));
+        let bound = reference.map(|g| g.bound(before, after, beta));
+        let first = |c: &[u32]| c.first().map_or("—".into(), |t| t.to_string());
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} / {} |",
+            r.entry.name,
+            pol.map_or("—".into(), |g| format!("{}..{}", g.from, g.to)),
+            pct(r.gain(&r.planner)),
+            pct(r.gain(&r.sweeper)),
+            pct(pol),
+            bound.map_or("—".into(), |b| format!("{:+.2}%", 100.0 * b)),
+            match (pol, bound) {
+                (Some(g), Some(b)) if b > 0.0 => format!("{:.0}%", 100.0 * g.gain / b),
+                _ => "—".into(),
+            },
+            r.entry.paper,
+            first(&r.passive.changes),
+            r.policy
+                .as_ref()
+                .map_or("—".into(), |(_, ep)| first(&ep.changes)),
+        );
+        let mut series = vec![
+            served_series("passive", &r.passive.served),
+            served_series("planner", &r.planner.served),
+        ];
+        if r.entry.kind == Kind::Quit {
+            series.push(served_series("sweeping planner", &r.sweeper.served));
+        }
+        if let Some((_, ep)) = &r.policy {
+            series.push(served_series("policy", &ep.served));
+        }
+        plot::lines(
+            &fig.join(format!("served-{}.svg", r.entry.name)),
+            &format!("{}: served users per epoch", r.entry.name),
+            "epoch",
+            "served users",
+            &series,
+        )?;
+    }
+    let _ = writeln!(
+        w,
+        "\nWith these users passive reaction recovers from a join within 2–3 epochs, so the paper's ≥ +10% for a join is out of reach for N = 4, 5 here: the bound says by how much.\n"
+    );
+    for r in &changing {
+        let _ = writeln!(w, "![{0}](fig/served-{0}.svg)\n", r.entry.name);
+    }
+    Ok(())
+}
+
+/// 3. Static scenarios: where each controller settles against the optimum.
+fn static_optimum_table(w: &mut String, rows: &[Row]) {
     let _ = writeln!(
         w,
         "## Maximum number of served users (paper Table 2)\n\n| N | paper | static optimum (search) | passive (settled) | policy (settled) | policy / optimum |\n|---|---|---|---|---|---|"
     );
     for (n, paper) in PAPER_STATIC {
-        let Some(r) = rows.iter().find(|r| r.name == format!("static-n{n}")) else {
+        let Some(r) = rows.iter().find(|r| r.entry.name == format!("static-n{n}")) else {
             continue;
         };
         let c = &r.scenario.config;
@@ -154,200 +327,172 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
             settled(&r.passive.served)
         );
     }
+    let _ = writeln!(w);
+}
 
-    // 2. Convergence curves: the shipped policies' logs, and where
-    // `policies/runs/NAME/*-apc.log.csv` / `*-ddpg.log.csv` hold several seeds,
-    // their mean with a 95% band, APC beside plain DDPG.
+/// Mean and sample standard deviation.
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let k = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / k.max(1.0);
+    let sd = if v.len() > 1 {
+        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (k - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    (mean, sd)
+}
+
+/// Groups `(scenario, variant, seed, wall_s, score)` rows by the first two
+/// fields, in order of appearance.
+fn grouped(rows: &[Vec<String>]) -> Vec<((String, String), Vec<(f64, f64)>)> {
+    let mut out: Vec<((String, String), Vec<(f64, f64)>)> = Vec::new();
+    for r in rows.iter().filter(|r| r.len() >= 5) {
+        let (Ok(wall), Ok(score)) = (r[3].parse::<f64>(), r[4].parse::<f64>()) else {
+            continue;
+        };
+        let key = (r[0].clone(), r[1].clone());
+        match out.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, v)) => v.push((wall, score)),
+            None => out.push((key, vec![(wall, score)])),
+        }
+    }
+    out
+}
+
+/// 4. The ablation, from `ablation.csv` (written by `bringup/ablation.sh`).
+fn ablation(w: &mut String, out: &Path) {
+    let Some(rows) = read_csv(&out.join("ablation.csv")) else {
+        return;
+    };
     let _ = writeln!(
         w,
-        "\n## Convergence\n\nEpisode reward (Σ r, with exploration noise) smoothed over the last 100 episodes, from the training logs.\n"
+        "## Ablation\n\nEach variant trained at the same wall-time budget per scenario (`bringup/ablation.sh`, `ablation.csv`); episode score of the greedy policy, mean ± standard deviation over the seeds run.\n\n| scenario | variant | seeds | wall time | episode score | / passive |\n|---|---|---|---|---|---|"
     );
-    for group in [
-        ["static-n3", "static-n4", "static-n5", "static-n6"],
-        ["quit-n4", "quit-n5", "quit-n6", "join-n4"],
-    ] {
-        let series: Vec<Series> = group
+    for ((scenario, variant), v) in grouped(&rows) {
+        let scores: Vec<f64> = v.iter().map(|x| x.1).collect();
+        let walls: Vec<f64> = v.iter().map(|x| x.0).collect();
+        let (m, sd) = mean_sd(&scores);
+        let passive = rows
             .iter()
-            .filter_map(|n| {
-                read_log(&inputs.policies.join(format!("{n}.log.csv"))).map(|pts| Series {
-                    label: n.to_string(),
-                    points: pts,
-                    band: Vec::new(),
-                })
-            })
-            .filter(|s| !s.points.is_empty())
-            .collect();
-        if series.is_empty() {
-            continue;
-        }
-        let file = format!(
-            "convergence-{}.svg",
-            group[0].split('-').next().unwrap_or("x")
-        );
-        plot::lines(
-            &fig.join(&file),
-            "Training convergence (shipped policies)",
-            "episode",
-            "reward (smoothed, 100)",
-            &series,
-        )?;
-        let _ = writeln!(w, "![convergence](fig/{file})\n");
-    }
-    for name in names {
-        let dir = inputs.policies.join("runs").join(name);
-        let mut series = Vec::new();
-        for alg in ["apc", "ddpg"] {
-            let mut runs: Vec<Vec<(f64, f64)>> = std::fs::read_dir(&dir)
-                .into_iter()
-                .flatten()
-                .flatten()
-                .map(|e| e.path())
-                .filter(|p| p.to_string_lossy().ends_with(&format!("-{alg}.log.csv")))
-                .filter_map(|p| read_log(&p))
-                .filter(|r| !r.is_empty())
-                .collect();
-            if runs.len() < 2 {
-                continue;
-            }
-            let len = runs.iter().map(Vec::len).min().unwrap_or(0);
-            runs.iter_mut().for_each(|r| r.truncate(len));
-            let k = runs.len() as f64;
-            let mut points = Vec::new();
-            let mut band = Vec::new();
-            for i in 0..len {
-                let ys: Vec<f64> = runs.iter().map(|r| r[i].1).collect();
-                let mean = ys.iter().sum::<f64>() / k;
-                let sd = (ys.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / (k - 1.0)).sqrt();
-                let half = 1.96 * sd / k.sqrt();
-                points.push((runs[0][i].0, mean));
-                band.push((runs[0][i].0, mean - half, mean + half));
-            }
-            series.push(Series {
-                label: format!("{alg} ({} seeds)", runs.len()),
-                points,
-                band,
-            });
-        }
-        if !series.is_empty() {
-            let file = format!("seeds-{name}.svg");
-            plot::lines(
-                &fig.join(&file),
-                &format!("{name}: APC vs plain DDPG, mean and 95% band"),
-                "episode",
-                "reward (smoothed, 100)",
-                &series,
-            )?;
-            let _ = writeln!(w, "![{name} seeds](fig/{file})\n");
-        }
-    }
-
-    // 3. Quit and join: epoch-wise served and gains.
-    let _ = writeln!(
-        w,
-        "## UAV quit and join: epoch-wise served users and transition gain\n\n*sweeping planner*: the planner with the next UAV to quit sweeping d_max across its place each slot (MODEL.md's level flight costs 0.72 of hover), which delays its quit from 20 to 27. The gain is over passive reaction's window; the whole-episode SC (epochs 1..100) is given beside it, because a controller that delays the quit past the window is not charged there for what the delay costs before it.\n\n*change at* is the epoch of the lineup change (the quit, or the joiner's first serving epoch) in the passive run and in the policy's.\n\n| scenario | window | passive SC (window) | planner gain | sweeping planner gain | policy gain | paper | change at (passive / policy) | passive SC (episode) | policy SC (episode) |\n|---|---|---|---|---|---|---|---|---|---|"
-    );
-    for r in rows
-        .iter()
-        .filter(|r| r.name.starts_with("quit") || r.name.starts_with("join"))
-    {
-        let beta = r.scenario.config.params.beta;
-        let Some(g) = transition_gain(
-            &r.passive.served,
-            &r.passive.changes,
-            &r.planner.served,
-            beta,
-        ) else {
-            continue;
-        };
-        let pol = r
-            .policy
-            .as_ref()
-            .and_then(|(_, ep)| {
-                transition_gain(&r.passive.served, &r.passive.changes, &ep.served, beta)
-            })
-            .map_or("—".into(), |g| format!("{:+.2}%", 100.0 * g.gain));
-        let sweep = r
-            .sweeper
-            .as_ref()
-            .and_then(|ep| transition_gain(&r.passive.served, &r.passive.changes, &ep.served, beta))
-            .map_or("—".into(), |g| format!("{:+.2}%", 100.0 * g.gain));
-        let p = &r.scenario.config.params;
-        let passive_sc = episode_score(&r.passive.served, beta, p.horizon);
-        let policy_sc = r.policy.as_ref().map_or("—".into(), |(_, ep)| {
-            format!("{:.0}", episode_score(&ep.served, beta, p.horizon))
-        });
-        let first = |changes: &[u32]| changes.first().map_or("—".into(), |t| t.to_string());
-        let change_at = format!(
-            "{} / {}",
-            first(&r.passive.changes),
-            r.policy
-                .as_ref()
-                .map_or("—".into(), |(_, ep)| first(&ep.changes))
-        );
-        let paper = if r.name.starts_with("quit") {
-            if r.name.ends_with('4') {
-                "marginal"
-            } else {
-                "up to +20%"
-            }
-        } else {
-            "≥ +10%"
-        };
+            .find(|r| r.len() >= 6 && r[0] == scenario)
+            .and_then(|r| r[5].parse::<f64>().ok());
         let _ = writeln!(
             w,
-            "| {} | {}..{} | {:.0} | {:+.2}% | {sweep} | {pol} | {paper} | {change_at} | {passive_sc:.0} | {policy_sc} |",
-            r.name,
-            g.from,
-            g.to,
-            g.passive_score,
-            100.0 * g.gain
+            "| {scenario} | {variant} | {} | {:.0} s | {m:.0} ± {sd:.0} | {} |",
+            v.len(),
+            mean_sd(&walls).0,
+            passive.map_or("—".into(), |p| format!("{:.1}%", 100.0 * m / p))
         );
-        let mut series = vec![
-            served_series("passive", &r.passive.served),
-            served_series("planner", &r.planner.served),
-        ];
-        if let Some(ep) = &r.sweeper {
-            series.push(served_series("sweeping planner", &ep.served));
-        }
-        if let Some((_, ep)) = &r.policy {
-            series.push(served_series("policy", &ep.served));
-        }
-        let file = format!("served-{}.svg", r.name);
-        plot::lines(
-            &fig.join(&file),
-            &format!("{}: served users per epoch", r.name),
-            "epoch",
-            "served users",
-            &series,
-        )?;
     }
     let _ = writeln!(w);
-    for r in rows
-        .iter()
-        .filter(|r| r.name.starts_with("quit") || r.name.starts_with("join"))
-    {
-        let _ = writeln!(w, "![{}](fig/served-{}.svg)\n", r.name, r.name);
-    }
+}
 
-    // 4. Dynamic users.
+/// 5. Network sizes at equal wall time, from `network-size.csv`.
+fn network_size(w: &mut String, out: &Path) {
+    let Some(rows) = read_csv(&out.join("network-size.csv")) else {
+        return;
+    };
     let _ = writeln!(
         w,
-        "## Dynamic users: epoch-wise reward and trajectories\n\n| scenario | passive SC | planner SC | policy SC |\n|---|---|---|---|"
+        "## Network size\n\nThe shipped recipe with each hidden size at the same wall-time budget (`bringup/ablation.sh sizes`, `network-size.csv`); the paper's 400-300 stays as its row.\n\n| scenario | hidden | seeds | wall time | episode score | / passive |\n|---|---|---|---|---|---|"
     );
-    for r in rows.iter().filter(|r| r.name.starts_with("dyn")) {
-        let p = &r.scenario.config.params;
-        let sc = |ep: &Episode| episode_score(&ep.served, p.beta, p.horizon);
-        let pol = r
-            .policy
-            .as_ref()
-            .map_or("—".into(), |(_, ep)| format!("{:.0}", sc(ep)));
+    for ((scenario, hidden), v) in grouped(&rows) {
+        let scores: Vec<f64> = v.iter().map(|x| x.1).collect();
+        let (m, sd) = mean_sd(&scores);
+        let passive = rows
+            .iter()
+            .find(|r| r.len() >= 6 && r[0] == scenario)
+            .and_then(|r| r[5].parse::<f64>().ok());
         let _ = writeln!(
             w,
-            "| {} | {:.0} | {:.0} | {pol} |",
-            r.name,
-            sc(&r.passive),
-            sc(&r.planner)
+            "| {scenario} | {hidden} | {} | {:.0} s | {m:.0} ± {sd:.0} | {} |",
+            v.len(),
+            mean_sd(&v.iter().map(|x| x.0).collect::<Vec<_>>()).0,
+            passive.map_or("—".into(), |p| format!("{:.1}%", 100.0 * m / p))
         );
+    }
+    let _ = writeln!(w);
+}
+
+/// 6. Episode score against wall time: the direct search's log of each
+/// shipped policy, started where its warm start ended.
+fn time_to_quality(
+    w: &mut String,
+    rows: &[Row],
+    inputs: &Inputs,
+    fig: &Path,
+) -> Result<(), String> {
+    let mut any = false;
+    for r in rows {
+        let Some((p, _)) = &r.policy else { continue };
+        let log = inputs.policies.join(format!("{}.search.csv", r.entry.name));
+        let Some(points) = read_csv(&log) else {
+            continue;
+        };
+        let t = &p.meta.training;
+        let offset = (t.wall_time_s - t.search_wall_time_s).max(0.0);
+        let curve: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|f| f.len() >= 4)
+            .filter_map(|f| {
+                Some((
+                    offset + f[2].parse::<f64>().ok()?,
+                    f[3].parse::<f64>().ok()?,
+                ))
+            })
+            .collect();
+        if curve.is_empty() {
+            continue;
+        }
+        let end = curve.last().map_or(1.0, |c| c.0);
+        let flat = |label: &str, y: f64| Series {
+            label: label.into(),
+            points: vec![(0.0, y), (end, y)],
+            band: Vec::new(),
+        };
+        let mut with_start = vec![(offset, curve[0].1)];
+        with_start.extend(curve);
+        let series = vec![
+            Series {
+                label: "policy (direct search)".into(),
+                points: with_start,
+                band: Vec::new(),
+            },
+            flat("passive", r.sc(&r.passive)),
+            flat("best planner", r.sc(r.best_planner().1)),
+        ];
+        let file = format!("time-to-quality-{}.svg", r.entry.name);
+        plot::lines(
+            &fig.join(&file),
+            &format!("{}: episode score against wall time", r.entry.name),
+            "seconds since the start of training",
+            "episode score SC",
+            &series,
+        )?;
+        if !any {
+            let _ = writeln!(
+                w,
+                "## Time to quality\n\nThe incumbent's episode score during the direct search, against wall time since the training started (the warm start takes the time before the curve begins), beside passive and the better planner. From each shipped policy's `NAME.search.csv`.\n"
+            );
+            any = true;
+        }
+        let _ = writeln!(w, "![{0} time to quality](fig/{file})\n", r.entry.name);
+    }
+    Ok(())
+}
+
+/// 7. Dynamic users: epoch-wise reward and trajectories over the users.
+fn dynamic_users(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), String> {
+    let _ = writeln!(
+        w,
+        "## Dynamic users: epoch-wise reward and trajectories\n\nTrajectories over epochs 0–50, as the paper shows them: the users at the start (grey dots) and each snapshot's hot-spot centres (crosses, darker later).\n"
+    );
+    let dynamic: Vec<&Row> = rows
+        .iter()
+        .filter(|r| r.entry.kind == Kind::Dynamic)
+        .collect();
+    for r in &dynamic {
+        let p = &r.scenario.config.params;
         let nu = r.scenario.config.crowd.len() as f64;
         let reward = |label: &str, ep: &Episode| Series {
             label: label.into(),
@@ -366,13 +511,12 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
             series.push(reward("policy", ep));
         }
         plot::lines(
-            &fig.join(format!("reward-{}.svg", r.name)),
-            &format!("{}: epoch reward", r.name),
+            &fig.join(format!("reward-{}.svg", r.entry.name)),
+            &format!("{}: epoch reward", r.entry.name),
             "epoch",
             "(n/N_u)^2",
             &series,
         )?;
-        // Trajectories over the first 50 epochs, as the paper shows.
         let k = best.frames.len().min(51);
         let n = best.frames[0].len();
         let uavs: Vec<Vec<(f64, f64)>> = (0..n)
@@ -392,16 +536,22 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
             })
             .collect();
         let crowd = &r.scenario.config.crowd;
-        let centres: Vec<Vec<crate::model::Point>> =
-            (0..k as u32).map(|t| crowd.centres_at(t)).collect();
-        let spots: Vec<Vec<(f64, f64)>> = (0..centres[0].len())
-            .map(|s| centres.iter().map(|c| (c[s].x, c[s].y)).collect())
-            .collect();
+        let mut centres: Vec<Vec<(f64, f64)>> = Vec::new();
+        for t in 0..k as u32 {
+            let c: Vec<(f64, f64)> = crowd.centres_at(t).iter().map(|c| (c.x, c.y)).collect();
+            if centres.last() != Some(&c) {
+                centres.push(c);
+            }
+        }
+        let ground = Ground {
+            users: crowd.initial().iter().map(|u| (u.x, u.y)).collect(),
+            centres,
+        };
         plot::trajectories(
-            &fig.join(format!("traj-{}.svg", r.name)),
+            &fig.join(format!("traj-{}.svg", r.entry.name)),
             &format!(
                 "{} ({}), epochs 0–50",
-                r.name,
+                r.entry.name,
                 if r.policy.is_some() {
                     "policy"
                 } else {
@@ -411,43 +561,42 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
             p.area_side,
             &uavs,
             &climbing,
-            &spots,
+            &ground,
         )?;
     }
-    let _ = writeln!(w);
-    for r in rows.iter().filter(|r| r.name.starts_with("dyn")) {
+    for r in &dynamic {
         let _ = writeln!(
             w,
             "![{0} reward](fig/reward-{0}.svg) ![{0} trajectories](fig/traj-{0}.svg)\n",
-            r.name
+            r.entry.name
         );
     }
+    Ok(())
+}
 
-    // 5. The shipped policies.
+/// 8. The shipped policies and how each was made.
+fn shipped(w: &mut String, rows: &[Row]) {
     let _ = writeln!(
         w,
-        "## Shipped policies\n\n| policy | algorithm | episodes | updates | wall time | settled served | SC | passive SC | command |\n|---|---|---|---|---|---|---|---|---|"
+        "## Shipped policies\n\n| policy | stages | decoding | hidden | search episodes | wall time | settled served | SC | passive SC | command |\n|---|---|---|---|---|---|---|---|---|---|"
     );
-    for r in &rows {
+    for r in rows {
         if let Some((p, ep)) = &r.policy {
             let t = &p.meta.training;
-            let pp = &r.scenario.config.params;
             let _ = writeln!(
                 w,
-                "| {} | {} | {} | {} | {:.0} s | {:.1} | {:.0} | {:.0} | `{}` |",
+                "| {} | {} | {} | {:?} | {} | {:.0} s | {:.1} | {:.0} | {:.0} | `{}` |",
                 p.meta.name,
                 t.algorithm,
-                t.episodes,
-                t.updates,
+                p.meta.action.decoding.name(),
+                p.meta.actor.hidden,
+                t.search_episodes,
                 t.wall_time_s,
                 settled(&ep.served),
-                episode_score(&ep.served, pp.beta, pp.horizon),
-                episode_score(&r.passive.served, pp.beta, pp.horizon),
+                r.sc(ep),
+                r.sc(&r.passive),
                 t.command
             );
         }
     }
-    let page = inputs.out.join("README.md");
-    std::fs::write(&page, md).map_err(|e| format!("{}: {e}", page.display()))?;
-    Ok(page)
 }

@@ -69,10 +69,25 @@ pub fn lines(
         .y_label_area_size(56)
         .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
         .map_err(|e| e.to_string())?;
+    // Integer ticks on an integer axis (epochs, episodes, generations); a
+    // light grid under the data.
+    let integer_x = series
+        .iter()
+        .flat_map(|s| &s.points)
+        .all(|p| p.0.fract() == 0.0);
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .x_label_formatter(&|x| {
+            if integer_x {
+                format!("{}", x.round() as i64)
+            } else {
+                format!("{x}")
+            }
+        })
         .draw()
         .map_err(|e| e.to_string())?;
     for (i, s) in series.iter().enumerate() {
@@ -100,16 +115,26 @@ pub fn lines(
     root.present().map_err(|e| e.to_string())
 }
 
-/// UAV trajectories (solid, one colour each; `dashed_until[i]` epochs drawn
-/// thin, e.g. while climbing) and hot-spot centre traces (black, thin) over
-/// the area [0, side]².
+/// What a trajectory figure draws under the UAVs: the users (grey dots) and
+/// the hot-spot centres of each user snapshot (black crosses).
+#[derive(Debug, Clone, Default)]
+pub struct Ground {
+    /// The users' positions at the start.
+    pub users: Vec<(f64, f64)>,
+    /// Each snapshot's hot-spot centres.
+    pub centres: Vec<Vec<(f64, f64)>>,
+}
+
+/// UAV trajectories (solid, one colour each; `climbing[i]` epochs drawn
+/// thin, e.g. while climbing) over the users and the hot-spot centres of
+/// `ground`, in the area [0, side]².
 pub fn trajectories(
     path: &Path,
     title: &str,
     side: f64,
     uavs: &[Vec<(f64, f64)>],
     climbing: &[usize],
-    spots: &[Vec<(f64, f64)>],
+    ground: &Ground,
 ) -> Result<(), String> {
     let root = SVGBackend::new(path, (460, 460)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -120,10 +145,29 @@ pub fn trajectories(
         .y_label_area_size(30)
         .build_cartesian_2d(0.0..side, 0.0..side)
         .map_err(|e| e.to_string())?;
-    chart.configure_mesh().draw().map_err(|e| e.to_string())?;
-    for s in spots {
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(240, 240, 240))
+        .bold_line_style(RGBColor(220, 220, 220))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let grey = RGBColor(170, 170, 170);
+    chart
+        .draw_series(
+            ground
+                .users
+                .iter()
+                .map(|&p| Circle::new(p, 2, grey.filled())),
+        )
+        .map_err(|e| e.to_string())?;
+    for (k, snapshot) in ground.centres.iter().enumerate() {
+        let shade = 0.35 + 0.65 * (k + 1) as f64 / ground.centres.len().max(1) as f64;
         chart
-            .draw_series(LineSeries::new(s.iter().copied(), BLACK.stroke_width(1)))
+            .draw_series(
+                snapshot
+                    .iter()
+                    .map(|&p| Cross::new(p, 5, BLACK.mix(shade).stroke_width(2))),
+            )
             .map_err(|e| e.to_string())?;
     }
     for (i, tr) in uavs.iter().enumerate() {

@@ -3,8 +3,8 @@
 //! and turns the policy's moves into one command per UAV. The node
 //! (`ground_control.rs`) only feeds it messages and publishes what it returns.
 
-use crate::control::policy::PolicyController;
-use crate::env::{Block, Move, decode_action, shorten_to_area};
+use crate::control::trained::PolicyController;
+use crate::env::{Move, shorten_to_area};
 use crate::model::Point;
 
 use super::msg::{Header, MoveCommand, Time};
@@ -395,22 +395,27 @@ impl Decider {
             .iter()
             .map(|h| h.pose.map_or(centre, |p| p.1))
             .collect();
-        let s = &mut self.state;
-        s.clear();
-        s.extend(positions.iter().map(|p| p.x));
-        s.extend(positions.iter().map(|p| p.y));
-        match layout.block {
-            Block::Energy => s.extend(self.held.iter().map(|h| h.energy.map_or(0.0, |e| e.1))),
-            Block::Altitude => {
-                s.extend(self.held.iter().map(|h| h.altitude.map_or(0.0, |a| a.1)));
-            }
-        }
-        if layout.time {
-            s.push(f64::from(epoch));
-        }
-        // Decoded here rather than by the controller so that every move is
-        // shortened at the edge (ROS.md), whatever the policy's edge rule.
-        let moves = decode_action(&policy.actor.act(s), d_max);
+        let held = &self.held;
+        layout.encode_with(
+            held.len(),
+            |i| {
+                let h = &held[i];
+                (
+                    positions[i],
+                    h.energy.map_or(0.0, |e| e.1),
+                    h.altitude.map_or(0.0, |a| a.1),
+                )
+            },
+            epoch,
+            &mut self.state,
+        );
+        // Decoded here, not by the controller, so that every move is
+        // shortened at the edge (ROS.md) whatever the policy's edge rule.
+        let moves = policy
+            .meta
+            .action
+            .decoding
+            .decode(&policy.actor.act(&self.state), d_max);
         let stamp = Time::from_secs(f64::from(epoch) * c.epoch_period);
         let mut out = Decision {
             epoch,

@@ -12,7 +12,7 @@ use futures::stream::{BoxStream, select_all};
 use ros2_client::{Parameter, ParameterValue};
 use serde::Serialize;
 
-use crate::control::policy::PolicyController;
+use crate::control::trained::PolicyController;
 use crate::model::Params;
 use crate::policy::Policy;
 

@@ -1,8 +1,9 @@
 //! A trained policy as a controller: S_t → actor → moves.
 
 use super::{Controller, View};
-use crate::env::{Move, decode_action, shorten_to_area};
-use crate::policy::{EdgeRule, Policy};
+use crate::env::Move;
+use crate::model::Point;
+use crate::policy::Policy;
 
 /// Runs a trained actor (nalgebra forward pass, no libtorch).
 #[derive(Debug, Clone)]
@@ -24,23 +25,11 @@ impl PolicyController {
     }
 
     /// The moves for a raw state `state` of UAVs at `positions` in a square
-    /// of side `side` (what `act` does, for callers without a [`View`]).
-    pub fn moves_for(
-        &self,
-        state: &[f64],
-        positions: &[crate::model::Point],
-        side: f64,
-    ) -> Vec<Move> {
+    /// of side `side` (what `act` does, for callers without a [`View`]):
+    /// the actor's output through the policy's action space.
+    pub fn moves_for(&self, state: &[f64], positions: &[Point], side: f64) -> Vec<Move> {
         let a = self.policy.actor.act(state);
-        let moves = decode_action(&a, self.policy.meta.action.d_max);
-        match self.policy.meta.action.edge {
-            EdgeRule::Terminate => moves,
-            EdgeRule::Shorten => moves
-                .iter()
-                .zip(positions)
-                .map(|(m, p)| shorten_to_area(*p, *m, side))
-                .collect(),
-        }
+        self.policy.meta.action.space().moves(&a, positions, side)
     }
 }
 

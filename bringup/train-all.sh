@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# Retrains shipped policies with the command recorded in each sidecar
+# (policies/NAME.toml, [training] command), JOBS at a time, printing a line
+# as each run starts and finishes (its log: target/train-all/NAME.log).
+#   bringup/train-all.sh                    all shipped policies, two at a time
+#   bringup/train-all.sh -j 1 quit-n5 ...   the named ones, one at a time
+set -euo pipefail
+cd "$(dirname "$0")/.."
+jobs=2
+if [ "${1:-}" = "-j" ]; then
+  jobs=${2:?-j needs a number}
+  shift 2
+fi
+names=("$@")
+if [ ${#names[@]} -eq 0 ]; then
+  for f in policies/*.toml; do
+    case $f in *.schedule.toml) continue ;; esac
+    names+=("$(basename "$f" .toml)")
+  done
+fi
+bash bringup/setup.sh --torch
+# shellcheck source=torch-env.sh
+source bringup/torch-env.sh
+cargo build --release --locked --features train --quiet
+mkdir -p target/train-all
+total=${#names[@]}
+finished=0
+running=0
+report() { # wait for one run and say so
+  wait -n || true
+  running=$((running - 1))
+  finished=$((finished + 1))
+  echo "train-all: $finished of $total finished"
+}
+for name in "${names[@]}"; do
+  sidecar=policies/$name.toml
+  cmd=$(sed -n 's/^command = "\(.*\)"$/\1/p' "$sidecar" | sed 's/\\"/"/g')
+  case $cmd in
+    "uavreg train "*) ;;
+    *) echo "train-all: $sidecar: no \`uavreg train\` command in [training]" >&2; exit 1 ;;
+  esac
+  echo "train-all: $name: $cmd"
+  # The command starts with `uavreg`: run the binary just built.
+  eval "target/release/$cmd" >"target/train-all/$name.log" 2>&1 &
+  running=$((running + 1))
+  if [ "$running" -ge "$jobs" ]; then
+    report
+  fi
+done
+while [ "$running" -gt 0 ]; do
+  report
+done
+status=0
+for name in "${names[@]}"; do
+  log=target/train-all/$name.log
+  if grep -q "^greedy policy:" "$log"; then
+    echo "$name: $(grep "^greedy policy:" "$log")"
+  else
+    echo "$name: FAILED, see $log" >&2
+    status=1
+  fi
+done
+exit $status
