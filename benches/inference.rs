@@ -12,6 +12,11 @@ use uavreg::policy::Policy;
 use uavreg::ros::decide::{Decider, DeciderConfig, Reading};
 use uavreg::ros::msg::Time;
 
+/// "128-128" for `[128, 128]`.
+fn hidden_name(h: &[usize]) -> String {
+    h.iter().map(usize::to_string).collect::<Vec<_>>().join("-")
+}
+
 fn bench(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let policy = Policy::load(&root.join("policies/quit-n6.toml")).expect("policy");
@@ -25,7 +30,10 @@ fn bench(c: &mut Criterion) {
     let odd: Vec<f64> = (0..3 * n).map(|i| 1.0 + i as f64 * 0.37).collect();
     for (name, state) in [("typical", typical), ("batteries low", odd)] {
         c.bench_function(
-            &format!("actor/N=6 (400-300, nalgebra), {name} state"),
+            &format!(
+                "actor/N=6 ({}, nalgebra), {name} state",
+                hidden_name(&policy.meta.actor.hidden)
+            ),
             |b| b.iter(|| policy.actor.act(black_box(&state))),
         );
     }

@@ -10,6 +10,9 @@ use super::{Controller, View};
 use crate::env::{Move, Status};
 use crate::model::{AccessModel, Point};
 
+/// A serving set, the users, and the targets chosen for them.
+type Situation = (Vec<bool>, Vec<Point>, Vec<Option<Point>>);
+
 /// The passive-reaction controller.
 #[derive(Debug, Clone)]
 pub struct Passive {
@@ -21,7 +24,7 @@ pub struct Passive {
     replans: u32,
     /// With [`Passive::memoized`]: the targets of every (serving set, users)
     /// seen, kept across episodes.
-    memo: Option<Vec<(Vec<bool>, Vec<Point>, Vec<Option<Point>>)>>,
+    memo: Option<Vec<Situation>>,
 }
 
 impl Passive {

@@ -219,6 +219,15 @@ fn gather_labels(rows: &[usize], labels: &[f32], width: usize, out: &mut Vec<f32
     }
 }
 
+/// One teacher's clone: its best round's greedy score, its learner, its
+/// demonstrations and their labels.
+struct TeacherClone {
+    score: f64,
+    learner: Learner,
+    replay: Replay,
+    imitation: (usize, Vec<f32>),
+}
+
 /// One training run in progress: the learner, the replay buffer and the book
 /// of episodes and candidates, taken through its phases.
 struct Training {
@@ -297,7 +306,7 @@ impl Training {
     /// of the teacher whose clone scored best.
     fn warm_start(&mut self, stop: &AtomicBool) -> Result<(), String> {
         let teachers = super::demo::Teacher::all(&self.config, &self.cfg)?;
-        let mut best: Option<(f64, Learner, Replay, (usize, Vec<f32>))> = None;
+        let mut best: Option<TeacherClone> = None;
         for teacher in teachers {
             let n = self.config.uavs.len();
             let sdim = self.config.layout.dim(n);
@@ -305,11 +314,22 @@ impl Training {
             let mut replay = Replay::new(self.cfg.buffer, sdim, 2 * n);
             let (score, imitation) =
                 self.clone_teacher(teacher, &mut learner, &mut replay, stop)?;
-            if best.as_ref().is_none_or(|b| score > b.0) {
-                best = Some((score, learner, replay, imitation));
+            if best.as_ref().is_none_or(|b| score > b.score) {
+                best = Some(TeacherClone {
+                    score,
+                    learner,
+                    replay,
+                    imitation,
+                });
             }
         }
-        if let Some((_, learner, replay, imitation)) = best {
+        if let Some(TeacherClone {
+            learner,
+            replay,
+            imitation,
+            ..
+        }) = best
+        {
             self.learner = learner;
             self.replay = replay;
             self.imitation = Some(imitation);

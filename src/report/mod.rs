@@ -190,7 +190,7 @@ fn intro(w: &mut String) {
     );
 }
 
-/// 1. The primary measure: every scenario's episode score.
+/// Section 1. The primary measure: every scenario's episode score.
 fn episode_scores(w: &mut String, rows: &[Row]) {
     let _ = writeln!(
         w,
@@ -227,8 +227,8 @@ fn episode_scores(w: &mut String, rows: &[Row]) {
     );
 }
 
-/// 2. Quit and join: transition gains over MODEL.md's window, the bound,
-/// the paper's claim, and the epoch-wise curves.
+/// Section 2. Quit and join: transition gains over MODEL.md's window, the
+/// bound, the paper's claim, and the epoch-wise curves.
 fn transitions(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), String> {
     let _ = writeln!(
         w,
@@ -294,7 +294,7 @@ fn transitions(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// 3. Static scenarios: where each controller settles against the optimum.
+/// Section 3. Static scenarios: where each controller settles against the optimum.
 fn static_optimum_table(w: &mut String, rows: &[Row]) {
     let _ = writeln!(
         w,
@@ -342,10 +342,13 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (mean, sd)
 }
 
+/// (scenario, variant) and its runs' (wall time, score).
+type Group = ((String, String), Vec<(f64, f64)>);
+
 /// Groups `(scenario, variant, seed, wall_s, score)` rows by the first two
 /// fields, in order of appearance.
-fn grouped(rows: &[Vec<String>]) -> Vec<((String, String), Vec<(f64, f64)>)> {
-    let mut out: Vec<((String, String), Vec<(f64, f64)>)> = Vec::new();
+fn grouped(rows: &[Vec<String>]) -> Vec<Group> {
+    let mut out: Vec<Group> = Vec::new();
     for r in rows.iter().filter(|r| r.len() >= 5) {
         let (Ok(wall), Ok(score)) = (r[3].parse::<f64>(), r[4].parse::<f64>()) else {
             continue;
@@ -359,7 +362,7 @@ fn grouped(rows: &[Vec<String>]) -> Vec<((String, String), Vec<(f64, f64)>)> {
     out
 }
 
-/// 4. The ablation, from `ablation.csv` (written by `bringup/ablation.sh`).
+/// Section 4. The ablation, from `ablation.csv` (written by `bringup/ablation.sh`).
 fn ablation(w: &mut String, out: &Path) {
     let Some(rows) = read_csv(&out.join("ablation.csv")) else {
         return;
@@ -387,7 +390,7 @@ fn ablation(w: &mut String, out: &Path) {
     let _ = writeln!(w);
 }
 
-/// 5. Network sizes at equal wall time, from `network-size.csv`.
+/// Section 5. Network sizes at equal wall time, from `network-size.csv`.
 fn network_size(w: &mut String, out: &Path) {
     let Some(rows) = read_csv(&out.join("network-size.csv")) else {
         return;
@@ -414,8 +417,8 @@ fn network_size(w: &mut String, out: &Path) {
     let _ = writeln!(w);
 }
 
-/// 6. Episode score against wall time: the direct search's log of each
-/// shipped policy, started where its warm start ended.
+/// Section 6. Episode score against wall time: the direct search's log of
+/// each shipped policy, started where its warm start ended.
 fn time_to_quality(
     w: &mut String,
     rows: &[Row],
@@ -481,7 +484,7 @@ fn time_to_quality(
     Ok(())
 }
 
-/// 7. Dynamic users: epoch-wise reward and trajectories over the users.
+/// Section 7. Dynamic users: epoch-wise reward and trajectories over the users.
 fn dynamic_users(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), String> {
     let _ = writeln!(
         w,
@@ -574,7 +577,7 @@ fn dynamic_users(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), String>
     Ok(())
 }
 
-/// 8. The shipped policies and how each was made.
+/// Section 8. The shipped policies and how each was made.
 fn shipped(w: &mut String, rows: &[Row]) {
     let _ = writeln!(
         w,
