@@ -68,7 +68,9 @@ fn bench(c: &mut Criterion) {
     };
     let stop = AtomicBool::new(false);
     c.bench_function("search_generation/128-128/N=5 (all threads)", |b| {
-        b.iter(|| black_box(search(config, &norm, &space, &w, &settings, &stop, &mut |_| {}).unwrap()))
+        b.iter(|| {
+            black_box(search(config, &norm, &space, &w, &settings, &stop, &mut |_| {}).unwrap())
+        })
     });
 }
 

@@ -33,7 +33,11 @@ fn bench(c: &mut Criterion) {
     }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut batch = Batch::default();
-    for (hidden, size) in [(vec![400, 300], 512), (vec![256, 256], 256), (vec![128, 128], 256)] {
+    for (hidden, size) in [
+        (vec![400, 300], 512),
+        (vec![256, 256], 256),
+        (vec![128, 128], 256),
+    ] {
         for td3 in [false, true] {
             let cfg = TrainConfig {
                 hidden: hidden.clone(),

@@ -146,7 +146,8 @@ fn eval_json_has_score_served_changes_and_gain() {
     let sc: f64 = served[1..].iter().map(|&n| (n * n) as f64).sum();
     assert_eq!(v["score"].as_f64().unwrap(), sc);
     assert!(v["gain"].as_f64().unwrap() < 0.0);
-    assert_eq!(v["transition"]["change_epoch"], 20);
+    assert_eq!(v["transition"]["passive"]["change_epoch"], 20);
+    assert_eq!(v["transition"]["controller"]["change_epoch"], 20);
 }
 
 #[test]

@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use uavreg::control::trained::PolicyController;
+use uavreg::env::ActionDecoding;
 use uavreg::policy::Policy;
 use uavreg::policy::actor::{Actor, Normalization};
 use uavreg::ros::decide::{Decider, DeciderConfig, Ingest, Reading};
@@ -24,13 +25,17 @@ fn quit_n5() -> Policy {
 
 /// quit-n5's policy with its output layer replaced: every UAV flies west
 /// (a_α = 0 → α = π) a full d_max, whatever the state.
-fn west_policy() -> Policy {
+/// The shipped quit-n5 policy with its last layer replaced by constant
+/// outputs: (`first`, `second`) before tanh for every UAV, decoded with
+/// `decoding`.
+fn constant_policy(decoding: ActionDecoding, first: f32, second: f32) -> Policy {
     let mut p = quit_n5();
+    p.meta.action.decoding = decoding;
     let last = p.weights.layers.last_mut().unwrap();
     last.weight.iter_mut().for_each(|w| *w = 0.0);
     let n = last.out / 2;
     for (i, b) in last.bias.iter_mut().enumerate() {
-        *b = if i < n { 0.0 } else { 20.0 }; // tanh(20) = 1: full distance
+        *b = if i < n { first } else { second };
     }
     let norm = Normalization {
         mean: p.meta.normalization.mean.clone(),
@@ -38,6 +43,36 @@ fn west_policy() -> Policy {
     };
     p.actor = Actor::new(&p.weights, &norm).unwrap();
     p
+}
+
+/// Every UAV flies west at full distance (cartesian: u = (−1, 0); tanh(20)
+/// is 1 in f32).
+fn west_policy() -> Policy {
+    constant_policy(ActionDecoding::Cartesian, -20.0, 0.0)
+}
+
+#[test]
+fn ground_control_decodes_with_the_policy_s_own_decoding() {
+    // The same outputs (0, 1): polar flies west (α = π) at d_max, cartesian
+    // north (u = (0, 1)) at d_max.
+    for (decoding, want) in [
+        (ActionDecoding::Polar, std::f64::consts::PI),
+        (ActionDecoding::Cartesian, std::f64::consts::FRAC_PI_2),
+    ] {
+        let mut d = Decider::new(
+            config(5),
+            PolicyController::new(constant_policy(decoding, 0.0, 20.0)),
+        )
+        .unwrap();
+        for k in 0..5 {
+            feed(&mut d, k, 0, 500.0, 500.0);
+        }
+        let dec = d.decide(0).unwrap();
+        for c in &dec.commands {
+            assert!((c.direction - want).abs() < 1e-6, "{decoding:?}: {c:?}");
+            assert!((c.distance - 100.0).abs() < 1e-3, "{decoding:?}: {c:?}");
+        }
+    }
 }
 
 fn at(t: u32) -> Option<Time> {

@@ -300,5 +300,9 @@ fn a_sweeping_quitter_lasts_longer_and_the_others_still_move_first() {
         p.beta,
     )
     .unwrap();
-    assert!(g.gain > 0.20, "{g:?}");
+    // The window holds both transitions (18..31): the sweeper's own drop at
+    // 27 is charged, and it still gains (+7.9%; over passive's window alone,
+    // 18..25, it was +27.8%).
+    assert_eq!((g.from, g.to), (18, 31), "{g:?}");
+    assert!(g.gain > 0.05, "{g:?}");
 }

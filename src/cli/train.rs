@@ -144,7 +144,7 @@ pub fn run(a: Args) -> Result<()> {
     }
     let (start_score, start) = export::best_candidate(&scenario, &cfg, &result);
     let (weights, summary) = if cfg.search_generations > 0 {
-        let searched = direct_search(&a, &scenario, &cfg, &start)?;
+        let searched = direct_search(&a, &scenario, &cfg, &start, result.wall_s)?;
         println!(
             "direct search: SC {:.0} -> {:.0} in {} generations, {} episodes, {:.0} s",
             searched.start_score,
@@ -231,6 +231,7 @@ fn direct_search(
     scenario: &Scenario,
     cfg: &TrainConfig,
     start: &ActorWeights,
+    trained_s: f64,
 ) -> Result<SearchOutcome> {
     let name = a
         .out
@@ -260,13 +261,18 @@ fn direct_search(
         top: cfg.search_top,
         threads: cfg.search_threads,
         seed: cfg.seed,
-        max_seconds: cfg.search_max_minutes * 60.0,
+        // Its own budget when given, otherwise what is left of the run's.
+        max_seconds: if cfg.search_max_minutes > 0.0 {
+            cfg.search_max_minutes * 60.0
+        } else {
+            (cfg.max_minutes * 60.0 - trained_s).max(1.0)
+        },
     };
     let norm = Normalization::for_scenario(&scenario.config);
     let out = search(
         &scenario.config,
         &norm,
-        &cfg.action_space(&scenario.config),
+        &cfg.eval_space(&scenario.config),
         start,
         &settings,
         &STOP,

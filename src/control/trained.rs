@@ -1,7 +1,7 @@
 //! A trained policy as a controller: S_t → actor → moves.
 
 use super::{Controller, View};
-use crate::env::Move;
+use crate::env::{ActionSpace, EdgeRule, Move};
 use crate::model::Point;
 use crate::policy::Policy;
 
@@ -26,10 +26,16 @@ impl PolicyController {
 
     /// The moves for a raw state `state` of UAVs at `positions` in a square
     /// of side `side` (what `act` does, for callers without a [`View`]):
-    /// the actor's output through the policy's action space.
+    /// the actor's output through the policy's decoding, every move
+    /// shortened at the edge (MODEL.md: evaluation shortens for every
+    /// controller; the policy file's edge rule is the one it trained with).
     pub fn moves_for(&self, state: &[f64], positions: &[Point], side: f64) -> Vec<Move> {
         let a = self.policy.actor.act(state);
-        self.policy.meta.action.space().moves(&a, positions, side)
+        let space = ActionSpace {
+            edge: EdgeRule::Shorten,
+            ..self.policy.meta.action.space()
+        };
+        space.moves(&a, positions, side)
     }
 }
 

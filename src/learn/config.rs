@@ -32,7 +32,8 @@ pub struct TrainConfig {
     pub seed: u64,
     /// Episodes to run at most.
     pub episodes: u64,
-    /// Wall-clock budget, minutes.
+    /// Wall-clock budget of the whole run, minutes (the search gets what
+    /// training leaves unless `search_max_minutes` is set).
     pub max_minutes: f64,
     /// Hidden widths of actor and critic (paper: 400, 300).
     pub hidden: Vec<usize>,
@@ -140,8 +141,9 @@ pub struct TrainConfig {
     pub search_top: usize,
     /// Threads that run the search's episodes (0 = one per core).
     pub search_threads: usize,
-    /// Wall-clock budget of the search, minutes (0 = none: the generation
-    /// budget alone, which reproduces a run exactly).
+    /// Wall-clock budget of the search, minutes (0: what is left of
+    /// `max_minutes` after training). The shipped recipe stops on its
+    /// generation budget long before, which reproduces a run exactly.
     pub search_max_minutes: f64,
 }
 
@@ -304,6 +306,16 @@ impl TrainConfig {
             decoding: self.decoding,
             d_max: config.params.d_max,
             edge: self.edge,
+        }
+    }
+
+    /// The action space a trained policy is judged in: its decoding and
+    /// d_max, with every move shortened at the edge (evaluation uses
+    /// *shorten* for every controller, whatever the training's edge rule).
+    pub fn eval_space(&self, config: &crate::env::EnvConfig) -> crate::env::ActionSpace {
+        crate::env::ActionSpace {
+            edge: EdgeRule::Shorten,
+            ..self.action_space(config)
         }
     }
 

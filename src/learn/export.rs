@@ -79,7 +79,7 @@ pub fn evaluate(
     let norm = Normalization::for_scenario(config);
     let actor = Actor::new(&weights, &norm).expect("trained weights are valid");
     let mut env = Env::new(Arc::clone(config));
-    let (served, changes) = greedy_run(&mut env, &actor, &cfg.action_space(config));
+    let (served, changes) = greedy_run(&mut env, &actor, &cfg.eval_space(config));
     let p = &config.params;
     let score = episode_score(&served, p.beta, p.horizon);
     let passive = run_episode(&mut env, &mut Passive::default());

@@ -104,7 +104,7 @@ pub fn greedy_score(
 ) -> (f64, Vec<usize>) {
     let actor = Actor::new(w, norm).expect("exported weights are valid");
     let mut env = Env::new(Arc::clone(config));
-    let served = super::search::greedy_served(&mut env, &actor, &cfg.action_space(config));
+    let served = super::search::greedy_served(&mut env, &actor, &cfg.eval_space(config));
     let p = &config.params;
     (episode_score(&served, p.beta, p.horizon), served)
 }
