@@ -18,6 +18,13 @@ pub fn episode_score(served: &[usize], beta: f64, horizon: u32) -> f64 {
     accumulated_score(served, beta, 1, horizon as usize)
 }
 
+/// A run's settled level: its mean served count over its last 10 epochs
+/// (fewer when the record is shorter; 0 for an empty one).
+pub fn settled_level(served: &[usize]) -> f64 {
+    let tail = &served[served.len().saturating_sub(10)..];
+    tail.iter().sum::<usize>() as f64 / tail.len().max(1) as f64
+}
+
 /// How one run goes through its lineup change.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Transition {
@@ -36,8 +43,7 @@ impl Transition {
     pub fn of(served: &[usize], changes: &[u32]) -> Option<Self> {
         let t_star = *changes.first()? as usize;
         let last = served.len().checked_sub(1)?;
-        let tail = &served[served.len().saturating_sub(10)..];
-        let n_bar = tail.iter().sum::<usize>() as f64 / tail.len() as f64;
+        let n_bar = settled_level(served);
         let settle = (t_star..=last)
             .find(|&t| (served[t] as f64 - n_bar).abs() <= 1.0)
             .map_or(last.saturating_sub(t_star), |t| t - t_star);

@@ -60,16 +60,6 @@ impl Planner {
         self
     }
 
-    /// Epochs it moves ahead of a change.
-    pub fn lead(&self) -> u32 {
-        self.lead
-    }
-
-    /// Whether the next UAV to quit sweeps.
-    pub fn sweeps(&self) -> bool {
-        self.sweep
-    }
-
     /// The sweep axis for UAV `i` placed at `targets` over the users of
     /// `users_epoch`: of 7 directions (k·π/8, k = 1..7), the one whose two
     /// sweep ends (±d_max/2) inside the area keep the most users served at the

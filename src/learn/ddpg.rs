@@ -16,7 +16,7 @@ use crate::policy::ActorWeights;
 /// DAZ): after the warm start, tiny weights made every update several times
 /// slower. tch does not expose torch's own switch, so the host trains on one
 /// torch thread (this one) with the flags set.
-fn flush_denormals() {
+fn set_flush_to_zero() {
     #[cfg(target_arch = "x86_64")]
     #[allow(deprecated)]
     // SAFETY: only sets the FTZ (bit 15) and DAZ (bit 6) flags of this
@@ -95,7 +95,7 @@ impl Learner {
     /// Fresh networks for `sdim` → `adim`, seeded by `cfg.seed`.
     pub fn new(cfg: &TrainConfig, sdim: usize, adim: usize) -> Result<Self, String> {
         tch::manual_seed(cfg.seed as i64);
-        flush_denormals();
+        set_flush_to_zero();
         let dev = Device::Cpu;
         let actor_vs = nn::VarStore::new(dev);
         let critic_vs = nn::VarStore::new(dev);

@@ -11,7 +11,7 @@ use crate::control::optimum::{SearchConfig, static_optimum};
 use crate::control::passive::Passive;
 use crate::env::{Env, Status};
 use crate::episode::run_episode;
-use crate::measure::{episode_score, transition_gain};
+use crate::measure::{episode_score, settled_level, transition_gain};
 use crate::model::AccessModel;
 use crate::policy::file::{
     ActionMeta, ActorMeta, EvalMeta, FORMAT, NormMeta, PolicyMeta, ScenarioRef, TrainingMeta,
@@ -99,7 +99,6 @@ pub fn evaluate(
         None,
     )
     .served;
-    let tail = &served[served.len().saturating_sub(10)..];
     Chosen {
         weights,
         search,
@@ -107,7 +106,7 @@ pub fn evaluate(
         eval: EvalMeta {
             score,
             final_served: *served.last().unwrap_or(&0),
-            settled_served: tail.iter().sum::<usize>() as f64 / tail.len().max(1) as f64,
+            settled_served: settled_level(&served),
             optimum,
             passive_score: episode_score(&passive.served, p.beta, p.horizon),
             gain: gain.map(|g| g.gain),

@@ -146,12 +146,12 @@ impl Actor {
             weights: w
                 .layers
                 .iter()
-                .map(|l| DMatrix::from_row_slice(l.out, l.inp, &flush_denormals(&l.weight)))
+                .map(|l| DMatrix::from_row_slice(l.out, l.inp, &zero_negligible(&l.weight)))
                 .collect(),
             biases: w
                 .layers
                 .iter()
-                .map(|l| DVector::from_column_slice(&flush_denormals(&l.bias)))
+                .map(|l| DVector::from_column_slice(&zero_negligible(&l.bias)))
                 .collect(),
         })
     }
@@ -203,7 +203,7 @@ impl Actor {
 pub const NEGLIGIBLE: f32 = 1e-15;
 
 /// `v` with every |x| < [`NEGLIGIBLE`] set to zero.
-fn flush_denormals(v: &[f32]) -> Vec<f32> {
+fn zero_negligible(v: &[f32]) -> Vec<f32> {
     v.iter()
         .map(|&x| if x.abs() < NEGLIGIBLE { 0.0 } else { x })
         .collect()

@@ -18,7 +18,7 @@ use crate::control::planner::Planner;
 use crate::control::trained::PolicyController;
 use crate::env::{Env, Status};
 use crate::episode::{Episode, run_episode};
-use crate::measure::{TransitionGain, episode_score, transition_gain};
+use crate::measure::{TransitionGain, episode_score, settled_level, transition_gain};
 use crate::model::AccessModel;
 use crate::policy::Policy;
 use crate::scenario::{Entry, Kind, Scenario, entry_of};
@@ -98,11 +98,6 @@ impl Row {
         };
         (opt(before), opt(after))
     }
-}
-
-fn settled(served: &[usize]) -> f64 {
-    let tail = &served[served.len().saturating_sub(10)..];
-    tail.iter().sum::<usize>() as f64 / tail.len().max(1) as f64
 }
 
 fn served_series(label: &str, served: &[usize]) -> Series {
@@ -318,13 +313,13 @@ fn static_optimum_table(w: &mut String, rows: &[Row]) {
             .policy
             .as_ref()
             .map_or(("—".into(), "—".into()), |(_, ep)| {
-                let s = settled(&ep.served);
+                let s = settled_level(&ep.served);
                 (format!("{s:.1}"), format!("{:.1}%", 100.0 * s / opt as f64))
             });
         let _ = writeln!(
             w,
             "| {n} | {paper} | {opt} | {:.1} | {pol} | {ratio} |",
-            settled(&r.passive.served)
+            settled_level(&r.passive.served)
         );
     }
     let _ = writeln!(w);
@@ -595,7 +590,7 @@ fn shipped(w: &mut String, rows: &[Row]) {
                 p.meta.actor.hidden,
                 t.search_episodes,
                 t.wall_time_s,
-                settled(&ep.served),
+                settled_level(&ep.served),
                 r.sc(ep),
                 r.sc(&r.passive),
                 t.command

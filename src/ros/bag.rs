@@ -85,11 +85,6 @@ impl BagWriter {
         })
     }
 
-    /// The recording folder.
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
     fn topic<M: RosMessage>(&mut self, name: &str, best_effort: bool) -> Result<usize> {
         if let Some(&i) = self.by_name.get(name) {
             return Ok(i);
