@@ -6,9 +6,9 @@ use std::process::Command;
 
 use uavreg::env::{ActionDecoding, Block, StateLayout};
 use uavreg::policy::file::{
-    ActionMeta, ActorMeta, EvalMeta, FORMAT, NormMeta, PolicyMeta, ScenarioRef, TrainingMeta,
+    ActionMeta, ActorMeta, EvalMeta, FORMAT, PolicyMeta, ScenarioRef, TrainingMeta,
 };
-use uavreg::policy::{ActorWeights, EdgeRule, LayerWeights, Policy};
+use uavreg::policy::{ActorWeights, EdgeRule, LayerWeights, Normalization, Policy};
 use uavreg::scenario::Scenario;
 
 fn weights(sdim: usize, adim: usize, seed: u32) -> ActorWeights {
@@ -50,7 +50,7 @@ fn meta(name: &str, uavs: usize) -> PolicyMeta {
             state_dim: 3 * uavs,
             action_dim: 2 * uavs,
         },
-        normalization: NormMeta {
+        normalization: Normalization {
             mean: [vec![5.0; 2 * uavs], vec![1075.0; uavs]].concat(),
             scale: [vec![5.0; 2 * uavs], vec![925.0; uavs]].concat(),
         },

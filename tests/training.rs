@@ -8,10 +8,11 @@ use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
 use uavreg::control::optimum::{SearchConfig, static_optimum};
+use uavreg::env::ActionDecoding;
 use uavreg::learn::config::{Algorithm, TrainConfig};
 use uavreg::learn::ddpg::Learner;
 use uavreg::learn::host;
-use uavreg::model::AccessModel;
+use uavreg::model::{AccessModel, Point};
 use uavreg::policy::{Actor, Normalization};
 use uavreg::scenario::Scenario;
 
@@ -29,6 +30,7 @@ fn nalgebra_actor_equals_tch_actor() {
     let actor = Actor::new(&learner.actor_weights(), &norm).unwrap();
     // Random-looking raw states over the physical ranges.
     let mut worst: f64 = 0.0;
+    let mut worst_move: f64 = 0.0;
     for k in 0..64 {
         let raw: Vec<f64> = (0..3 * n)
             .map(|i| {
@@ -46,8 +48,24 @@ fn nalgebra_actor_equals_tch_actor() {
         for (x, y) in a.iter().zip(&t) {
             worst = worst.max((x - f64::from(*y)).abs());
         }
+        // Decoded either way, the two give the same moves.
+        let t64: Vec<f64> = t.iter().map(|&v| f64::from(v)).collect();
+        for decoding in [ActionDecoding::Polar, ActionDecoding::Cartesian] {
+            for (m, n) in decoding
+                .decode(&a, 1.0)
+                .iter()
+                .zip(decoding.decode(&t64, 1.0))
+            {
+                let (p, q) = (
+                    Point::new(0.0, 0.0).moved(m.direction, m.distance),
+                    Point::new(0.0, 0.0).moved(n.direction, n.distance),
+                );
+                worst_move = worst_move.max(p.dist(q));
+            }
+        }
     }
     assert!(worst < 1e-5, "largest difference {worst}");
+    assert!(worst_move < 1e-4, "largest move difference {worst_move}");
 }
 
 fn small(cfg: TrainConfig) -> TrainConfig {

@@ -14,8 +14,7 @@ use crate::episode::run_episode;
 use crate::measure::{episode_score, settled_level, transition_gain};
 use crate::model::AccessModel;
 use crate::policy::file::{
-    ActionMeta, ActorMeta, EvalMeta, FORMAT, NormMeta, PolicyMeta, ScenarioRef, TrainingMeta,
-    sha256_hex,
+    ActionMeta, ActorMeta, EvalMeta, FORMAT, PolicyMeta, ScenarioRef, TrainingMeta, sha256_hex,
 };
 use crate::policy::{Actor, ActorWeights, Normalization, Policy};
 use crate::scenario::Scenario;
@@ -185,10 +184,7 @@ pub fn policy_meta(
             state_dim: config.layout.dim(n),
             action_dim: 2 * n,
         },
-        normalization: NormMeta {
-            mean: norm.mean,
-            scale: norm.scale,
-        },
+        normalization: norm,
         action: ActionMeta {
             d_max: config.params.d_max,
             edge: cfg.edge,

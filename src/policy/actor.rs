@@ -68,8 +68,10 @@ impl ActorWeights {
     }
 }
 
-/// Per-input normalisation x' = (x − mean) / scale.
-#[derive(Debug, Clone, PartialEq)]
+/// Per-input normalisation x' = (x − mean) / scale (a policy file's
+/// `[normalization]` table).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Normalization {
     /// Subtracted from each input.
     pub mean: Vec<f64>,

@@ -33,16 +33,6 @@ pub struct ScenarioRef {
     pub action_dim: usize,
 }
 
-/// `[normalization]`: x' = (x − mean) / scale, per state component.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NormMeta {
-    /// Means.
-    pub mean: Vec<f64>,
-    /// Scales (> 0).
-    pub scale: Vec<f64>,
-}
-
 /// `[action]`: how the actor's output becomes moves.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -142,7 +132,7 @@ pub struct PolicyMeta {
     /// Scenario.
     pub scenario: ScenarioRef,
     /// Normalisation.
-    pub normalization: NormMeta,
+    pub normalization: Normalization,
     /// Action decoding.
     pub action: ActionMeta,
     /// Network shape.
@@ -290,11 +280,8 @@ impl Policy {
         if !(meta.action.d_max.is_finite() && meta.action.d_max > 0.0) {
             return Err(format!("{name}: action.d_max must be > 0"));
         }
-        let norm = Normalization {
-            mean: meta.normalization.mean.clone(),
-            scale: meta.normalization.scale.clone(),
-        };
-        let actor = Actor::new(&weights, &norm).map_err(|e| format!("{name}: {e}"))?;
+        let actor =
+            Actor::new(&weights, &meta.normalization).map_err(|e| format!("{name}: {e}"))?;
         Ok(Self {
             path: sidecar.to_path_buf(),
             meta,
