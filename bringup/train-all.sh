@@ -4,13 +4,20 @@
 # as each run starts and finishes (its log: target/train-all/NAME.log).
 #   bringup/train-all.sh                    all shipped policies, two at a time
 #   bringup/train-all.sh -j 1 quit-n5 ...   the named ones, one at a time
+#   bringup/train-all.sh -o DIR quit-n5     write to DIR/NAME instead of over
+#                                           the shipped files (a reproduction
+#                                           check: compare the two sidecars)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=2
-if [ "${1:-}" = "-j" ]; then
-  jobs=${2:?-j needs a number}
-  shift 2
-fi
+outdir=
+while [ $# -gt 0 ]; do
+  case $1 in
+    -j) jobs=${2:?-j needs a number}; shift 2 ;;
+    -o) outdir=${2:?-o needs a folder}; shift 2 ;;
+    *) break ;;
+  esac
+done
 names=("$@")
 if [ ${#names[@]} -eq 0 ]; then
   for f in policies/*.toml; do
@@ -39,6 +46,10 @@ for name in "${names[@]}"; do
     "uavreg train "*) ;;
     *) echo "train-all: $sidecar: no \`uavreg train\` command in [training]" >&2; exit 1 ;;
   esac
+  if [ -n "$outdir" ]; then
+    mkdir -p "$outdir"
+    cmd=${cmd/--out policies\/$name/--out $outdir\/$name}
+  fi
   echo "train-all: $name: $cmd"
   # The command starts with `uavreg`: run the binary just built.
   eval "target/release/$cmd" >"target/train-all/$name.log" 2>&1 &
@@ -54,7 +65,7 @@ status=0
 for name in "${names[@]}"; do
   log=target/train-all/$name.log
   if grep -q "^greedy policy:" "$log"; then
-    echo "$name: $(grep "^greedy policy:" "$log")"
+    echo "$name: $(grep "^greedy policy:" "$log") (shipped: SC $(sed -n 's/^score = //p' "policies/$name.toml"))"
   else
     echo "$name: FAILED, see $log" >&2
     status=1
