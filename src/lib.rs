@@ -16,18 +16,22 @@
 //! ```
 //!
 //! - [`model`]: the paper's equations; pure, no I/O.
-//! - [`env`]: the UAV status machine and reset/step (Gymnasium's contract).
+//! - [`env`](mod@env): the UAV status machine and reset/step (Gymnasium's contract).
 //! - [`scenario`]: TOML scenario files → environment configurations.
 //! - [`control`]: the `Controller` trait; hold, passive reaction, the
-//!   static-optimum search.
+//!   planner, a trained policy, the static-optimum search.
 //! - [`episode`]: one controller run over one episode.
-//! - [`learn`]: the DDPG/APC trainer (feature `train`; its config always).
-//! - [`measure`]: accumulated score and transition gain.
+//! - [`learn`]: the trainer (feature `train`): DAgger warm start, DDPG/TD3
+//!   in the APC structure; its config and the direct search always.
+//! - [`measure`]: the episode score, the transition gain over both runs'
+//!   window and its bound.
 //! - [`points`]: `x,y` CSV point lists.
 //! - [`policy`]: trained policies: file format and nalgebra inference.
 //! - [`report`]: the results page (Markdown + SVG) beside the paper's.
 //! - [`ros`]: the ROS 2 nodes `ground_control` and `fleet_sim` (the edge).
 //! - [`cli`]: the `uavreg` command line.
+
+#![warn(missing_docs)]
 
 pub mod cli;
 pub mod control;

@@ -1,5 +1,5 @@
 //! Trained policies, usable without libtorch: the actor's forward pass with
-//! nalgebra ([`actor`]) and the policy file format ([`file`]).
+//! nalgebra ([`actor`]) and the policy file format ([`file`](mod@file)).
 
 pub mod actor;
 pub mod file;
