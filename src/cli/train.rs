@@ -164,27 +164,7 @@ pub fn run(a: Args) -> Result<()> {
         (start, None)
     };
     let chosen = export::evaluate(&scenario, &cfg, weights, summary);
-    let mut command = format!(
-        "uavreg train --scenario {} --out {}",
-        a.scenario.display(),
-        a.out.display(),
-    );
-    for (flag, given) in [
-        ("--algorithm", a.algorithm.clone()),
-        ("--workers", a.workers.map(|w| w.to_string())),
-        ("--episodes", a.episodes.map(|e| e.to_string())),
-    ] {
-        if let Some(v) = given {
-            command += &format!(" {flag} {v}");
-        }
-    }
-    command += &format!(" --seed {}", cfg.seed);
-    if a.paper {
-        command += " --paper";
-    }
-    for s in &a.sets {
-        command += &format!(" --set {s}");
-    }
+    let command = command_line(&a, &cfg);
     let meta = export::policy_meta(
         &name,
         &scenario,
@@ -222,6 +202,33 @@ pub fn run(a: Args) -> Result<()> {
         println!("interrupted: kept the best agent found so far");
     }
     Ok(())
+}
+
+/// The command that reproduces this run, for the sidecar: the flags given,
+/// the seed, and every `--set` in order.
+fn command_line(a: &Args, cfg: &TrainConfig) -> String {
+    let mut command = format!(
+        "uavreg train --scenario {} --out {}",
+        a.scenario.display(),
+        a.out.display(),
+    );
+    for (flag, given) in [
+        ("--algorithm", a.algorithm.clone()),
+        ("--workers", a.workers.map(|w| w.to_string())),
+        ("--episodes", a.episodes.map(|e| e.to_string())),
+    ] {
+        if let Some(v) = given {
+            command += &format!(" {flag} {v}");
+        }
+    }
+    command += &format!(" --seed {}", cfg.seed);
+    if a.paper {
+        command += " --paper";
+    }
+    for s in &a.sets {
+        command += &format!(" --set {s}");
+    }
+    command
 }
 
 /// The direct-search stage: from the best trained actor, on the episode
