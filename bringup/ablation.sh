@@ -33,7 +33,7 @@ mkdir -p "$out" results
 half=$(python3 -c "print($minutes / 2)")
 # Settings of the recipe before this comparison's additions.
 before=(--set 'decoding="polar"' --set 'hidden=[400, 300]' --set batch=512
-  --set 'teachers=["planner:1"]' --set dagger_rounds=2 --set bc_updates=6000
+  --set 'teachers=["planner:1"]' --set dagger_rounds=2 --set bc_updates=3000
   --set bc_weight=5 --set noise_variance=0.1 --set episodes=1000000
   --set search_generations=0 --set workers=1 --set "max_minutes=$minutes")
 td3=(--set td3=true --set n_step=3 --set critic_warmup=1000 --set q_filter=true --set bc_decay=0.9995)
