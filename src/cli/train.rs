@@ -226,9 +226,23 @@ fn command_line(a: &Args, cfg: &TrainConfig) -> String {
         command += " --paper";
     }
     for s in &a.sets {
-        command += &format!(" --set {s}");
+        command += &format!(" --set {}", shell_word(s));
     }
     command
+}
+
+/// `s` as one shell word: as it is when it holds only characters a shell
+/// leaves alone, otherwise in single quotes (a `'` inside written `'\''`),
+/// so that the sidecar's command runs as given.
+fn shell_word(s: &str) -> String {
+    let plain = s
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || "-_=.,:/+@%".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
 }
 
 /// The direct-search stage: from the best trained actor, on the episode
@@ -302,4 +316,20 @@ fn direct_search(
         return Err(anyhow!("{}: cannot write: {e}", path.display()));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shell_word;
+
+    #[test]
+    fn sidecar_words_survive_a_shell() {
+        assert_eq!(shell_word("bc_l2=0"), "bc_l2=0");
+        assert_eq!(shell_word("hidden=[400, 300]"), "'hidden=[400, 300]'");
+        assert_eq!(
+            shell_word("teachers=[\"passive\"]"),
+            "'teachers=[\"passive\"]'"
+        );
+        assert_eq!(shell_word("a'b"), "'a'\\''b'");
+    }
 }
