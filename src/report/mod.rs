@@ -252,7 +252,7 @@ fn transitions(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), String> {
             pct(pol),
             bound.map_or("—".into(), |b| format!("{:+.2}%", 100.0 * b)),
             match (pol, bound) {
-                (Some(g), Some(b)) if b > 0.0 => format!("{:.0}%", 100.0 * g.gain / b),
+                (Some(g), Some(b)) if b > 0.0 => format!("{:.1}%", 100.0 * g.gain / b),
                 _ => "—".into(),
             },
             r.entry.paper,
