@@ -8,29 +8,17 @@ use uavreg::env::{ActionDecoding, Block, StateLayout};
 use uavreg::policy::file::{
     ActionMeta, ActorMeta, EvalMeta, FORMAT, PolicyMeta, ScenarioRef, TrainingMeta,
 };
-use uavreg::policy::{ActorWeights, EdgeRule, LayerWeights, Normalization, Policy};
+use uavreg::policy::{ActorWeights, EdgeRule, Normalization, Policy};
 use uavreg::scenario::Scenario;
 
+mod common;
+
 fn weights(sdim: usize, adim: usize, seed: u32) -> ActorWeights {
-    // Deterministic pseudo-random weights.
-    let mut s = seed.wrapping_mul(2_654_435_761) | 1;
-    let mut next = || {
-        s ^= s << 13;
-        s ^= s >> 17;
-        s ^= s << 5;
-        (s as f32 / u32::MAX as f32 - 0.5) * 0.4
-    };
-    let dims = [sdim, 16, 8, adim];
-    ActorWeights {
-        layers: (0..3)
-            .map(|i| LayerWeights {
-                out: dims[i + 1],
-                inp: dims[i],
-                weight: (0..dims[i] * dims[i + 1]).map(|_| next()).collect(),
-                bias: (0..dims[i + 1]).map(|_| next()).collect(),
-            })
-            .collect(),
-    }
+    common::xorshift_weights(
+        &[sdim, 16, 8, adim],
+        seed.wrapping_mul(2_654_435_761) | 1,
+        0.4,
+    )
 }
 
 fn meta(name: &str, uavs: usize) -> PolicyMeta {

@@ -7,29 +7,14 @@ use std::sync::atomic::AtomicBool;
 
 use uavreg::env::{ActionDecoding, ActionSpace, EdgeRule, Env};
 use uavreg::learn::search::{SearchSettings, greedy_score, search};
-use uavreg::policy::{ActorWeights, LayerWeights, Normalization};
+use uavreg::policy::{ActorWeights, Normalization};
 use uavreg::scenario::Scenario;
 
-/// A small deterministic actor for `sdim` → `adim` (xorshift weights).
+mod common;
+
+/// A small deterministic actor for `sdim` → `adim`.
 fn actor(sdim: usize, adim: usize) -> ActorWeights {
-    let mut s: u32 = 0x9E37_79B9;
-    let mut next = || {
-        s ^= s << 13;
-        s ^= s >> 17;
-        s ^= s << 5;
-        (s as f32 / u32::MAX as f32 - 0.5) * 0.6
-    };
-    let dims = [sdim, 16, 16, adim];
-    ActorWeights {
-        layers: (0..3)
-            .map(|i| LayerWeights {
-                out: dims[i + 1],
-                inp: dims[i],
-                weight: (0..dims[i] * dims[i + 1]).map(|_| next()).collect(),
-                bias: (0..dims[i + 1]).map(|_| next()).collect(),
-            })
-            .collect(),
-    }
+    common::xorshift_weights(&[sdim, 16, 16, adim], 0x9E37_79B9, 0.6)
 }
 
 fn settings(threads: usize) -> SearchSettings {

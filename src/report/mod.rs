@@ -359,53 +359,47 @@ fn grouped(rows: &[Vec<String>]) -> Vec<Group> {
 
 /// Section 4. The ablation, from `ablation.csv` (written by `bringup/ablation.sh`).
 fn ablation(w: &mut String, out: &Path) {
-    let Some(rows) = read_csv(&out.join("ablation.csv")) else {
-        return;
-    };
-    let _ = writeln!(
+    experiment_table(
         w,
-        "## Ablation\n\nEach variant trained at the same wall-time budget per scenario (`bringup/ablation.sh`, `ablation.csv`); episode score of the greedy policy, mean ± standard deviation over the seeds run.\n\n| scenario | variant | seeds | wall time | episode score | / passive |\n|---|---|---|---|---|---|"
+        &out.join("ablation.csv"),
+        "## Ablation\n\nEach variant trained at the same wall-time budget per scenario (`bringup/ablation.sh`, `ablation.csv`); episode score of the greedy policy, mean ± standard deviation over the seeds run.",
+        "variant",
     );
-    for ((scenario, variant), v) in grouped(&rows) {
-        let scores: Vec<f64> = v.iter().map(|x| x.1).collect();
-        let walls: Vec<f64> = v.iter().map(|x| x.0).collect();
-        let (m, sd) = mean_sd(&scores);
-        let passive = rows
-            .iter()
-            .find(|r| r.len() >= 6 && r[0] == scenario)
-            .and_then(|r| r[5].parse::<f64>().ok());
-        let _ = writeln!(
-            w,
-            "| {scenario} | {variant} | {} | {:.0} s | {m:.0} ± {sd:.0} | {} |",
-            v.len(),
-            mean_sd(&walls).0,
-            passive.map_or("—".into(), |p| format!("{:.1}%", 100.0 * m / p))
-        );
-    }
-    let _ = writeln!(w);
 }
 
 /// Section 5. Network sizes at equal wall time, from `network-size.csv`.
 fn network_size(w: &mut String, out: &Path) {
-    let Some(rows) = read_csv(&out.join("network-size.csv")) else {
+    experiment_table(
+        w,
+        &out.join("network-size.csv"),
+        "## Network size\n\nThe shipped recipe with each hidden size at the same wall-time budget (`bringup/ablation.sh sizes`, `network-size.csv`); the paper's 400-300 stays as its row.",
+        "hidden",
+    );
+}
+
+/// A table of `(scenario, variant, seed, wall_s, score, passive_score)`
+/// rows from `path` under `heading`: per (scenario, variant), the seeds
+/// run, the mean wall time and the score's mean ± standard deviation, and
+/// that mean over passive reaction's. Nothing when the file is absent.
+fn experiment_table(w: &mut String, path: &Path, heading: &str, variant: &str) {
+    let Some(rows) = read_csv(path) else {
         return;
     };
     let _ = writeln!(
         w,
-        "## Network size\n\nThe shipped recipe with each hidden size at the same wall-time budget (`bringup/ablation.sh sizes`, `network-size.csv`); the paper's 400-300 stays as its row.\n\n| scenario | hidden | seeds | wall time | episode score | / passive |\n|---|---|---|---|---|---|"
+        "{heading}\n\n| scenario | {variant} | seeds | wall time | episode score | / passive |\n|---|---|---|---|---|---|"
     );
-    for ((scenario, hidden), v) in grouped(&rows) {
-        let scores: Vec<f64> = v.iter().map(|x| x.1).collect();
-        let (m, sd) = mean_sd(&scores);
+    for ((scenario, name), v) in grouped(&rows) {
+        let (m, sd) = mean_sd(&v.iter().map(|x| x.1).collect::<Vec<_>>());
+        let wall = mean_sd(&v.iter().map(|x| x.0).collect::<Vec<_>>()).0;
         let passive = rows
             .iter()
             .find(|r| r.len() >= 6 && r[0] == scenario)
             .and_then(|r| r[5].parse::<f64>().ok());
         let _ = writeln!(
             w,
-            "| {scenario} | {hidden} | {} | {:.0} s | {m:.0} ± {sd:.0} | {} |",
+            "| {scenario} | {name} | {} | {wall:.0} s | {m:.0} ± {sd:.0} | {} |",
             v.len(),
-            mean_sd(&v.iter().map(|x| x.0).collect::<Vec<_>>()).0,
             passive.map_or("—".into(), |p| format!("{:.1}%", 100.0 * m / p))
         );
     }

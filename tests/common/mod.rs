@@ -71,3 +71,26 @@ pub fn file(rel: &str) -> PathBuf {
 pub fn s(p: &Path) -> &str {
     p.to_str().expect("utf-8 path")
 }
+
+/// A dense actor of widths `dims` with deterministic weights in
+/// ±`scale`/2, drawn by xorshift from the non-zero `state`.
+pub fn xorshift_weights(dims: &[usize], state: u32, scale: f32) -> uavreg::policy::ActorWeights {
+    let mut s = state;
+    let mut next = || {
+        s ^= s << 13;
+        s ^= s >> 17;
+        s ^= s << 5;
+        (s as f32 / u32::MAX as f32 - 0.5) * scale
+    };
+    uavreg::policy::ActorWeights {
+        layers: dims
+            .windows(2)
+            .map(|d| uavreg::policy::LayerWeights {
+                out: d[1],
+                inp: d[0],
+                weight: (0..d[0] * d[1]).map(|_| next()).collect(),
+                bias: (0..d[1]).map(|_| next()).collect(),
+            })
+            .collect(),
+    }
+}
