@@ -1,5 +1,5 @@
 """ROS 2 launch file: starts fleet_sim and ground_control with their
-parameters (ROS.md), the uavreg binary built by `cargo build --release`.
+parameters (docs/ros.md), the uavreg binary built by `cargo build --release`.
 
     ros2 launch bringup/uavreg.launch.py
     ros2 launch bringup/uavreg.launch.py scenario:=bringup/scenarios/join-n4.toml \\

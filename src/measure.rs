@@ -1,6 +1,5 @@
 //! The paper's measures: the accumulated user-satisfaction score SC and the
-//! transition gain over passive reaction (MODEL.md, "Reference controllers
-//! and measures").
+//! transition gain over passive reaction (docs/model.md).
 
 use serde::Serialize;
 

@@ -3,39 +3,61 @@
 use std::io::{Read, Write};
 use std::path::Path;
 
-use anyhow::{Context, Result, bail};
-
 use crate::model::Point;
+
+/// A points file that cannot be read: the file, the line when there is
+/// one, and what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{origin}{}: {reason}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct PointsError {
+    /// The file (or stream) read.
+    pub origin: String,
+    /// The 1-based line at fault, when there is one.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub reason: String,
+}
 
 /// Reads points from CSV text with header `x,y`; `origin` names the source in
 /// errors.
-pub fn read_points_from(reader: impl Read, origin: &str) -> Result<Vec<Point>> {
+pub fn read_points_from(reader: impl Read, origin: &str) -> Result<Vec<Point>, PointsError> {
+    let err = |line: Option<usize>, reason: String| PointsError {
+        origin: origin.to_string(),
+        line,
+        reason,
+    };
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_reader(reader);
     let headers = rdr
         .headers()
-        .with_context(|| format!("{origin}: cannot read the header"))?
+        .map_err(|e| err(None, format!("cannot read the header: {e}")))?
         .clone();
     if headers.len() != 2 || &headers[0] != "x" || &headers[1] != "y" {
-        bail!(
-            "{origin}: the header must be `x,y` (got `{}`)",
-            headers.iter().collect::<Vec<_>>().join(",")
-        );
+        return Err(err(
+            None,
+            format!(
+                "the header must be `x,y` (got `{}`)",
+                headers.iter().collect::<Vec<_>>().join(",")
+            ),
+        ));
     }
     let mut points = Vec::new();
     for (i, rec) in rdr.records().enumerate() {
-        let line = i + 2;
-        let rec = rec.map_err(|e| anyhow::anyhow!("{origin}:{line}: {e}"))?;
+        let line = Some(i + 2);
+        let rec = rec.map_err(|e| err(line, e.to_string()))?;
         if rec.len() != 2 {
-            bail!("{origin}:{line}: expected 2 fields x,y (got {})", rec.len());
+            return Err(err(
+                line,
+                format!("expected 2 fields x,y (got {})", rec.len()),
+            ));
         }
-        let parse = |s: &str, name: &str| -> Result<f64> {
+        let parse = |s: &str, name: &str| -> Result<f64, PointsError> {
             let v: f64 = s
                 .parse()
-                .map_err(|_| anyhow::anyhow!("{origin}:{line}: {name} is not a number (`{s}`)"))?;
+                .map_err(|_| err(line, format!("{name} is not a number (`{s}`)")))?;
             if !v.is_finite() {
-                bail!("{origin}:{line}: {name} must be finite (got {v})");
+                return Err(err(line, format!("{name} must be finite (got {v})")));
             }
             Ok(v)
         };
@@ -45,10 +67,14 @@ pub fn read_points_from(reader: impl Read, origin: &str) -> Result<Vec<Point>> {
 }
 
 /// Reads a points CSV file.
-pub fn read_points(path: &Path) -> Result<Vec<Point>> {
-    let file =
-        std::fs::File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
-    read_points_from(file, &path.display().to_string())
+pub fn read_points(path: &Path) -> Result<Vec<Point>, PointsError> {
+    let origin = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|e| PointsError {
+        origin: origin.clone(),
+        line: None,
+        reason: format!("cannot open: {e}"),
+    })?;
+    read_points_from(file, &origin)
 }
 
 /// Writes points as CSV with header `x,y`, shortest round-trip decimals.

@@ -71,21 +71,59 @@ fn every_relative_link_resolves_inside_the_repository() {
             );
             checked += 1;
         }
-        for outside in [
-            "../shared",
-            "shared/spec",
-            "shared/notes",
-            "MODEL.md",
-            "ROS.md",
-        ] {
-            assert!(
-                !text.contains(outside),
-                "{}: names {outside}, outside the repository",
-                doc.display()
-            );
-        }
+        assert_names_nothing_outside(&doc, &text);
     }
     assert!(checked >= 10, "only {checked} links checked");
+}
+
+/// Names of files that live outside the repository (the team's brief).
+const OUTSIDE: [&str; 5] = [
+    "../shared",
+    "shared/spec",
+    "shared/notes",
+    "MODEL.md",
+    "ROS.md",
+];
+
+fn assert_names_nothing_outside(file: &Path, text: &str) {
+    for outside in OUTSIDE {
+        assert!(
+            !text.contains(outside),
+            "{}: names {outside}, outside the repository",
+            file.display()
+        );
+    }
+}
+
+/// Every file under `dir`, recursively.
+fn files_under(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            files_under(&p, out);
+        } else {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn no_source_or_script_names_a_file_outside_the_repository() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for dir in [
+        "src", "tests", "benches", "examples", "bringup", "msg", ".ci",
+    ] {
+        files_under(&root.join(dir), &mut files);
+    }
+    // This file names them to look for them.
+    files.retain(|f| !f.ends_with("tests/docs_links.rs"));
+    assert!(files.len() > 50, "only {} files found", files.len());
+    for f in files {
+        if let Ok(text) = std::fs::read_to_string(&f) {
+            assert_names_nothing_outside(&f, &text);
+        }
+    }
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! The ament package `msg/uavreg_msgs` agrees with ROS.md and with the
+//! The ament package `msg/uavreg_msgs` agrees with docs/ros.md and with the
 //! model: the fields of each message, and FleetStatus's status constants
 //! equal the wire values of `env::Status`.
 

@@ -148,7 +148,8 @@ fn mismatched_and_corrupt_policies_are_refused() {
     let e = Policy::load(&four)
         .unwrap()
         .check_fits(&s.config, None)
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("drives 4 UAVs but scenario quit-n5 has 5"),
         "{e}"
@@ -157,7 +158,7 @@ fn mismatched_and_corrupt_policies_are_refused() {
     let bad = dir.path().join("bad.toml");
     Policy::save(&bad, &meta("bad", 5), &weights(15, 10, 2)).unwrap();
     std::fs::write(dir.path().join("bad.safetensors"), b"not a tensor file").unwrap();
-    let e = Policy::load(&bad).unwrap_err();
+    let e = Policy::load(&bad).unwrap_err().to_string();
     assert!(
         e.contains("bad.safetensors") && e.contains("not a safetensors file"),
         "{e}"
@@ -169,6 +170,7 @@ fn mismatched_and_corrupt_policies_are_refused() {
     assert!(
         Policy::load(&odd)
             .unwrap_err()
+            .to_string()
             .contains("the weights map 14 → 10")
     );
     // A sidecar that is not one.
@@ -177,6 +179,7 @@ fn mismatched_and_corrupt_policies_are_refused() {
     assert!(
         Policy::load(&junk)
             .unwrap_err()
+            .to_string()
             .starts_with(&format!("{}: not a policy sidecar", junk.display()))
     );
 }

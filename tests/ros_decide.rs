@@ -1,5 +1,5 @@
-//! ground_control's epoch logic without DDS (ROS.md, "The epoch protocol"
-//! and "What bad input gets"): what is decided when, bad readings dropped
+//! ground_control's epoch logic without DDS (docs/ros.md, the epoch protocol
+//! and bad input): what is decided when, bad readings dropped
 //! with a warning, stale UAVs hovering, moves shortened at the area's edge.
 
 use std::path::Path;
@@ -175,7 +175,7 @@ fn bad_readings_are_dropped_with_a_warning_and_the_last_good_state_kept() {
         Reading::Altitude { metres: 1e9 },
     ];
     for r in bad {
-        let w = d.ingest(0, at(0), r).unwrap_err();
+        let w = d.ingest(0, at(0), r).unwrap_err().message;
         assert!(w.starts_with("dropped uav1/"), "{w}");
         assert!(!w.contains('\n'));
     }
@@ -265,7 +265,9 @@ fn commands_are_shortened_at_the_area_edge() {
 
 #[test]
 fn a_policy_for_another_fleet_is_refused_in_one_line() {
-    let e = Decider::new(config(4), PolicyController::new(quit_n5())).unwrap_err();
+    let e = Decider::new(config(4), PolicyController::new(quit_n5()))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("drives 5 UAVs but the fleet has 4"), "{e}");
     assert!(!e.contains('\n'));
 }

@@ -183,6 +183,53 @@ fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
     );
 }
 
+#[test]
+fn chain_scenario_replayed_over_dds_with_a_schedule_equals_the_in_process_run() {
+    let domain = common::unique_domain(6);
+    let schedule = "policies/chain-n5.schedule.toml";
+    let gc = common::uavreg(
+        domain,
+        &["ground-control", "--schedule", schedule, "--use-sim-time"],
+    )
+    .spawn()
+    .unwrap();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            "bringup/scenarios/chain-n5.toml",
+            "--json",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let (ok, out, err) = finish(fleet, Duration::from_secs(120));
+    common::signal(&gc, 2);
+    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    assert!(ok, "fleet-sim failed:\n{err}");
+    assert!(gc_ok, "ground-control did not exit cleanly:\n{gc_err}");
+    let run: Value = serde_json::from_str(out.trim()).unwrap();
+    // One command per UAV per epoch across the stage switches.
+    let commands: Vec<usize> = serde_json::from_value(run["commands"].clone()).unwrap();
+    assert_eq!(commands, vec![6; 100], "{err}");
+    // Epoch by epoch the same served users as the in-process eval.
+    let served: Vec<usize> = serde_json::from_value(run["served"].clone()).unwrap();
+    let s = uavreg::policy::Schedule::load(&common::file(schedule)).unwrap();
+    let scenario = Scenario::load(&s.scenario).unwrap();
+    let names = uavreg::env::default_names(6);
+    let mut c = uavreg::control::schedule::ScheduleController::new(&s, names);
+    let mut env = Env::new(scenario.config.clone());
+    let ep = run_episode(&mut env, &mut c);
+    assert_eq!(served, ep.served);
+    // Each switch is logged (/rosout and stderr) at the epoch eval switches.
+    for w in &c.runner().switches()[1..] {
+        let line = format!("epoch {}: schedule stage {} (", w.epoch, w.stage + 1);
+        assert!(gc_err.contains(&line), "no `{line}` in:\n{gc_err}");
+    }
+}
+
 fn peer_state(x: &str, y: f64, pct: f64) -> Value {
     serde_json::json!({"x": x, "y": y, "z": 300.0, "percentage": pct, "altitude": 300.0})
 }

@@ -1,5 +1,5 @@
-//! The shipped scenario files: all of MODEL.md's table load, start where
-//! MODEL.md says, and the reference controllers behave on them.
+//! The shipped scenario files: all of docs/model.md's table load, start where
+//! docs/model.md says, and the reference controllers behave on them.
 
 use std::path::{Path, PathBuf};
 
@@ -10,7 +10,7 @@ use uavreg::env::{Block, Env, Move, Status};
 use uavreg::episode::run_episode;
 use uavreg::measure::{episode_score, transition_gain};
 use uavreg::model::{AccessModel, Evaluator, Point};
-use uavreg::scenario::{Scenario, TABLE};
+use uavreg::scenario::{CHAINS, Scenario, TABLE};
 
 fn names() -> Vec<&'static str> {
     TABLE.iter().map(|e| e.name).collect()
@@ -39,7 +39,7 @@ fn every_scenario_of_the_table_loads_with_its_layout() {
                 .is_some_and(|x| x == "toml")
         })
         .count();
-    assert_eq!(files, names().len());
+    assert_eq!(files, names().len() + CHAINS.len());
     for name in names() {
         let s = load(name);
         assert_eq!(s.name(), name);
@@ -305,4 +305,21 @@ fn a_sweeping_quitter_lasts_longer_and_the_others_still_move_first() {
     // 18..25, it was +27.8%).
     assert_eq!((g.from, g.to), (18, 31), "{g:?}");
     assert!(g.gain > 0.05, "{g:?}");
+}
+
+#[test]
+fn chain_n5_changes_three_times_under_passive() {
+    let s = load("chain-n5");
+    let c = &s.config;
+    assert_eq!(c.uavs.len(), 6);
+    assert_eq!(c.uavs[0].energy, 350.0);
+    assert_eq!(c.uavs[1].energy, 900.0);
+    assert_eq!(c.uavs[5].launch, Some(41));
+    let mut env = Env::new(c.clone());
+    let ep = run_episode(&mut env, &mut Passive::new(SearchConfig::default()));
+    // UAV 1 quits at 20, UAV 6 serves from 49 (41 + 8 slots of climb), UAV
+    // 2 quits at about 75 (it also flew to its targets).
+    assert_eq!(ep.changes.len(), 3, "{:?}", ep.changes);
+    assert_eq!(ep.changes[..2], [20, 49]);
+    assert!((74..=78).contains(&ep.changes[2]), "{:?}", ep.changes);
 }

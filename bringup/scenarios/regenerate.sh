@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Regenerates the 14 scenario files of MODEL.md's table. The quit, join and
+# Regenerates the 15 scenario files of docs/model.md's table (the 14 of one
+# lineup change each, and chain-n5 with three). The quit, join and
 # dynamic scenarios start from the static optimum that `uavreg optimize` finds
 # for the default users (search seed 1), written into the files here.
 # Usage: bringup/scenarios/regenerate.sh [path/to/uavreg]
@@ -56,6 +57,12 @@ done
   optimum 4
   printf "\n"; printf '[[uavs]]\nx = 5.0\ny = 5.0\nlaunch = 6\n'
 } > dyn-join-n4.toml
+{
+  header "chain-n5" "5 UAVs at the static optimum, three changes: UAV 1 (E = 350) quits at about 20, UAV 6 launches from (5, 5) at 41 and serves from 49, UAV 2 (E = 900) quits at about 75"
+  # UAV 2 is the second table: give it E = 900.
+  optimum 5 350 | awk '/^\[\[uavs\]\]/{n++} {print} /^y = / && n==2 && !done {print "energy = 900"; done=1}'
+  printf "\n"; printf '[[uavs]]\nx = 5.0\ny = 5.0\nlaunch = 41\n'
+} > chain-n5.toml
 # The dynamic scenarios' training settings (see the comment in the files).
 for f in dyn-n4 dyn-n5 dyn-quit-n5 dyn-join-n4; do
   cat >> "$f.toml" <<'TRAIN'

@@ -11,12 +11,13 @@ use super::SearchArgs;
 use crate::control::Controller;
 use crate::control::optimum::SearchConfig;
 use crate::control::passive::Passive;
+use crate::control::schedule::{ScheduleController, Switch};
 use crate::control::trained::PolicyController;
-use crate::env::Env;
+use crate::env::{Env, default_names};
 use crate::episode::{Episode, run_episode};
 use crate::measure::{episode_score, transition_gain};
-use crate::policy::Policy;
 use crate::policy::file::sha256_hex;
+use crate::policy::{Policy, Schedule};
 use crate::scenario::Scenario;
 
 /// Options of `eval`.
@@ -27,7 +28,8 @@ pub struct Args {
     pub scenario: PathBuf,
     /// Controller: `hold`, `passive`, `planner[:LEAD[:sweep]]` (proactive,
     /// LEAD epochs ahead, default 2; `sweep`: the next UAV to quit sweeps
-    /// across its place) or `policy:FILE` (a policy sidecar).
+    /// across its place), `policy:FILE` (a policy sidecar) or
+    /// `schedule:FILE` (a policy schedule, one policy per lineup change).
     #[arg(long)]
     pub controller: String,
     /// Also run this controller and report the transition gain over it
@@ -52,25 +54,33 @@ pub fn controller(
     scenario: &Scenario,
 ) -> Result<Box<dyn Controller>> {
     if let Some(file) = spec.strip_prefix("policy:") {
-        let policy = Policy::load(Path::new(file)).map_err(|e| anyhow::anyhow!(e))?;
+        let policy = Policy::load(Path::new(file))?;
         let hash = std::fs::read(&scenario.path).ok().map(|b| sha256_hex(&b));
-        if let Some(w) = policy
-            .check_fits(&scenario.config, hash.as_deref())
-            .map_err(|e| anyhow::anyhow!(e))?
-        {
+        if let Some(w) = policy.check_fits(&scenario.config, hash.as_deref())? {
             eprintln!("uavreg: warning: {w}");
         }
         return Ok(Box::new(PolicyController::new(policy)));
     }
+    if let Some(file) = spec.strip_prefix("schedule:") {
+        return Ok(Box::new(schedule(Path::new(file), scenario)?));
+    }
     let known = ["hold", "passive", "planner"];
     if !known.contains(&spec.split(':').next().unwrap_or("")) {
         bail!(
-            "--controller: unknown controller `{spec}` (expected hold, passive, planner[:LEAD[:sweep]] or policy:FILE)"
+            "--controller: unknown controller `{spec}` (expected hold, passive, planner[:LEAD[:sweep]], policy:FILE or schedule:FILE)"
         );
     }
     crate::control::model_based(spec, search)
         .map(|c| c as Box<dyn Controller>)
         .map_err(|e| anyhow::anyhow!("--controller {e}"))
+}
+
+/// A schedule checked against `scenario`'s fleet (`uav1..uavN`).
+pub fn schedule(file: &Path, scenario: &Scenario) -> Result<ScheduleController> {
+    let schedule = Schedule::load(file)?;
+    let names = default_names(scenario.config.uavs.len());
+    schedule.check(&scenario.config, &names)?;
+    Ok(ScheduleController::new(&schedule, names))
 }
 
 fn write_csv(path: &PathBuf, ep: &Episode, beta: f64) -> Result<()> {
@@ -112,7 +122,20 @@ pub fn run(a: Args) -> Result<()> {
     let mut out = stdout.lock();
     let s = super::load(&a.scenario)?;
     let search = a.search.config();
-    let mut ctrl = controller(&a.controller, search, &s)?;
+    // A schedule is kept by its type, to report its stage switches.
+    let mut scheduled = match a.controller.strip_prefix("schedule:") {
+        Some(file) => Some(schedule(Path::new(file), &s)?),
+        None => None,
+    };
+    let mut other = match scheduled {
+        Some(_) => None,
+        None => Some(controller(&a.controller, search, &s)?),
+    };
+    let ctrl: &mut dyn Controller = match (&mut scheduled, &mut other) {
+        (Some(c), _) => c,
+        (None, Some(c)) => c.as_mut(),
+        (None, None) => unreachable!("one controller is built"),
+    };
     let base = match a.compare.as_deref() {
         None => None,
         Some("passive") => Some(Passive::new(search)),
@@ -120,7 +143,8 @@ pub fn run(a: Args) -> Result<()> {
     };
     let p = &s.config.params;
     let mut env = Env::new(s.config.clone());
-    let ep = run_episode(&mut env, ctrl.as_mut());
+    let ep = run_episode(&mut env, ctrl);
+    let switches: Option<Vec<Switch>> = scheduled.as_ref().map(|c| c.runner().switches().to_vec());
     let score = episode_score(&ep.served, p.beta, p.horizon);
     let gain = match base {
         None => None,
@@ -151,6 +175,17 @@ pub fn run(a: Args) -> Result<()> {
             o["gain"] = json!(g.map(|g| g.gain));
             o["transition"] = json!(g);
         }
+        if let (Some(sw), Some(c)) = (&switches, &scheduled) {
+            o["switches"] = json!(sw
+                .iter()
+                .map(|w| json!({
+                    "epoch": w.epoch,
+                    "stage": w.stage + 1,
+                    "policy": c.runner().stages()[w.stage].label(),
+                    "slots": w.slots.iter().map(|&i| format!("uav{}", i + 1)).collect::<Vec<_>>(),
+                }))
+                .collect::<Vec<_>>());
+        }
         outln!(out, "{o}");
         return Ok(());
     }
@@ -174,6 +209,19 @@ pub fn run(a: Args) -> Result<()> {
     );
     if let Some(t) = ep.terminated_at {
         outln!(out, "terminated at epoch {t}: a move left the area");
+    }
+    if let (Some(sw), Some(c)) = (&switches, &scheduled) {
+        for w in sw {
+            let slots: Vec<String> = w.slots.iter().map(|&i| format!("uav{}", i + 1)).collect();
+            outln!(
+                out,
+                "epoch {}: stage {} ({}) with slots [{}]",
+                w.epoch,
+                w.stage + 1,
+                c.runner().stages()[w.stage].label(),
+                slots.join(", ")
+            );
+        }
     }
     super::write_served(&mut out, &ep.served)?;
     match gain {

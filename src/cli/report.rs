@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Result, anyhow};
+use anyhow::Result;
 
 use crate::report::{Inputs, build};
 use crate::scenario::names;
@@ -30,8 +30,7 @@ pub fn run(a: Args) -> Result<()> {
             out: a.out,
         },
         &names(),
-    )
-    .map_err(|e| anyhow!(e))?;
+    )?;
     println!("wrote {}", page.display());
     Ok(())
 }

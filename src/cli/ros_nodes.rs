@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Context, Result, anyhow, bail};
 use serde_json::json;
 
 use crate::control::passive::Passive;
@@ -23,6 +23,10 @@ pub struct GroundControlArgs {
     /// Policy sidecar (`policies/NAME.toml`); or `-p policy:=FILE`.
     #[arg(long)]
     pub policy: Option<PathBuf>,
+    /// Policy schedule (`policies/NAME.schedule.toml`), instead of a policy:
+    /// one policy per lineup change; or `-p schedule:=FILE`.
+    #[arg(long, conflicts_with = "policy")]
+    pub schedule: Option<PathBuf>,
     /// UAV names, comma-separated (default `uav1..uavN` from the policy).
     #[arg(long, value_delimiter = ',')]
     pub uavs: Option<Vec<String>>,
@@ -104,9 +108,22 @@ fn pick<T: crate::ros::args::FromParameter>(
 pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()> {
     let ros = ros_args(raw_ros, &GroundControlOptions::PARAMETERS)?;
     let policy: Option<String> = pick(a.policy.map(|p| p.display().to_string()), &ros, "policy")?;
-    let policy =
-        policy.ok_or_else(|| anyhow!("ground-control needs --policy FILE (or -p policy:=FILE)"))?;
+    let schedule: Option<String> = pick(
+        a.schedule.map(|p| p.display().to_string()),
+        &ros,
+        "schedule",
+    )?;
+    let schedule = schedule.filter(|s| !s.is_empty()).map(PathBuf::from);
+    let policy = match (policy.filter(|p| !p.is_empty()), &schedule) {
+        (Some(p), None) => p,
+        (None, Some(_)) => String::new(),
+        (Some(_), Some(_)) => bail!("ground-control takes --policy or --schedule, not both"),
+        (None, None) => {
+            bail!("ground-control needs --policy FILE or --schedule FILE (or -p policy:=FILE)")
+        }
+    };
     let mut o = GroundControlOptions::new(PathBuf::from(policy));
+    o.schedule = schedule;
     o.uavs = pick(a.uavs, &ros, "uavs")?;
     if let Some(v) = pick(a.epoch_period, &ros, "epoch_period")? {
         o.epoch_period = v;

@@ -137,7 +137,7 @@ pub fn run(a: Args) -> Result<()> {
         ));
     };
     let config = Arc::clone(&scenario.config);
-    let result = host::run(&config, &cfg, &STOP, &mut progress).map_err(|e| anyhow!(e))?;
+    let result = host::run(&config, &cfg, &STOP, &mut progress)?;
     bar.finish_and_clear();
     if let Some(err) = log_error {
         return Err(anyhow!("{}: cannot write: {err}", log_path.display()));
@@ -173,9 +173,8 @@ pub fn run(a: Args) -> Result<()> {
         &chosen,
         &command,
         &commit(),
-    )
-    .map_err(|e| anyhow!(e))?;
-    export::save(&sidecar, &meta, &chosen.weights).map_err(|e| anyhow!(e))?;
+    )?;
+    export::save(&sidecar, &meta, &chosen.weights)?;
     let e = &chosen.eval;
     println!(
         "{}: {} episodes, {} updates, {} steps in {:.0} s ({}); wrote {}",
@@ -308,8 +307,7 @@ fn direct_search(
             bar.set_position(g.generation);
             bar.set_message(format!("SC {:.0}, {} episodes", g.score, g.episodes));
         },
-    )
-    .map_err(|e| anyhow!(e))?;
+    )?;
     bar.finish_and_clear();
     log.flush()?;
     if let Some(e) = log_error {

@@ -7,6 +7,7 @@
 //! - [`matching`]: least-total-distance assignment of targets to UAVs.
 //! - [`planner`]: a proactive planner that moves before a known change.
 //! - [`trained`]: a trained actor.
+//! - [`schedule`]: a policy schedule, one trained actor per lineup change.
 //! - [`targets`]: matched optimum targets and straight flight, shared.
 
 pub mod hold;
@@ -14,6 +15,7 @@ pub mod matching;
 pub mod optimum;
 pub mod passive;
 pub mod planner;
+pub mod schedule;
 pub mod targets;
 pub mod trained;
 
@@ -64,13 +66,32 @@ pub trait Controller {
     fn act(&mut self, view: &View<'_>) -> Vec<Move>;
 }
 
+/// A controller name that is not one of [`model_based`]'s.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct ControllerError {
+    /// The name as given.
+    pub spec: String,
+    /// The one-line message.
+    pub message: String,
+}
+
+impl ControllerError {
+    fn new(spec: &str, message: String) -> Self {
+        Self {
+            spec: spec.to_string(),
+            message,
+        }
+    }
+}
+
 /// The model-based controller named `spec`: `hold`, `passive`, or
 /// `planner[:LEAD[:sweep]]` (LEAD epochs ahead, default 2; `sweep`: the next
 /// UAV to quit sweeps across its place). The error is one line.
 pub fn model_based(
     spec: &str,
     search: optimum::SearchConfig,
-) -> Result<Box<dyn Controller + Send>, String> {
+) -> Result<Box<dyn Controller + Send>, ControllerError> {
     match spec {
         "hold" => Ok(Box::new(hold::Hold)),
         "passive" => Ok(Box::new(passive::Passive::new(search))),
@@ -78,21 +99,28 @@ pub fn model_based(
             let mut parts = s.split(':').skip(1);
             let lead = match parts.next() {
                 None => 2,
-                Some(l) => l
-                    .parse()
-                    .map_err(|_| format!("{s}: the lead must be a whole number of epochs"))?,
+                Some(l) => l.parse().map_err(|_| {
+                    ControllerError::new(
+                        s,
+                        format!("{s}: the lead must be a whole number of epochs"),
+                    )
+                })?,
             };
             let planner = planner::Planner::new(lead, search);
             match parts.next() {
                 None => Ok(Box::new(planner)),
                 Some("sweep") => Ok(Box::new(planner.sweeping())),
-                Some(other) => Err(format!(
-                    "{s}: unknown planner option `{other}` (expected sweep)"
+                Some(other) => Err(ControllerError::new(
+                    s,
+                    format!("{s}: unknown planner option `{other}` (expected sweep)"),
                 )),
             }
         }
-        other => Err(format!(
-            "unknown controller `{other}` (expected hold, passive or planner[:LEAD[:sweep]])"
+        other => Err(ControllerError::new(
+            other,
+            format!(
+                "unknown controller `{other}` (expected hold, passive or planner[:LEAD[:sweep]])"
+            ),
         )),
     }
 }

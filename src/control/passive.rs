@@ -1,5 +1,5 @@
-//! Passive reaction, the paper's comparison (MODEL.md, "Reference controllers
-//! and measures"): each serving UAV flies straight to its slot of the static
+//! Passive reaction, the paper's comparison (docs/model.md): each serving
+//! UAV flies straight to its slot of the static
 //! optimum for the UAVs serving now and the users now; the targets are
 //! recomputed only when the serving set or the users change. An ascending UAV
 //! climbs in place. It never acts before a change.

@@ -8,7 +8,7 @@
 //!
 //! With `sweep`, the next UAV to quit does not hover at its place but sweeps
 //! back and forth across it, d_max each slot, along the axis that loses the
-//! fewest users: MODEL.md's level flight at v costs 0.72 of the hover power,
+//! fewest users: docs/model.md's level flight at v costs 0.72 of the hover power,
 //! so a full-length sweep slot costs 7.5 instead of 10 unit·s and the quit
 //! comes about a third later (quit-n*: epoch 27 instead of 20).
 

@@ -27,7 +27,7 @@ impl PolicyController {
     /// The moves for a raw state `state` of UAVs at `positions` in a square
     /// of side `side` (what `act` does, for callers without a [`View`]):
     /// the actor's output through the policy's decoding, every move
-    /// shortened at the edge (MODEL.md: evaluation shortens for every
+    /// shortened at the edge (docs/model.md: evaluation shortens for every
     /// controller; the policy file's edge rule is the one it trained with).
     pub fn moves_for(&self, state: &[f64], positions: &[Point], side: f64) -> Vec<Move> {
         let a = self.policy.actor.act(state);

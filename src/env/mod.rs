@@ -1,5 +1,5 @@
 //! The environment: the UAV status machine stepped on the model, with
-//! Gymnasium's reset/step contract (MODEL.md, "One step, in order").
+//! Gymnasium's reset/step contract (docs/model.md).
 
 pub mod spaces;
 pub mod uav;
@@ -14,7 +14,7 @@ use crate::model::{Evaluator, Params, Point};
 pub use spaces::{
     ActionDecoding, ActionSpace, Block, EdgeRule, Move, StateLayout, shorten_to_area,
 };
-pub use uav::{Status, Uav, UavInit};
+pub use uav::{Status, Uav, UavInit, default_names};
 
 /// How far past the area's edge (units) a move may end and still count as
 /// inside, clamped onto the edge: absorbs the rounding of cos/sin for a move
@@ -180,7 +180,7 @@ impl Env {
     }
 
     /// Applies one move per UAV (missing ones hover) and advances one slot, in
-    /// MODEL.md's order. Stepping an ended episode changes nothing and returns
+    /// docs/model.md's order. Stepping an ended episode changes nothing and returns
     /// its last state with reward 0.
     pub fn step(&mut self, moves: &[Move]) -> Step {
         if self.done {

@@ -1,5 +1,5 @@
-//! The state and action spaces, written once (MODEL.md, "State and
-//! action"): the state layouts and their encoding, the two action decodings
+//! The state and action spaces, written once (docs/model.md): the state
+//! layouts and their encoding, the two action decodings
 //! and the action space that turns an actor output into moves. The
 //! environment, the controllers, the trainer and ground_control all use these.
 
@@ -111,7 +111,7 @@ impl Move {
 
 /// `m` shortened so that a UAV at `from` stays inside [0, side]²: the
 /// direction is kept and the distance cut to where the straight flight meets
-/// the edge (ROS.md: "a command that would leave the area is shortened").
+/// the edge (docs/ros.md: "a command that would leave the area is shortened").
 pub fn shorten_to_area(from: Point, m: Move, side: f64) -> Move {
     if m.distance <= 0.0 {
         return m;
@@ -131,8 +131,7 @@ pub fn shorten_to_area(from: Point, m: Move, side: f64) -> Move {
     }
 }
 
-/// What a decoded move that would leave the area becomes (MODEL.md, "One
-/// step, in order", step 1).
+/// What a decoded move that would leave the area becomes (docs/model.md, step 1).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EdgeRule {

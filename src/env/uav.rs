@@ -1,11 +1,11 @@
-//! One UAV's status machine (MODEL.md, "UAV status").
+//! One UAV's status machine (docs/model.md).
 
 use serde::{Deserialize, Serialize};
 
 use crate::model::Point;
 
 /// Where a UAV is in its life cycle. The discriminants are the wire values of
-/// `uavreg_msgs/FleetStatus` (ROS.md).
+/// `uavreg_msgs/FleetStatus` (docs/ros.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 #[repr(u8)]
@@ -24,6 +24,18 @@ impl Status {
     /// Whether the UAV flies under the action (ascending or serving).
     pub fn is_flying(self) -> bool {
         matches!(self, Status::Ascending | Status::Serving)
+    }
+
+    /// The status of a wire code (`uavreg_msgs/FleetStatus`'s constants).
+    pub fn from_code(code: u8) -> Option<Self> {
+        [
+            Status::Waiting,
+            Status::Ascending,
+            Status::Serving,
+            Status::Quit,
+        ]
+        .into_iter()
+        .find(|s| *s as u8 == code)
     }
 
     /// The lower-case name used in CSV files.
@@ -52,6 +64,12 @@ pub struct Uav {
     pub launch: Option<u32>,
     /// Slots climbed since launch.
     pub climbed: u32,
+}
+
+/// The default UAV names for a fleet of `n`: `uav1` .. `uavN` (UAV k of a
+/// scenario is `uavK` on the wire and in schedules).
+pub fn default_names(n: usize) -> Vec<String> {
+    (1..=n).map(|k| format!("uav{k}")).collect()
 }
 
 /// How one UAV of a scenario starts.

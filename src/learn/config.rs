@@ -9,6 +9,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::env::{ActionDecoding, EdgeRule};
 
+use super::error::ConfigError;
+
 /// The training algorithm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -63,9 +65,9 @@ pub struct TrainConfig {
     /// Gradient updates per environment step (1, as DDPG).
     pub updates_per_step: f64,
     /// What a move past the area's edge becomes. Paper: `terminate` (cancel
-    /// and end the episode). Default `shorten`: the first probe
-    /// (shared/notes) saw every paper-style agent learn to leave the area
-    /// within 5–13 steps; shortening keeps every episode 100 steps long.
+    /// and end the episode). Default `shorten`: a paper-style agent soon
+    /// learns to leave the area, ending its episodes early; shortening keeps
+    /// every episode 100 steps long.
     pub edge: EdgeRule,
     /// Greedy test episode every this many episodes.
     pub eval_every: u64,
@@ -202,12 +204,12 @@ impl TrainConfig {
     }
 
     /// Checks ranges; the error names the field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let pos = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("train.{name}: must be > 0 (got {v})"))
+                Err(ConfigError::field(name, format!("must be > 0 (got {v})")))
             }
         };
         pos("actor_lr", self.actor_lr)?;
@@ -218,60 +220,79 @@ impl TrainConfig {
         pos("bc_lr", self.bc_lr)?;
         for (name, v) in [("l2", self.l2), ("bc_l2", self.bc_l2)] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("train.{name}: must be >= 0 (got {v})"));
+                return Err(ConfigError::field(name, format!("must be >= 0 (got {v})")));
             }
         }
         if !(0.0..=1.0).contains(&self.gamma) || !(0.0..=1.0).contains(&self.noise_decay) {
-            return Err("train.gamma and train.noise_decay must be in [0, 1]".into());
+            return Err(ConfigError::rule(
+                "gamma",
+                "train.gamma and train.noise_decay must be in [0, 1]",
+            ));
         }
         if !(self.noise_variance >= 0.0 && self.noise_min_variance >= 0.0) {
-            return Err("train.noise_variance and train.noise_min_variance must be >= 0".into());
+            return Err(ConfigError::rule(
+                "noise_variance",
+                "train.noise_variance and train.noise_min_variance must be >= 0",
+            ));
         }
         if self.batch == 0
             || self.buffer < self.batch
             || self.hidden.is_empty()
             || self.hidden.contains(&0)
         {
-            return Err(
-                "train.batch, train.buffer (>= batch) and train.hidden must be positive".into(),
-            );
+            return Err(ConfigError::rule(
+                "batch",
+                "train.batch, train.buffer (>= batch) and train.hidden must be positive",
+            ));
         }
         if !(self.bc_weight.is_finite() && self.bc_weight >= 0.0) || self.bc_batch == 0 {
-            return Err("train.bc_weight must be >= 0 and train.bc_batch >= 1".into());
+            return Err(ConfigError::rule(
+                "bc_weight",
+                "train.bc_weight must be >= 0 and train.bc_batch >= 1",
+            ));
         }
         if !(self.demo_noise.is_finite() && self.demo_noise >= 0.0) {
-            return Err(format!(
-                "train.demo_noise: must be >= 0 (got {})",
-                self.demo_noise
+            return Err(ConfigError::field(
+                "demo_noise",
+                format!("must be >= 0 (got {})", self.demo_noise),
             ));
         }
         if self.demo_episodes > 0 && self.teachers.is_empty() {
-            return Err("train.teachers: needs at least one teacher when demo_episodes > 0".into());
+            return Err(ConfigError::field(
+                "teachers",
+                "needs at least one teacher when demo_episodes > 0",
+            ));
         }
         if self.eval_every == 0 {
-            return Err("train.eval_every must be >= 1".into());
+            return Err(ConfigError::rule(
+                "eval_every",
+                "train.eval_every must be >= 1",
+            ));
         }
         if !(self.bc_decay > 0.0 && self.bc_decay <= 1.0) {
-            return Err(format!(
-                "train.bc_decay: must be in (0, 1] (got {})",
-                self.bc_decay
+            return Err(ConfigError::field(
+                "bc_decay",
+                format!("must be in (0, 1] (got {})", self.bc_decay),
             ));
         }
         if self.policy_delay == 0 || self.n_step == 0 || self.n_step > 100 {
-            return Err("train.policy_delay must be >= 1 and train.n_step in 1..=100".into());
+            return Err(ConfigError::rule(
+                "policy_delay",
+                "train.policy_delay must be >= 1 and train.n_step in 1..=100",
+            ));
         }
         for (name, v) in [
             ("target_noise", self.target_noise),
             ("target_noise_clip", self.target_noise_clip),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("train.{name}: must be >= 0 (got {v})"));
+                return Err(ConfigError::field(name, format!("must be >= 0 (got {v})")));
             }
         }
         if !(self.search_max_minutes.is_finite() && self.search_max_minutes >= 0.0) {
-            return Err(format!(
-                "train.search_max_minutes: must be >= 0 (got {})",
-                self.search_max_minutes
+            return Err(ConfigError::field(
+                "search_max_minutes",
+                format!("must be >= 0 (got {})", self.search_max_minutes),
             ));
         }
         if self.search_generations > 0 {
@@ -281,10 +302,10 @@ impl TrainConfig {
                 || self.search_top == 0
                 || self.search_top > self.search_directions
             {
-                return Err(
-                    "train.search_directions must be >= 1 and train.search_top in 1..=search_directions"
-                        .into(),
-                );
+                return Err(ConfigError::rule(
+                    "search_directions",
+                    "train.search_directions must be >= 1 and train.search_top in 1..=search_directions",
+                ));
             }
         }
         const MAX_SEARCH: u64 = 10_000_000;
@@ -293,8 +314,9 @@ impl TrainConfig {
             .saturating_mul(self.search_directions as u64)
             > MAX_SEARCH
         {
-            return Err(format!(
-                "train.search_generations × search_directions: at most {MAX_SEARCH} episode pairs"
+            return Err(ConfigError::field(
+                "search_generations × search_directions",
+                format!("at most {MAX_SEARCH} episode pairs"),
             ));
         }
         Ok(())
@@ -329,15 +351,18 @@ impl TrainConfig {
     }
 
     /// Applies `name=value` overrides (TOML values).
-    pub fn with_overrides(&self, sets: &[String]) -> Result<Self, String> {
-        let mut table = toml::Table::try_from(self).map_err(|e| e.to_string())?;
+    pub fn with_overrides(&self, sets: &[String]) -> Result<Self, ConfigError> {
+        let mut table = toml::Table::try_from(self).map_err(|e| ConfigError::set("", e))?;
         for s in sets {
             let (k, v) = s
                 .split_once('=')
-                .ok_or_else(|| format!("--set {s}: expected name=value"))?;
+                .ok_or_else(|| ConfigError::set(s, "expected name=value"))?;
             let k = k.trim();
             if !table.contains_key(k) {
-                return Err(format!("--set {s}: unknown hyper-parameter `{k}`"));
+                return Err(ConfigError::set(
+                    s,
+                    format!("unknown hyper-parameter `{k}`"),
+                ));
             }
             let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {}", v.trim()))
                 .ok()
@@ -345,9 +370,10 @@ impl TrainConfig {
                 .unwrap_or_else(|| toml::Value::String(v.trim().to_string()));
             table.insert(k.to_string(), value);
         }
-        let c: Self = table
-            .try_into()
-            .map_err(|e: toml::de::Error| format!("--set: {}", e.message()))?;
+        let c: Self = table.try_into().map_err(|e: toml::de::Error| ConfigError {
+            field: "--set".into(),
+            message: format!("--set: {}", e.message()),
+        })?;
         c.validate()?;
         Ok(c)
     }

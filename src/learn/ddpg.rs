@@ -7,10 +7,15 @@
 use tch::{Device, Kind, Tensor, nn, nn::OptimizerConfig};
 
 use super::config::TrainConfig;
+use super::error::TrainError;
 use super::nets::{ActorNet, CriticNet};
 use super::replay::Batch;
 use crate::env::ActionDecoding;
 use crate::policy::ActorWeights;
+
+fn torch(e: tch::TchError) -> TrainError {
+    TrainError::Torch(e.to_string())
+}
 
 /// Makes this thread's SSE arithmetic flush denormal floats to zero (FTZ and
 /// DAZ): after the warm start, tiny weights made every update several times
@@ -93,7 +98,7 @@ fn soft_update(target: &mut nn::VarStore, source: &nn::VarStore, tau: f64) {
 
 impl Learner {
     /// Fresh networks for `sdim` → `adim`, seeded by `cfg.seed`.
-    pub fn new(cfg: &TrainConfig, sdim: usize, adim: usize) -> Result<Self, String> {
+    pub fn new(cfg: &TrainConfig, sdim: usize, adim: usize) -> Result<Self, TrainError> {
         tch::manual_seed(cfg.seed as i64);
         set_flush_to_zero();
         let dev = Device::Cpu;
@@ -105,15 +110,15 @@ impl Learner {
         let critic = CriticNet::new(&critic_vs.root(), sdim, &cfg.hidden, adim);
         let actor_t = ActorNet::new(&actor_t_vs.root(), sdim, &cfg.hidden, adim);
         let critic_t = CriticNet::new(&critic_t_vs.root(), sdim, &cfg.hidden, adim);
-        actor_t_vs.copy(&actor_vs).map_err(|e| e.to_string())?;
-        critic_t_vs.copy(&critic_vs).map_err(|e| e.to_string())?;
+        actor_t_vs.copy(&actor_vs).map_err(torch)?;
+        critic_t_vs.copy(&critic_vs).map_err(torch)?;
         let adam = |lr: f64, vs: &nn::VarStore| {
             nn::Adam {
                 wd: cfg.l2,
                 ..Default::default()
             }
             .build(vs, lr)
-            .map_err(|e| e.to_string())
+            .map_err(torch)
         };
         let actor_opt = adam(cfg.actor_lr, &actor_vs)?;
         let critic_opt = adam(cfg.critic_lr, &critic_vs)?;
@@ -122,7 +127,7 @@ impl Learner {
             let mut t_vs = nn::VarStore::new(dev);
             let net = CriticNet::new(&vs.root(), sdim, &cfg.hidden, adim);
             let t_net = CriticNet::new(&t_vs.root(), sdim, &cfg.hidden, adim);
-            t_vs.copy(&vs).map_err(|e| e.to_string())?;
+            t_vs.copy(&vs).map_err(torch)?;
             let opt = adam(cfg.critic_lr, &vs)?;
             Some(Twin {
                 vs,

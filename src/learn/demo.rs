@@ -10,6 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use super::config::TrainConfig;
+use super::error::TrainError;
 use super::replay::Transition;
 use crate::control::optimum::SearchConfig;
 use crate::control::passive::Passive;
@@ -61,13 +62,13 @@ impl Teacher {
     /// The teachers of `cfg.teachers` for `config`, best episode score
     /// first; a teacher whose clean episode serves exactly what an earlier
     /// one does is left out (on a static scenario the planner is passive).
-    pub fn all(config: &Arc<EnvConfig>, cfg: &TrainConfig) -> Result<Vec<Self>, String> {
+    pub fn all(config: &Arc<EnvConfig>, cfg: &TrainConfig) -> Result<Vec<Self>, TrainError> {
         let p = &config.params;
         let search = SearchConfig::default();
         let mut env = Env::new(Arc::clone(config));
         let mut tried: Vec<(String, f64, Vec<usize>)> = Vec::new();
         for spec in &cfg.teachers {
-            let mut c = model_based(spec, search).map_err(|e| format!("train.teachers: {e}"))?;
+            let mut c = model_based(spec, search)?;
             let ep = run_episode(&mut env, c.as_mut());
             if tried.iter().any(|t| t.2 == ep.served) {
                 continue;

@@ -5,6 +5,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use super::config::TrainConfig;
+use super::error::{ConfigError, TrainError};
 use super::host::{EpisodeLog, RunResult, greedy_score};
 use super::search::greedy_run;
 use crate::control::optimum::{SearchConfig, static_optimum};
@@ -16,7 +17,7 @@ use crate::model::AccessModel;
 use crate::policy::file::{
     ActionMeta, ActorMeta, EvalMeta, FORMAT, PolicyMeta, ScenarioRef, TrainingMeta, sha256_hex,
 };
-use crate::policy::{Actor, ActorWeights, Normalization, Policy};
+use crate::policy::{Actor, ActorWeights, Normalization, Policy, PolicyError};
 use crate::scenario::Scenario;
 
 /// The chosen agent and its figures.
@@ -166,12 +167,14 @@ pub fn policy_meta(
     chosen: &Chosen,
     command: &str,
     commit: &str,
-) -> Result<PolicyMeta, String> {
+) -> Result<PolicyMeta, TrainError> {
     let config = &scenario.config;
     let n = config.uavs.len();
     let norm = Normalization::for_scenario(config);
-    let bytes =
-        std::fs::read(&scenario.path).map_err(|e| format!("{}: {e}", scenario.path.display()))?;
+    let bytes = std::fs::read(&scenario.path).map_err(|e| TrainError::Io {
+        file: scenario.path.display().to_string(),
+        reason: e.to_string(),
+    })?;
     Ok(PolicyMeta {
         format: FORMAT.into(),
         name: name.into(),
@@ -205,14 +208,19 @@ pub fn policy_meta(
             search_generations: chosen.search.as_ref().map_or(0, |s| s.generations),
             search_episodes: chosen.search.as_ref().map_or(0, |s| s.episodes),
             search_wall_time_s: chosen.search.as_ref().map_or(0.0, |s| s.wall_s),
-            hyperparameters: toml::Table::try_from(cfg).map_err(|e| e.to_string())?,
+            hyperparameters: toml::Table::try_from(cfg)
+                .map_err(|e| ConfigError::rule("", e.to_string()))?,
         },
         evaluation: chosen.eval.clone(),
     })
 }
 
 /// Writes the policy (sidecar + weights) and returns it loaded back.
-pub fn save(sidecar: &Path, meta: &PolicyMeta, weights: &ActorWeights) -> Result<Policy, String> {
+pub fn save(
+    sidecar: &Path,
+    meta: &PolicyMeta,
+    weights: &ActorWeights,
+) -> Result<Policy, PolicyError> {
     Policy::save(sidecar, meta, weights)?;
     Policy::load(sidecar)
 }

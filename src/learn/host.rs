@@ -18,6 +18,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::{Algorithm, TrainConfig};
 use super::ddpg::Learner;
+use super::error::TrainError;
 use super::replay::{Batch, Replay, n_step};
 use super::rollout::{EpisodeData, Noise, Rollout};
 use crate::env::{Env, EnvConfig};
@@ -249,7 +250,7 @@ struct Training {
 }
 
 impl Training {
-    fn new(config: &Arc<EnvConfig>, cfg: &TrainConfig) -> Result<Self, String> {
+    fn new(config: &Arc<EnvConfig>, cfg: &TrainConfig) -> Result<Self, TrainError> {
         cfg.validate()?;
         let norm = Normalization::for_scenario(config);
         let n = config.uavs.len();
@@ -304,7 +305,7 @@ impl Training {
     /// teacher labels (the actor regressed on all labels so far). Every
     /// round's actor is a candidate; fine-tuning goes on from the learner
     /// of the teacher whose clone scored best.
-    fn warm_start(&mut self, stop: &AtomicBool) -> Result<(), String> {
+    fn warm_start(&mut self, stop: &AtomicBool) -> Result<(), TrainError> {
         let teachers = super::demo::Teacher::all(&self.config, &self.cfg)?;
         let mut best: Option<TeacherClone> = None;
         for teacher in teachers {
@@ -348,7 +349,7 @@ impl Training {
         learner: &mut Learner,
         replay: &mut Replay,
         stop: &AtomicBool,
-    ) -> Result<(f64, (usize, Vec<f32>)), String> {
+    ) -> Result<(f64, (usize, Vec<f32>)), TrainError> {
         let cfg = self.cfg.clone();
         let mut demos = super::demo::Demos::default();
         teacher.collect(cfg.demo_episodes, None, &mut demos);
@@ -437,7 +438,7 @@ impl Training {
     }
 
     /// Plain DDPG/TD3: one environment stepped in lockstep with the updates.
-    fn plain(&mut self, stop: &AtomicBool, progress: Progress<'_>) -> Result<String, String> {
+    fn plain(&mut self, stop: &AtomicBool, progress: Progress<'_>) -> Result<String, TrainError> {
         let mut rollout = self.rollout(self.cfg.seed);
         let mut weights = Arc::new(self.learner.actor_weights());
         let mut actor = Actor::new(&weights, &self.norm)?;
@@ -490,7 +491,7 @@ impl Training {
     /// APC: K worker threads run whole episodes with the newest actor they
     /// were handed; the host trains without pause, keeping at most
     /// `updates_per_step` updates per collected step.
-    fn apc(&mut self, stop: &AtomicBool, progress: Progress<'_>) -> Result<String, String> {
+    fn apc(&mut self, stop: &AtomicBool, progress: Progress<'_>) -> Result<String, TrainError> {
         let k = self.cfg.worker_count();
         let (done_tx, done_rx) = mpsc::channel::<Done>();
         let mut job_txs = Vec::new();
@@ -620,7 +621,7 @@ pub fn run(
     cfg: &TrainConfig,
     stop: &AtomicBool,
     progress: Progress<'_>,
-) -> Result<RunResult, String> {
+) -> Result<RunResult, TrainError> {
     let mut t = Training::new(config, cfg)?;
     if cfg.demo_episodes > 0 {
         t.warm_start(stop)?;

@@ -9,12 +9,14 @@
 //! - `host`: the APC host and workers (Algorithms 1 and 2), or plain DDPG.
 //! - `export`: choosing the best agent, evaluating it, writing the policy.
 //! - [`search`]: the direct search on the episode score (no libtorch).
+//! - [`error`]: [`ConfigError`] and [`TrainError`].
 
 pub mod config;
 #[cfg(feature = "train")]
 pub mod ddpg;
 #[cfg(feature = "train")]
 pub mod demo;
+pub mod error;
 #[cfg(feature = "train")]
 pub mod export;
 #[cfg(feature = "train")]
@@ -28,3 +30,4 @@ pub mod rollout;
 pub mod search;
 
 pub use config::{Algorithm, TrainConfig};
+pub use error::{ConfigError, TrainError};

@@ -29,7 +29,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::env::{ActionSpace, Env, EnvConfig};
 use crate::measure::episode_score;
-use crate::policy::{Actor, ActorWeights, Normalization};
+use crate::policy::{Actor, ActorWeights, Normalization, WeightsError};
 
 /// The search's settings (the trainer's `search_*` hyper-parameters).
 #[derive(Debug, Clone, PartialEq)]
@@ -119,7 +119,7 @@ pub fn greedy_score(
     weights: &ActorWeights,
     norm: &Normalization,
     space: &ActionSpace,
-) -> Result<f64, String> {
+) -> Result<f64, WeightsError> {
     let actor = Actor::new(weights, norm)?;
     let served = greedy_served(env, &actor, space);
     let p = env.params();
@@ -213,7 +213,7 @@ pub fn search(
     s: &SearchSettings,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&SearchLog),
-) -> Result<SearchOutcome, String> {
+) -> Result<SearchOutcome, WeightsError> {
     let began = Instant::now();
     let threads = if s.threads > 0 {
         s.threads

@@ -1,5 +1,5 @@
 //! Resource-block need and the greedy user association that give the served
-//! count n_t (paper Eq. access; MODEL.md, "Resource blocks and association").
+//! count n_t (paper Eq. access; docs/model.md).
 
 use super::channel::{Radio, sinr};
 use super::geometry::Point;
@@ -106,95 +106,131 @@ impl Evaluator {
         mut assoc: Option<&mut Vec<Option<usize>>>,
     ) -> usize {
         assert!(uavs.len() <= MAX_UAVS, "at most {MAX_UAVS} UAVs");
-        let radio = &model.radio;
-        let n_users = users.len();
         let width = uavs.len().max(1);
-        self.cands.clear();
-        self.cands.resize(n_users * width, Candidate::default());
-        self.n_cands.clear();
-        self.n_cands.resize(n_users, 0);
-        self.remaining.clear();
-        self.remaining.resize(uavs.len(), 0);
-        let capacity = model.capacity;
-
-        // Per user: the covering set S_u, each link's SINR and RB need, in
-        // decreasing SINR (ties: lower UAV index). Also the first-choice
-        // demand per UAV, for the fast path below.
-        let mut overloaded = false;
-        let mut covered_servable = 0usize;
-        for (u, user) in users.iter().enumerate() {
-            let mut n = 0usize;
-            for (j, uav) in uavs.iter().enumerate() {
-                let d2 = user.dist2(*uav);
-                if d2 <= radio.radius2 {
-                    let g = radio.gain(d2);
-                    self.gains[n] = g;
-                    self.covering[n] = j as u16;
-                    n += 1;
-                }
-            }
-            if n == 0 {
-                continue;
-            }
-            let row = &mut self.cands[u * width..u * width + n];
-            for (c, slot) in row.iter_mut().enumerate() {
-                let interference = if n == 1 {
-                    0.0
-                } else {
-                    // Σ over the others, added in UAV order (not total − own,
-                    // which would round differently).
-                    let mut s = 0.0;
-                    for (k, g) in self.gains[..n].iter().enumerate() {
-                        if k != c {
-                            s += g;
-                        }
-                    }
-                    s
-                };
-                let q = sinr(radio.tx_psd, self.gains[c], radio.noise_psd, interference);
-                *slot = Candidate {
-                    sinr: q,
-                    uav: self.covering[c],
-                    need: model.need(q) as u16,
-                };
-            }
-            // Insertion sort: n is small. Stable, so ties keep UAV order.
-            for a in 1..n {
-                let mut b = a;
-                while b > 0 && row[b - 1].sinr < row[b].sinr {
-                    row.swap(b - 1, b);
-                    b -= 1;
-                }
-            }
-            self.n_cands[u] = n as u8;
-            let first = row[0];
-            if first.need > 0 {
-                covered_servable += 1;
-                let r = &mut self.remaining[first.uav as usize];
-                *r += u32::from(first.need);
-                if *r > capacity {
-                    overloaded = true;
-                }
-            }
-        }
-
+        let (overloaded, covered_servable) = self.candidates(model, uavs, users, width);
         if !overloaded {
             // Every user's first choice has room for all of its first-choice
             // users: the greedy pass would take each at its first choice.
             if let Some(assoc) = assoc.as_deref_mut() {
-                for (u, a) in assoc.iter_mut().enumerate() {
-                    if self.n_cands[u] > 0 {
-                        let first = self.cands[u * width];
-                        if first.need > 0 {
-                            *a = Some(first.uav as usize);
-                        }
-                    }
-                }
+                self.first_choices(width, assoc);
             }
             return covered_servable;
         }
+        self.greedy(model.capacity, users.len(), width, assoc)
+    }
 
-        // The greedy pass: users in decreasing best SINR (ties: lower index).
+    /// Per user: the covering set S_u, each link's SINR and RB need, in
+    /// decreasing SINR (ties: lower UAV index). Returns whether some UAV's
+    /// first-choice demand exceeds its capacity, and how many covered users
+    /// could be served at their first choice.
+    fn candidates(
+        &mut self,
+        model: &AccessModel,
+        uavs: &[Point],
+        users: &[Point],
+        width: usize,
+    ) -> (bool, usize) {
+        self.cands.clear();
+        self.cands.resize(users.len() * width, Candidate::default());
+        self.n_cands.clear();
+        self.n_cands.resize(users.len(), 0);
+        self.remaining.clear();
+        self.remaining.resize(uavs.len(), 0);
+        let mut overloaded = false;
+        let mut covered_servable = 0usize;
+        for (u, user) in users.iter().enumerate() {
+            let n = self.user_candidates(model, uavs, *user, u * width);
+            if n == 0 {
+                continue;
+            }
+            self.n_cands[u] = n as u8;
+            let first = self.cands[u * width];
+            if first.need > 0 {
+                covered_servable += 1;
+                let r = &mut self.remaining[first.uav as usize];
+                *r += u32::from(first.need);
+                if *r > model.capacity {
+                    overloaded = true;
+                }
+            }
+        }
+        (overloaded, covered_servable)
+    }
+
+    /// Fills `cands[at..at + n]` with the candidates of the user at `user`,
+    /// sorted; returns n.
+    #[inline]
+    fn user_candidates(
+        &mut self,
+        model: &AccessModel,
+        uavs: &[Point],
+        user: Point,
+        at: usize,
+    ) -> usize {
+        let radio = &model.radio;
+        let mut n = 0usize;
+        for (j, uav) in uavs.iter().enumerate() {
+            let d2 = user.dist2(*uav);
+            if d2 <= radio.radius2 {
+                self.gains[n] = radio.gain(d2);
+                self.covering[n] = j as u16;
+                n += 1;
+            }
+        }
+        let row = &mut self.cands[at..at + n];
+        for (c, slot) in row.iter_mut().enumerate() {
+            let interference = if n == 1 {
+                0.0
+            } else {
+                // Σ over the others, added in UAV order (not total − own,
+                // which would round differently).
+                let mut s = 0.0;
+                for (k, g) in self.gains[..n].iter().enumerate() {
+                    if k != c {
+                        s += g;
+                    }
+                }
+                s
+            };
+            let q = sinr(radio.tx_psd, self.gains[c], radio.noise_psd, interference);
+            *slot = Candidate {
+                sinr: q,
+                uav: self.covering[c],
+                need: model.need(q) as u16,
+            };
+        }
+        // Insertion sort: n is small. Stable, so ties keep UAV order.
+        for a in 1..n {
+            let mut b = a;
+            while b > 0 && row[b - 1].sinr < row[b].sinr {
+                row.swap(b - 1, b);
+                b -= 1;
+            }
+        }
+        n
+    }
+
+    /// Every servable user associated with its first choice.
+    fn first_choices(&self, width: usize, assoc: &mut [Option<usize>]) {
+        for (u, a) in assoc.iter_mut().enumerate() {
+            if self.n_cands[u] > 0 {
+                let first = self.cands[u * width];
+                if first.need > 0 {
+                    *a = Some(first.uav as usize);
+                }
+            }
+        }
+    }
+
+    /// The greedy pass: users in decreasing best SINR (ties: lower index),
+    /// each to its best candidate with RBs left.
+    fn greedy(
+        &mut self,
+        capacity: u32,
+        n_users: usize,
+        width: usize,
+        mut assoc: Option<&mut Vec<Option<usize>>>,
+    ) -> usize {
         self.order.clear();
         for u in 0..n_users {
             if self.n_cands[u] > 0 {

@@ -2,7 +2,7 @@
 
 use super::params::Params;
 
-/// Tolerance of the coverage test, units (MODEL.md: compare with 1e-9).
+/// Tolerance of the coverage test, units (docs/model.md: compare with 1e-9).
 pub const COVERAGE_TOLERANCE: f64 = 1e-9;
 
 /// Coverage radius r = H·tan(θ/2) of a UAV at altitude `altitude` with

@@ -1,5 +1,5 @@
 //! Propulsion power and slot energy (paper, section "Energy-Related
-//! Considerations"; MODEL.md, "Energy").
+//! Considerations"; docs/model.md).
 
 use super::params::Params;
 

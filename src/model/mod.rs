@@ -1,7 +1,7 @@
 //! The paper's network model, one equation per function: pure computation,
 //! no I/O, no learning, no ROS.
 //!
-//! - [`params`]: MODEL.md's constants table.
+//! - [`params`]: docs/model.md's constants table.
 //! - [`geometry`]: points of the target area.
 //! - [`channel`]: coverage disk, path loss, SINR.
 //! - [`access`]: RB need and the greedy association → served users.

@@ -1,9 +1,9 @@
-//! MODEL.md's constants table: every value the model uses, with its default,
-//! overridable field by field from a scenario's `[params]` table.
+//! The model's constants (docs/model.md): every value it uses, with its
+//! default, overridable field by field from a scenario's `[params]` table.
 
 use serde::{Deserialize, Serialize};
 
-/// The constants of the network model (MODEL.md, "Constants").
+/// The constants of the network model (docs/model.md).
 ///
 /// Lengths are in units (1 unit = [`Params::unit_m`] metres) unless a field's
 /// name says otherwise; energies are in unit·s (1 power unit = the hover power).
@@ -64,8 +64,6 @@ pub struct Params {
     pub e_cap: f64,
     /// Reward exponent β (2).
     pub beta: f64,
-    /// Discount factor γ (0.9), used by the learners.
-    pub gamma: f64,
     /// Episode length N_T, slots (100).
     pub horizon: u32,
 }
@@ -99,7 +97,6 @@ impl Default for Params {
             e_thre: 150.0,
             e_cap: 2000.0,
             beta: 2.0,
-            gamma: 0.9,
             horizon: 100,
         }
     }
@@ -226,12 +223,6 @@ impl Params {
             });
         }
         positive("beta", self.beta)?;
-        if !(self.gamma.is_finite() && (0.0..=1.0).contains(&self.gamma)) {
-            return Err(ParamError {
-                field: "gamma",
-                reason: format!("must be in [0, 1] (got {})", self.gamma),
-            });
-        }
         if self.horizon == 0 || self.horizon > 100_000 {
             return Err(ParamError {
                 field: "horizon",

@@ -1,5 +1,5 @@
 //! Ground users: hot spots around moving centres plus uniform users
-//! (MODEL.md, "Users"; paper, section "Dynamic User Distribution").
+//! (docs/model.md; paper, section "Dynamic User Distribution").
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -4,6 +4,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::error::WeightsError;
+
 /// One dense layer as stored: `weight` row-major `out × inp`, as PyTorch's
 /// `nn.Linear` keeps it.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,23 +47,26 @@ impl ActorWeights {
     }
 
     /// Checks that consecutive layers fit and every value is finite.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), WeightsError> {
         if self.layers.is_empty() {
-            return Err("the actor has no layers".into());
+            return Err(WeightsError::whole("the actor has no layers"));
         }
         for (i, l) in self.layers.iter().enumerate() {
             if l.weight.len() != l.out * l.inp || l.bias.len() != l.out {
-                return Err(format!("layer {i}: weight or bias has the wrong size"));
+                return Err(WeightsError::layer(i, "weight or bias has the wrong size"));
             }
             if i > 0 && self.layers[i - 1].out != l.inp {
-                return Err(format!(
-                    "layer {i}: input {} does not follow output {}",
-                    l.inp,
-                    self.layers[i - 1].out
+                return Err(WeightsError::layer(
+                    i,
+                    format!(
+                        "input {} does not follow output {}",
+                        l.inp,
+                        self.layers[i - 1].out
+                    ),
                 ));
             }
             if l.weight.iter().chain(&l.bias).any(|v| !v.is_finite()) {
-                return Err(format!("layer {i}: non-finite weight"));
+                return Err(WeightsError::layer(i, "non-finite weight"));
             }
         }
         Ok(())
@@ -127,20 +132,22 @@ pub struct Actor {
 
 impl Actor {
     /// Builds the actor; fails on inconsistent shapes or values.
-    pub fn new(w: &ActorWeights, norm: &Normalization) -> Result<Self, String> {
+    pub fn new(w: &ActorWeights, norm: &Normalization) -> Result<Self, WeightsError> {
         w.validate()?;
         let n = w.input_dim();
         if norm.mean.len() != n || norm.scale.len() != n {
-            return Err(format!(
+            return Err(WeightsError::whole(format!(
                 "normalisation has {} means and {} scales for {n} inputs",
                 norm.mean.len(),
                 norm.scale.len()
-            ));
+            )));
         }
         if norm.scale.iter().any(|s| !(s.is_finite() && *s > 0.0))
             || norm.mean.iter().any(|m| !m.is_finite())
         {
-            return Err("normalisation scales must be finite and > 0".into());
+            return Err(WeightsError::whole(
+                "normalisation scales must be finite and > 0",
+            ));
         }
         Ok(Self {
             mean: DVector::from_iterator(n, norm.mean.iter().map(|&m| m as f32)),

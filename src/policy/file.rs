@@ -9,6 +9,7 @@ use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
 
 use super::actor::{Actor, ActorWeights, LayerWeights, Normalization};
+use super::error::{PolicyError, WeightsError};
 pub use crate::env::EdgeRule;
 use crate::env::{ActionDecoding, ActionSpace, EnvConfig, StateLayout};
 
@@ -174,7 +175,7 @@ fn le_bytes(v: &[f32]) -> Vec<u8> {
 
 /// Serialises actor weights as safetensors (`layers.{i}.weight` [out, in],
 /// `layers.{i}.bias` \[out\], F32).
-pub fn weights_to_safetensors(w: &ActorWeights) -> Result<Vec<u8>, String> {
+pub fn weights_to_safetensors(w: &ActorWeights) -> Result<Vec<u8>, WeightsError> {
     let bufs: Vec<(String, Vec<usize>, Vec<u8>)> = w
         .layers
         .iter()
@@ -192,29 +193,32 @@ pub fn weights_to_safetensors(w: &ActorWeights) -> Result<Vec<u8>, String> {
         .map(|(n, shape, data)| {
             TensorView::new(Dtype::F32, shape.clone(), data)
                 .map(|v| (n.clone(), v))
-                .map_err(|e| e.to_string())
+                .map_err(|e| WeightsError::whole(e.to_string()))
         })
         .collect::<Result<Vec<_>, _>>()?;
     let info = HashMap::from([("format".to_string(), FORMAT.to_string())]);
-    safetensors::serialize(views, Some(info)).map_err(|e| e.to_string())
+    safetensors::serialize(views, Some(info)).map_err(|e| WeightsError::whole(e.to_string()))
 }
 
 /// Reads actor weights from safetensors bytes.
-pub fn weights_from_safetensors(bytes: &[u8]) -> Result<ActorWeights, String> {
-    let st =
-        SafeTensors::deserialize(bytes).map_err(|e| format!("not a safetensors file ({e})"))?;
+pub fn weights_from_safetensors(bytes: &[u8]) -> Result<ActorWeights, WeightsError> {
+    let st = SafeTensors::deserialize(bytes)
+        .map_err(|e| WeightsError::whole(format!("not a safetensors file ({e})")))?;
     let mut layers = Vec::new();
     for i in 0.. {
         let (wn, bn) = layer_names(i);
         let Ok(w) = st.tensor(&wn) else { break };
-        let b = st.tensor(&bn).map_err(|_| format!("`{bn}` is missing"))?;
+        let b = st
+            .tensor(&bn)
+            .map_err(|_| WeightsError::whole(format!("`{bn}` is missing")))?;
         if w.dtype() != Dtype::F32 || b.dtype() != Dtype::F32 {
-            return Err(format!("layer {i}: tensors must be F32"));
+            return Err(WeightsError::layer(i, "tensors must be F32"));
         }
         let (ws, bs) = (w.shape(), b.shape());
         if ws.len() != 2 || bs.len() != 1 || bs[0] != ws[0] {
-            return Err(format!(
-                "layer {i}: shapes {ws:?} and {bs:?} do not form a dense layer"
+            return Err(WeightsError::layer(
+                i,
+                format!("shapes {ws:?} and {bs:?} do not form a dense layer"),
             ));
         }
         layers.push(LayerWeights {
@@ -231,57 +235,55 @@ pub fn weights_from_safetensors(bytes: &[u8]) -> Result<ActorWeights, String> {
 
 impl Policy {
     /// Loads a policy from its sidecar; the error is one line naming the file.
-    pub fn load(sidecar: &Path) -> Result<Self, String> {
+    pub fn load(sidecar: &Path) -> Result<Self, PolicyError> {
         let name = sidecar.display();
+        let bad = |reason: String| PolicyError::new(&name, reason);
         let text =
-            std::fs::read_to_string(sidecar).map_err(|e| format!("{name}: cannot read: {e}"))?;
+            std::fs::read_to_string(sidecar).map_err(|e| bad(format!("cannot read: {e}")))?;
         let meta: PolicyMeta = toml::from_str(&text).map_err(|e| {
             let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
-            format!("{name}: not a policy sidecar: {msg}")
+            bad(format!("not a policy sidecar: {msg}"))
         })?;
         if meta.format != FORMAT {
-            return Err(format!(
-                "{name}: format `{}` is not `{FORMAT}`",
-                meta.format
-            ));
+            return Err(bad(format!("format `{}` is not `{FORMAT}`", meta.format)));
         }
         let wpath = sidecar
             .parent()
             .unwrap_or(Path::new("."))
             .join(&meta.weights);
-        let bytes =
-            std::fs::read(&wpath).map_err(|e| format!("{}: cannot read: {e}", wpath.display()))?;
+        let wname = wpath.display();
+        let bytes = std::fs::read(&wpath)
+            .map_err(|e| PolicyError::new(&wname, format!("cannot read: {e}")))?;
         let weights =
-            weights_from_safetensors(&bytes).map_err(|e| format!("{}: {e}", wpath.display()))?;
+            weights_from_safetensors(&bytes).map_err(|e| PolicyError::new(&wname, e.reason))?;
         let s = &meta.scenario;
         if weights.input_dim() != s.state_dim || weights.output_dim() != s.action_dim {
-            return Err(format!(
-                "{name}: the weights map {} → {} but the sidecar says {} → {}",
+            return Err(bad(format!(
+                "the weights map {} → {} but the sidecar says {} → {}",
                 weights.input_dim(),
                 weights.output_dim(),
                 s.state_dim,
                 s.action_dim
-            ));
+            )));
         }
         if s.state_dim != s.layout.dim(s.uavs) || s.action_dim != 2 * s.uavs {
-            return Err(format!(
-                "{name}: dimensions do not fit {} UAVs in layout {}",
+            return Err(bad(format!(
+                "dimensions do not fit {} UAVs in layout {}",
                 s.uavs,
                 s.layout.name()
-            ));
+            )));
         }
         if weights.hidden() != meta.actor.hidden {
-            return Err(format!(
-                "{name}: hidden layers {:?} differ from the sidecar's {:?}",
+            return Err(bad(format!(
+                "hidden layers {:?} differ from the sidecar's {:?}",
                 weights.hidden(),
                 meta.actor.hidden
-            ));
+            )));
         }
         if !(meta.action.d_max.is_finite() && meta.action.d_max > 0.0) {
-            return Err(format!("{name}: action.d_max must be > 0"));
+            return Err(bad("action.d_max must be > 0".into()));
         }
-        let actor =
-            Actor::new(&weights, &meta.normalization).map_err(|e| format!("{name}: {e}"))?;
+        let actor = Actor::new(&weights, &meta.normalization).map_err(|e| bad(e.reason))?;
         Ok(Self {
             path: sidecar.to_path_buf(),
             meta,
@@ -291,14 +293,21 @@ impl Policy {
     }
 
     /// Writes `meta` to `sidecar` and the weights beside it (`meta.weights`).
-    pub fn save(sidecar: &Path, meta: &PolicyMeta, weights: &ActorWeights) -> Result<(), String> {
+    pub fn save(
+        sidecar: &Path,
+        meta: &PolicyMeta,
+        weights: &ActorWeights,
+    ) -> Result<(), PolicyError> {
         let dir = sidecar.parent().unwrap_or(Path::new("."));
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        let bytes = weights_to_safetensors(weights)?;
+        let io = |p: &Path, e: std::io::Error| PolicyError::new(p.display(), e.to_string());
+        std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
         let wpath = dir.join(&meta.weights);
-        std::fs::write(&wpath, bytes).map_err(|e| format!("{}: {e}", wpath.display()))?;
-        let text = toml::to_string(meta).map_err(|e| e.to_string())?;
-        std::fs::write(sidecar, text).map_err(|e| format!("{}: {e}", sidecar.display()))
+        let bytes = weights_to_safetensors(weights)
+            .map_err(|e| PolicyError::new(wpath.display(), e.reason))?;
+        std::fs::write(&wpath, bytes).map_err(|e| io(&wpath, e))?;
+        let text = toml::to_string(meta)
+            .map_err(|e| PolicyError::new(sidecar.display(), e.to_string()))?;
+        std::fs::write(sidecar, text).map_err(|e| io(sidecar, e))
     }
 
     /// Checks that the policy fits `config`: UAV count and state layout. A
@@ -307,23 +316,29 @@ impl Policy {
         &self,
         config: &EnvConfig,
         scenario_sha256: Option<&str>,
-    ) -> Result<Option<String>, String> {
+    ) -> Result<Option<String>, PolicyError> {
         let s = &self.meta.scenario;
         let name = self.path.display();
         if s.uavs != config.uavs.len() {
-            return Err(format!(
-                "{name}: the policy drives {} UAVs but scenario {} has {}",
-                s.uavs,
-                config.name,
-                config.uavs.len()
+            return Err(PolicyError::new(
+                &name,
+                format!(
+                    "the policy drives {} UAVs but scenario {} has {}",
+                    s.uavs,
+                    config.name,
+                    config.uavs.len()
+                ),
             ));
         }
         if s.layout != config.layout {
-            return Err(format!(
-                "{name}: the policy reads layout {} but scenario {} gives {}",
-                s.layout.name(),
-                config.name,
-                config.layout.name()
+            return Err(PolicyError::new(
+                &name,
+                format!(
+                    "the policy reads layout {} but scenario {} gives {}",
+                    s.layout.name(),
+                    config.name,
+                    config.layout.name()
+                ),
             ));
         }
         Ok(match scenario_sha256 {

@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use plot::{Ground, Series};
+use plot::{Ground, PlotError, Series};
 
 use crate::control::Controller;
 use crate::control::optimum::{SearchConfig, static_optimum};
@@ -20,8 +20,42 @@ use crate::env::{Env, Status};
 use crate::episode::{Episode, run_episode};
 use crate::measure::{TransitionGain, episode_score, settled_level, transition_gain};
 use crate::model::AccessModel;
-use crate::policy::Policy;
-use crate::scenario::{Entry, Kind, Scenario, entry_of};
+use crate::policy::{Policy, PolicyError};
+use crate::scenario::{Entry, Kind, Scenario, ScenarioError, entry_of};
+
+/// Why the page could not be built. One line each.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// A name that is not in the scenario table.
+    #[error("{0}: not a scenario of the table")]
+    Unknown(String),
+    /// A scenario file.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A shipped policy.
+    #[error(transparent)]
+    Policy(#[from] PolicyError),
+    /// A figure.
+    #[error(transparent)]
+    Plot(#[from] PlotError),
+    /// Writing the page or its folder.
+    #[error("{file}: {reason}")]
+    Io {
+        /// The file or folder.
+        file: String,
+        /// What went wrong.
+        reason: String,
+    },
+}
+
+impl ReportError {
+    fn io(path: &Path, e: std::io::Error) -> Self {
+        Self::Io {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        }
+    }
+}
 
 /// The paper's Table 2 (static optimum per N).
 const PAPER_STATIC: [(usize, usize); 4] = [(3, 56), (4, 71), (5, 80), (6, 88)];
@@ -124,10 +158,9 @@ fn read_csv(path: &Path) -> Option<Vec<Vec<String>>> {
     )
 }
 
-fn run_row(name: &str, inputs: &Inputs) -> Result<Row, String> {
-    let entry = *entry_of(name).ok_or_else(|| format!("{name}: not a scenario of the table"))?;
-    let scenario = Scenario::load(&inputs.scenarios.join(format!("{name}.toml")))
-        .map_err(|e| e.to_string())?;
+fn run_row(name: &str, inputs: &Inputs) -> Result<Row, ReportError> {
+    let entry = *entry_of(name).ok_or_else(|| ReportError::Unknown(name.to_string()))?;
+    let scenario = Scenario::load(&inputs.scenarios.join(format!("{name}.toml")))?;
     let mut env = Env::new(Arc::clone(&scenario.config));
     let passive = run_episode(&mut env, &mut Passive::default());
     let planner = run_episode(&mut env, &mut Planner::new(1, SearchConfig::default()));
@@ -156,9 +189,9 @@ fn run_row(name: &str, inputs: &Inputs) -> Result<Row, String> {
 }
 
 /// Builds the page; returns its path.
-pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
+pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, ReportError> {
     let fig = inputs.out.join("fig");
-    std::fs::create_dir_all(&fig).map_err(|e| format!("{}: {e}", fig.display()))?;
+    std::fs::create_dir_all(&fig).map_err(|e| ReportError::io(&fig, e))?;
     let rows: Vec<Row> = names
         .iter()
         .map(|n| run_row(n, inputs))
@@ -174,7 +207,7 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, String> {
     dynamic_users(&mut md, &rows, &fig)?;
     shipped(&mut md, &rows);
     let page = inputs.out.join("README.md");
-    std::fs::write(&page, md).map_err(|e| format!("{}: {e}", page.display()))?;
+    std::fs::write(&page, md).map_err(|e| ReportError::io(&page, e))?;
     Ok(page)
 }
 
@@ -222,9 +255,9 @@ fn episode_scores(w: &mut String, rows: &[Row]) {
     );
 }
 
-/// Section 2. Quit and join: transition gains over MODEL.md's window, the
+/// Section 2. Quit and join: transition gains over docs/model.md's window, the
 /// bound, the paper's claim, and the epoch-wise curves.
-fn transitions(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), String> {
+fn transitions(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), ReportError> {
     let _ = writeln!(
         w,
         "## UAV quit and join: transition gain\n\nThe window runs from two epochs before the earlier of the two runs' lineup changes (passive's and the controller's) to the later of their settling epochs, so a controller that delays a quit by flying is charged for its own transition too. The gain is (SC − SC_passive) / SC_passive over that window. The bound is the gain of a controller that held the static optimum of the UAVs serving before the change until the (later) change and that of the UAVs serving after it from then on. *change at* is the epoch of the lineup change in the passive run and in the policy's.\n\n| scenario | window (policy) | planner gain | sweeping planner gain | policy gain | bound | policy / bound | paper | change at (passive / policy) |\n|---|---|---|---|---|---|---|---|---|"
@@ -413,7 +446,7 @@ fn time_to_quality(
     rows: &[Row],
     inputs: &Inputs,
     fig: &Path,
-) -> Result<(), String> {
+) -> Result<(), ReportError> {
     let mut any = false;
     for r in rows {
         let Some((p, _)) = &r.policy else { continue };
@@ -474,7 +507,7 @@ fn time_to_quality(
 }
 
 /// Section 7. Dynamic users: epoch-wise reward and trajectories over the users.
-fn dynamic_users(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), String> {
+fn dynamic_users(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), ReportError> {
     let _ = writeln!(
         w,
         "## Dynamic users: epoch-wise reward and trajectories\n\nTrajectories over epochs 0–50, as the paper shows them: the users at the start (grey dots) and each snapshot's hot-spot centres (crosses, darker later).\n"

@@ -5,6 +5,25 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
+/// A figure that could not be drawn or written.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}: {reason}")]
+pub struct PlotError {
+    /// The SVG file.
+    pub file: String,
+    /// What plotters reported.
+    pub reason: String,
+}
+
+impl PlotError {
+    fn new(path: &Path, e: impl std::fmt::Display) -> Self {
+        Self {
+            file: path.display().to_string(),
+            reason: e.to_string(),
+        }
+    }
+}
+
 /// One named series of (x, y) points.
 #[derive(Debug, Clone)]
 pub struct Series {
@@ -56,9 +75,9 @@ pub fn lines(
     x_label: &str,
     y_label: &str,
     series: &[Series],
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let root = SVGBackend::new(path, (720, 380)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE).map_err(|e| PlotError::new(path, e))?;
     let (x0, x1) = range(series, |p| p.0);
     let (y0, y1) = range(series, |p| p.1);
     let pad = 0.05 * (y1 - y0);
@@ -68,7 +87,7 @@ pub fn lines(
         .x_label_area_size(36)
         .y_label_area_size(56)
         .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| PlotError::new(path, e))?;
     // Integer ticks on an integer axis (epochs, episodes, generations); a
     // light grid under the data.
     let integer_x = series
@@ -89,7 +108,7 @@ pub fn lines(
             }
         })
         .draw()
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| PlotError::new(path, e))?;
     for (i, s) in series.iter().enumerate() {
         let c = COLORS[i % COLORS.len()];
         if !s.band.is_empty() {
@@ -97,11 +116,11 @@ pub fn lines(
             poly.extend(s.band.iter().rev().map(|b| (b.0, b.1)));
             chart
                 .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.2).filled())))
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| PlotError::new(path, e))?;
         }
         chart
             .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
-            .map_err(|e| e.to_string())?
+            .map_err(|e| PlotError::new(path, e))?
             .label(s.label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
@@ -111,8 +130,8 @@ pub fn lines(
         .border_style(BLACK)
         .position(SeriesLabelPosition::LowerRight)
         .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        .map_err(|e| PlotError::new(path, e))?;
+    root.present().map_err(|e| PlotError::new(path, e))
 }
 
 /// What a trajectory figure draws under the UAVs: the users (grey dots) and
@@ -135,22 +154,22 @@ pub fn trajectories(
     uavs: &[Vec<(f64, f64)>],
     climbing: &[usize],
     ground: &Ground,
-) -> Result<(), String> {
+) -> Result<(), PlotError> {
     let root = SVGBackend::new(path, (460, 460)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE).map_err(|e| PlotError::new(path, e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 16))
         .margin(12)
         .x_label_area_size(30)
         .y_label_area_size(30)
         .build_cartesian_2d(0.0..side, 0.0..side)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| PlotError::new(path, e))?;
     chart
         .configure_mesh()
         .light_line_style(RGBColor(240, 240, 240))
         .bold_line_style(RGBColor(220, 220, 220))
         .draw()
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| PlotError::new(path, e))?;
     let grey = RGBColor(170, 170, 170);
     chart
         .draw_series(
@@ -159,7 +178,7 @@ pub fn trajectories(
                 .iter()
                 .map(|&p| Circle::new(p, 2, grey.filled())),
         )
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| PlotError::new(path, e))?;
     for (k, snapshot) in ground.centres.iter().enumerate() {
         let shade = 0.35 + 0.65 * (k + 1) as f64 / ground.centres.len().max(1) as f64;
         chart
@@ -168,7 +187,7 @@ pub fn trajectories(
                     .iter()
                     .map(|&p| Cross::new(p, 5, BLACK.mix(shade).stroke_width(2))),
             )
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| PlotError::new(path, e))?;
     }
     for (i, tr) in uavs.iter().enumerate() {
         let c = COLORS[i % COLORS.len()];
@@ -176,14 +195,14 @@ pub fn trajectories(
         if k > 0 {
             chart
                 .draw_series(LineSeries::new(tr[..k].iter().copied(), c.stroke_width(1)))
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| PlotError::new(path, e))?;
         }
         chart
             .draw_series(LineSeries::new(
                 tr[k.saturating_sub(1)..].iter().copied(),
                 c.stroke_width(3),
             ))
-            .map_err(|e| e.to_string())?
+            .map_err(|e| PlotError::new(path, e))?
             .label(format!("UAV {}", i + 1))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(3)));
         if let (Some(a), Some(b)) = (tr.first(), tr.last()) {
@@ -192,7 +211,7 @@ pub fn trajectories(
                     Circle::new(*a, 4, c.filled()),
                     Circle::new(*b, 6, c.stroke_width(2)),
                 ])
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| PlotError::new(path, e))?;
         }
     }
     chart
@@ -200,6 +219,6 @@ pub fn trajectories(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+        .map_err(|e| PlotError::new(path, e))?;
+    root.present().map_err(|e| PlotError::new(path, e))
 }

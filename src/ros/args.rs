@@ -3,6 +3,8 @@
 
 use ros2_client::ParameterValue;
 
+use super::error::ArgsError;
+
 /// What followed `--ros-args` on a command line.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RosArgs {
@@ -32,25 +34,30 @@ pub fn split_ros_args(args: Vec<String>) -> (Vec<String>, Vec<String>) {
 }
 
 /// Parses the arguments that followed `--ros-args`; the error is one line.
-pub fn parse_ros_args(args: &[String]) -> Result<RosArgs, String> {
+pub fn parse_ros_args(args: &[String]) -> Result<RosArgs, ArgsError> {
     let mut out = RosArgs::default();
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "-p" | "--param" => {
-                let kv = it.next().ok_or(format!("`{a}` needs `name:=value`"))?;
+                let kv = it
+                    .next()
+                    .ok_or_else(|| ArgsError::new(a, format!("`{a}` needs `name:=value`")))?;
                 let (k, v) = split_assignment(kv)?;
                 out.params.push((k.to_string(), parse_value(v)));
             }
             "-r" | "--remap" => {
-                let kv = it.next().ok_or(format!("`{a}` needs `from:=to`"))?;
+                let kv = it
+                    .next()
+                    .ok_or_else(|| ArgsError::new(a, format!("`{a}` needs `from:=to`")))?;
                 let (k, v) = split_assignment(kv)?;
                 match k {
                     "__ns" => out.namespace = Some(normalize_namespace(v)?),
                     "__node" | "__name" => out.node_name = Some(v.to_string()),
                     _ => {
-                        return Err(format!(
-                            "remapping `{k}` is not supported (only __ns and __node)"
+                        return Err(ArgsError::new(
+                            k,
+                            format!("remapping `{k}` is not supported (only __ns and __node)"),
                         ));
                     }
                 }
@@ -59,23 +66,31 @@ pub fn parse_ros_args(args: &[String]) -> Result<RosArgs, String> {
                 it.next(); // accepted; logging goes to stderr and /rosout
             }
             "--params-file" => {
-                return Err("--params-file is not supported; pass -p name:=value".into());
+                return Err(ArgsError::new(
+                    "--params-file",
+                    "--params-file is not supported; pass -p name:=value",
+                ));
             }
-            other => return Err(format!("unknown ROS argument `{other}`")),
+            other => {
+                return Err(ArgsError::new(
+                    other,
+                    format!("unknown ROS argument `{other}`"),
+                ));
+            }
         }
     }
     Ok(out)
 }
 
-fn split_assignment(kv: &str) -> Result<(&str, &str), String> {
+fn split_assignment(kv: &str) -> Result<(&str, &str), ArgsError> {
     match kv.split_once(":=") {
         Some((k, v)) if !k.is_empty() => Ok((k, v)),
-        _ => Err(format!("`{kv}` is not `name:=value`")),
+        _ => Err(ArgsError::new(kv, format!("`{kv}` is not `name:=value`"))),
     }
 }
 
 /// A namespace as ROS writes it: absolute, no trailing slash ("/" = root).
-pub fn normalize_namespace(ns: &str) -> Result<String, String> {
+pub fn normalize_namespace(ns: &str) -> Result<String, ArgsError> {
     let t = ns.trim().trim_end_matches('/');
     let t = if t.starts_with('/') {
         t.to_string()
@@ -89,7 +104,10 @@ pub fn normalize_namespace(ns: &str) -> Result<String, String> {
                 && !tok.starts_with(|c: char| c.is_ascii_digit())
         });
     if !ok {
-        return Err(format!("`{ns}` is not a valid namespace"));
+        return Err(ArgsError::new(
+            ns,
+            format!("`{ns}` is not a valid namespace"),
+        ));
     }
     Ok(if t.is_empty() { "/".into() } else { t })
 }
@@ -176,15 +194,18 @@ fn unquote(s: &str) -> &str {
 /// A typed read of one parameter; the error names it and what it wanted.
 pub trait FromParameter: Sized {
     /// The value `v`, or why it is not one.
-    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, String>;
+    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, ArgsError>;
 }
 
-fn wrong(name: &str, want: &str, v: &ParameterValue) -> String {
-    format!("parameter `{name}` must be {want}, got {v:?}")
+fn wrong(name: &str, want: &str, v: &ParameterValue) -> ArgsError {
+    ArgsError::new(
+        name,
+        format!("parameter `{name}` must be {want}, got {v:?}"),
+    )
 }
 
 impl FromParameter for f64 {
-    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, String> {
+    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, ArgsError> {
         match v {
             ParameterValue::Double(d) if d.is_finite() => Ok(*d),
             ParameterValue::Integer(i) => Ok(*i as f64),
@@ -194,7 +215,7 @@ impl FromParameter for f64 {
 }
 
 impl FromParameter for bool {
-    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, String> {
+    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, ArgsError> {
         match v {
             ParameterValue::Boolean(b) => Ok(*b),
             _ => Err(wrong(name, "true or false", v)),
@@ -203,7 +224,7 @@ impl FromParameter for bool {
 }
 
 impl FromParameter for u32 {
-    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, String> {
+    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, ArgsError> {
         match v {
             ParameterValue::Integer(i) if (0..=i64::from(u32::MAX)).contains(i) => Ok(*i as u32),
             _ => Err(wrong(name, "a non-negative integer", v)),
@@ -212,7 +233,7 @@ impl FromParameter for u32 {
 }
 
 impl FromParameter for String {
-    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, String> {
+    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, ArgsError> {
         match v {
             ParameterValue::String(s) => Ok(s.clone()),
             _ => Err(wrong(name, "a string", v)),
@@ -221,7 +242,7 @@ impl FromParameter for String {
 }
 
 impl FromParameter for Vec<String> {
-    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, String> {
+    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, ArgsError> {
         match v {
             ParameterValue::StringArray(s) => Ok(s.clone()),
             ParameterValue::String(s) => Ok(s
@@ -267,7 +288,7 @@ impl ToParameter for Vec<String> {
 }
 
 /// The last `-p name:=…` given for `name`, typed; `None` when not given.
-pub fn lookup<T: FromParameter>(ros: &RosArgs, name: &str) -> Result<Option<T>, String> {
+pub fn lookup<T: FromParameter>(ros: &RosArgs, name: &str) -> Result<Option<T>, ArgsError> {
     ros.params
         .iter()
         .rev()
@@ -277,12 +298,12 @@ pub fn lookup<T: FromParameter>(ros: &RosArgs, name: &str) -> Result<Option<T>, 
 }
 
 /// Refuses `-p` names not in `known` (a typo would otherwise be ignored).
-pub fn check_known(ros: &RosArgs, known: &[&str]) -> Result<(), String> {
+pub fn check_known(ros: &RosArgs, known: &[&str]) -> Result<(), ArgsError> {
     for (k, _) in &ros.params {
         if !known.contains(&k.as_str()) {
-            return Err(format!(
-                "unknown parameter `{k}` (known: {})",
-                known.join(", ")
+            return Err(ArgsError::new(
+                k,
+                format!("unknown parameter `{k}` (known: {})", known.join(", ")),
             ));
         }
     }
@@ -348,7 +369,7 @@ mod tests {
             ParameterValue::DoubleArray(vec![1.0, 2.5])
         );
         let r = parse_ros_args(&s(&["-p", "stale_after:=x"])).unwrap();
-        let e = lookup::<u32>(&r, "stale_after").unwrap_err();
+        let e = lookup::<u32>(&r, "stale_after").unwrap_err().to_string();
         assert!(e.contains("stale_after"), "{e}");
     }
 
@@ -361,7 +382,7 @@ mod tests {
             vec!["--bogus"],
             vec!["-r", "__ns:=/9bad"],
         ] {
-            let e = parse_ros_args(&s(&bad)).unwrap_err();
+            let e = parse_ros_args(&s(&bad)).unwrap_err().to_string();
             assert!(!e.contains('\n'), "{e}");
         }
         let r = parse_ros_args(&s(&["-p", "typo:=1"])).unwrap();

@@ -8,8 +8,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
-
+use super::error::BagError;
 use super::msg::{RosMessage, to_cdr};
 
 /// rosbag2's `offered_qos_profiles` for a reliable, volatile, keep-last 10
@@ -49,29 +48,29 @@ pub struct BagWriter {
 impl BagWriter {
     /// Creates the recording folder `dir` (which must not exist yet, as
     /// rosbag2 requires) and its MCAP file.
-    pub fn create(dir: &Path) -> Result<Self> {
+    pub fn create(dir: &Path) -> Result<Self, BagError> {
         if dir.exists() {
-            bail!(
-                "{}: already exists; rosbag2 writes a new folder",
-                dir.display()
-            );
+            return Err(BagError::new(
+                dir.display(),
+                "already exists; rosbag2 writes a new folder",
+            ));
         }
         std::fs::create_dir_all(dir)
-            .with_context(|| format!("{}: cannot create", dir.display()))?;
+            .map_err(|e| BagError::new(dir.display(), format!("cannot create: {e}")))?;
         let stem = dir
             .file_name()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "recording".into());
         let file_name = format!("{stem}_0.mcap");
         let path = dir.join(&file_name);
-        let f =
-            File::create(&path).with_context(|| format!("{}: cannot create", path.display()))?;
+        let f = File::create(&path)
+            .map_err(|e| BagError::new(path.display(), format!("cannot create: {e}")))?;
         let mcap = mcap::WriteOptions::new()
             .profile("ros2")
             .library("uavreg")
             .compression(None)
             .create(BufWriter::new(f))
-            .with_context(|| format!("{}: cannot start MCAP", path.display()))?;
+            .map_err(|e| BagError::new(path.display(), format!("cannot start MCAP: {e}")))?;
         Ok(Self {
             dir: dir.to_path_buf(),
             file_name,
@@ -85,7 +84,7 @@ impl BagWriter {
         })
     }
 
-    fn topic<M: RosMessage>(&mut self, name: &str, best_effort: bool) -> Result<usize> {
+    fn topic<M: RosMessage>(&mut self, name: &str, best_effort: bool) -> Result<usize, BagError> {
         if let Some(&i) = self.by_name.get(name) {
             return Ok(i);
         }
@@ -95,14 +94,18 @@ impl BagWriter {
             None => {
                 let id = self
                     .mcap
-                    .add_schema(&type_name, "ros2msg", M::definition().as_bytes())?;
+                    .add_schema(&type_name, "ros2msg", M::definition().as_bytes())
+                    .map_err(|e| self.mcap_error(e))?;
                 self.schemas.insert(type_name.clone(), id);
                 id
             }
         };
         let mut meta = BTreeMap::new();
         meta.insert("offered_qos_profiles".to_string(), qos_yaml(best_effort));
-        let channel = self.mcap.add_channel(schema, name, "cdr", &meta)?;
+        let channel = self
+            .mcap
+            .add_channel(schema, name, "cdr", &meta)
+            .map_err(|e| self.mcap_error(e))?;
         self.topics.push(Topic {
             name: name.to_string(),
             type_name,
@@ -115,7 +118,12 @@ impl BagWriter {
     }
 
     /// Records `msg` on topic `name` at `time_ns` (ROS time, ns).
-    pub fn write<M: RosMessage>(&mut self, name: &str, msg: &M, time_ns: u64) -> Result<()> {
+    pub fn write<M: RosMessage>(
+        &mut self,
+        name: &str,
+        msg: &M,
+        time_ns: u64,
+    ) -> Result<(), BagError> {
         self.write_qos(name, msg, time_ns, false)
     }
 
@@ -126,21 +134,27 @@ impl BagWriter {
         msg: &M,
         time_ns: u64,
         best_effort: bool,
-    ) -> Result<()> {
+    ) -> Result<(), BagError> {
         let i = self.topic::<M>(name, best_effort)?;
-        let data = to_cdr(msg).map_err(anyhow::Error::msg)?;
+        let data = to_cdr(msg).map_err(|e| BagError::new(name, e))?;
         let header = mcap::records::MessageHeader {
             channel_id: self.topics[i].channel,
             sequence: self.sequence,
             log_time: time_ns,
             publish_time: time_ns,
         };
-        self.mcap.write_to_known_channel(&header, &data)?;
+        self.mcap
+            .write_to_known_channel(&header, &data)
+            .map_err(|e| self.mcap_error(e))?;
         self.sequence = self.sequence.wrapping_add(1);
         self.topics[i].count += 1;
         self.first_ns = Some(self.first_ns.map_or(time_ns, |f| f.min(time_ns)));
         self.last_ns = self.last_ns.max(time_ns);
         Ok(())
+    }
+
+    fn mcap_error(&self, e: mcap::McapError) -> BagError {
+        BagError::new(self.dir.join(&self.file_name).display(), e)
     }
 
     /// Messages written so far.
@@ -149,8 +163,13 @@ impl BagWriter {
     }
 
     /// Ends the MCAP file and writes `metadata.yaml`.
-    pub fn finish(mut self) -> Result<PathBuf> {
-        self.mcap.finish().context("cannot finish the MCAP file")?;
+    pub fn finish(mut self) -> Result<PathBuf, BagError> {
+        self.mcap.finish().map_err(|e| {
+            BagError::new(
+                self.dir.join(&self.file_name).display(),
+                format!("cannot finish the MCAP file: {e}"),
+            )
+        })?;
         let start = self.first_ns.unwrap_or(0);
         let duration = self.last_ns.saturating_sub(start);
         let count = self.message_count();
@@ -185,7 +204,8 @@ impl BagWriter {
             self.file_name
         ));
         let meta = self.dir.join("metadata.yaml");
-        std::fs::write(&meta, y).with_context(|| format!("{}: cannot write", meta.display()))?;
+        std::fs::write(&meta, y)
+            .map_err(|e| BagError::new(meta.display(), format!("cannot write: {e}")))?;
         Ok(self.dir)
     }
 }

@@ -1,16 +1,19 @@
 //! ground_control's epoch logic, free of DDS: it holds each UAV's newest good
-//! state, says when an epoch can be decided (ROS.md, "The epoch protocol"),
+//! state, says when an epoch can be decided (docs/ros.md),
 //! and turns the policy's moves into one command per UAV. The node
 //! (`ground_control.rs`) only feeds it messages and publishes what it returns.
 
+use crate::control::schedule::{Member, Runner};
 use crate::control::trained::PolicyController;
-use crate::env::{Move, shorten_to_area};
+use crate::env::{Move, Status, shorten_to_area};
 use crate::model::Point;
+use crate::policy::{PolicyError, Schedule};
 
+use super::error::{ArgsError, RosError};
 use super::msg::{Header, MoveCommand, Time};
 
 /// The epoch of a stamp `s` seconds with epochs of `period` s:
-/// floor(s / T + 1e-6) (ROS.md).
+/// floor(s / T + 1e-6) (docs/ros.md).
 pub fn epoch_of(s: f64, period: f64) -> u32 {
     let e = (s / period + 1e-6).floor();
     if e.is_finite() && e >= 0.0 {
@@ -37,10 +40,16 @@ pub struct DeciderConfig {
     pub area_side: f64,
     /// Highest altitude accepted, units (above: out of range).
     pub max_altitude: f64,
+    /// Serving altitude H, units: a UAV there serves.
+    pub altitude: f64,
+    /// Ground altitude h_min, units: a UAV there has not launched.
+    pub h_min: f64,
+    /// E_Thre, unit·s: a UAV at or below it has quit.
+    pub e_thre: f64,
 }
 
 impl DeciderConfig {
-    /// ROS.md's defaults for the UAVs `uavs` in MODEL.md's area: T = 10 s,
+    /// docs/ros.md's defaults for the UAVs `uavs` in docs/model.md's area: T = 10 s,
     /// E_cap = 2000 unit·s, stale after 3 epochs, altitudes up to 2H.
     pub fn defaults(uavs: Vec<String>) -> Self {
         let p = crate::model::Params::default();
@@ -52,6 +61,9 @@ impl DeciderConfig {
             unit_m: p.unit_m,
             area_side: p.area_side,
             max_altitude: 2.0 * p.altitude,
+            altitude: p.altitude,
+            h_min: p.h_min,
+            e_thre: p.e_thre,
         }
     }
 }
@@ -142,55 +154,133 @@ pub struct Decision {
     pub stale: Vec<usize>,
     /// The UAVs whose command was shortened at the area's edge.
     pub shortened: Vec<usize>,
+    /// A schedule's stage that starts deciding at this epoch: its number
+    /// (1-based), its policy file and the UAV in each of its slots.
+    pub switched: Option<(usize, String, Vec<String>)>,
+    /// What the schedule warns about at this epoch (a stage that cannot
+    /// start).
+    pub warnings: Vec<String>,
 }
 
 /// ground_control's state between messages.
 #[derive(Debug, Clone)]
 pub struct Decider {
     config: DeciderConfig,
-    controller: PolicyController,
+    runner: Runner,
     held: Vec<Held>,
+    /// Each UAV's status from `/fleet/status`, and its epoch.
+    lineup: Option<(u32, Vec<Status>)>,
+    /// The UAVs whose battery was seen at or below E_Thre (a quit is final).
+    quit: Vec<bool>,
     /// The epoch of the first good reading from anyone (staleness counts
     /// from it for a UAV never heard).
     start: Option<u32>,
     /// The newest epoch decided.
     decided: Option<u32>,
-    state: Vec<f64>,
+}
+
+/// A reading refused as bad: the warning to log, naming the UAV and topic.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{message}")]
+pub struct BadReading {
+    /// `dropped uavK/topic: why`.
+    pub message: String,
+}
+
+/// A setting that must be a finite number > 0 (`epoch_period` in s,
+/// `battery_capacity` in unit·s).
+fn check_positive(name: &str, unit: &str, v: f64) -> Result<(), ArgsError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ArgsError::new(
+            name,
+            format!("{name} must be > 0 {unit}, got {v}"),
+        ))
+    }
+}
+
+fn check_epoch_period(t: f64) -> Result<(), ArgsError> {
+    check_positive("epoch_period", "s", t)
+}
+
+fn check_battery_capacity(e: f64) -> Result<(), ArgsError> {
+    check_positive("battery_capacity", "unit·s", e)
 }
 
 impl Decider {
     /// A decider for a fleet running `controller`; the policy must already
     /// fit the fleet (`uavs.len()` = its UAV count).
-    pub fn new(config: DeciderConfig, controller: PolicyController) -> Result<Self, String> {
-        let n = controller.policy().meta.scenario.uavs;
+    pub fn new(config: DeciderConfig, controller: PolicyController) -> Result<Self, RosError> {
+        let policy = controller.policy();
+        let n = policy.meta.scenario.uavs;
         if config.uavs.len() != n {
-            return Err(format!(
-                "{}: the policy drives {n} UAVs but the fleet has {} ({})",
-                controller.policy().path.display(),
-                config.uavs.len(),
-                config.uavs.join(", ")
-            ));
+            return Err(PolicyError::new(
+                policy.path.display(),
+                format!(
+                    "the policy drives {n} UAVs but the fleet has {} ({})",
+                    config.uavs.len(),
+                    config.uavs.join(", ")
+                ),
+            )
+            .into());
         }
-        if !(config.epoch_period.is_finite() && config.epoch_period > 0.0) {
-            return Err(format!(
-                "epoch_period must be > 0 s, got {}",
-                config.epoch_period
-            ));
-        }
-        if !(config.battery_capacity.is_finite() && config.battery_capacity > 0.0) {
-            return Err(format!(
-                "battery_capacity must be > 0 unit·s, got {}",
-                config.battery_capacity
-            ));
-        }
+        let runner = Runner::single(policy.clone(), config.uavs.clone());
+        Self::with_runner(config, runner)
+    }
+
+    /// A decider for a fleet running `schedule`; the schedule must already
+    /// fit the fleet (checked against its scenario).
+    pub fn scheduled(config: DeciderConfig, schedule: &Schedule) -> Result<Self, RosError> {
+        let runner = Runner::new(schedule, config.uavs.clone());
+        Self::with_runner(config, runner)
+    }
+
+    fn with_runner(config: DeciderConfig, runner: Runner) -> Result<Self, RosError> {
+        check_epoch_period(config.epoch_period)?;
+        check_battery_capacity(config.battery_capacity)?;
+        let n = config.uavs.len();
         Ok(Self {
             held: vec![Held::default(); n],
+            quit: vec![false; n],
+            lineup: None,
             config,
-            controller,
+            runner,
             start: None,
             decided: None,
-            state: Vec::new(),
         })
+    }
+
+    /// Takes `/fleet/status`'s lineup for `epoch` (`uav_status`, fleet
+    /// order); it drives a schedule's stage switches when it is there. A
+    /// lineup of another length or with an unknown status is ignored.
+    pub fn set_lineup(&mut self, epoch: u32, status: &[u8]) {
+        let parsed: Option<Vec<Status>> = status.iter().map(|&s| Status::from_code(s)).collect();
+        if let Some(st) = parsed.filter(|st| st.len() == self.config.uavs.len()) {
+            self.lineup = Some((epoch, st));
+        }
+    }
+
+    /// UAV `i`'s status at `epoch`: the lineup's for that epoch when it came,
+    /// else read from its state (a battery at or below E_Thre has quit, a
+    /// UAV at H serves, one above the ground climbs, else it waits).
+    fn status(&self, i: usize, epoch: u32) -> Status {
+        if let Some((e, st)) = &self.lineup
+            && *e == epoch
+        {
+            return st[i];
+        }
+        let c = &self.config;
+        let alt = self.held[i].altitude.map_or(c.altitude, |a| a.1);
+        if self.quit[i] {
+            Status::Quit
+        } else if alt >= c.altitude - 1e-9 {
+            Status::Serving
+        } else if alt > c.h_min + 1e-9 {
+            Status::Ascending
+        } else {
+            Status::Waiting
+        }
     }
 
     /// The settings.
@@ -200,10 +290,8 @@ impl Decider {
 
     /// Changes the epoch period, E_cap or stale_after at run time (the
     /// parameter services); invalid values are refused with the reason.
-    pub fn set_epoch_period(&mut self, t: f64) -> Result<(), String> {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(format!("epoch_period must be > 0 s, got {t}"));
-        }
+    pub fn set_epoch_period(&mut self, t: f64) -> Result<(), ArgsError> {
+        check_epoch_period(t)?;
         self.config.epoch_period = t;
         Ok(())
     }
@@ -214,10 +302,8 @@ impl Decider {
     }
 
     /// See [`Decider::set_epoch_period`].
-    pub fn set_battery_capacity(&mut self, e: f64) -> Result<(), String> {
-        if !(e.is_finite() && e > 0.0) {
-            return Err(format!("battery_capacity must be > 0 unit·s, got {e}"));
-        }
+    pub fn set_battery_capacity(&mut self, e: f64) -> Result<(), ArgsError> {
+        check_battery_capacity(e)?;
         self.config.battery_capacity = e;
         Ok(())
     }
@@ -225,6 +311,9 @@ impl Decider {
     /// Forgets every state and decision (time went backwards: a new run).
     pub fn restart(&mut self) {
         self.held.iter_mut().for_each(|h| *h = Held::default());
+        self.quit.iter_mut().for_each(|q| *q = false);
+        self.lineup = None;
+        self.runner.reset();
         self.start = None;
         self.decided = None;
     }
@@ -260,14 +349,16 @@ impl Decider {
         uav: usize,
         stamp: Option<Time>,
         reading: Reading,
-    ) -> Result<Ingest, String> {
+    ) -> Result<Ingest, BadReading> {
         let c = &self.config;
         let name = c
             .uavs
             .get(uav)
             .cloned()
             .unwrap_or_else(|| format!("#{uav}"));
-        let bad = |what: String| format!("dropped {name}/{}: {what}", reading.topic());
+        let bad = |what: String| BadReading {
+            message: format!("dropped {name}/{}: {what}", reading.topic()),
+        };
         if uav >= self.held.len() {
             return Err(bad("no such UAV".into()));
         }
@@ -326,7 +417,12 @@ impl Decider {
                 if !fresh {
                     return Ok(Ingest::Old);
                 }
-                held.energy = Some((epoch, p * c.battery_capacity));
+                let e = p * c.battery_capacity;
+                held.energy = Some((epoch, e));
+                // The percentage is an f32: allow its rounding at E_Thre.
+                if e <= c.e_thre + f64::from(f32::EPSILON) * c.battery_capacity {
+                    self.quit[uav] = true;
+                }
             }
             Reading::Altitude { metres } => {
                 if !in_range(metres, 0.0, max_alt_m) {
@@ -385,43 +481,44 @@ impl Decider {
             return None;
         }
         self.decided = Some(epoch);
-        let c = &self.config;
-        let policy = self.controller.policy();
-        let layout = policy.meta.scenario.layout;
-        let d_max = policy.meta.action.d_max;
-        let centre = Point::new(c.area_side / 2.0, c.area_side / 2.0);
+        let centre = Point::new(self.config.area_side / 2.0, self.config.area_side / 2.0);
         let positions: Vec<Point> = self
             .held
             .iter()
             .map(|h| h.pose.map_or(centre, |p| p.1))
             .collect();
-        let held = &self.held;
-        layout.encode_with(
-            held.len(),
-            |i| {
-                let h = &held[i];
-                (
-                    positions[i],
-                    h.energy.map_or(0.0, |e| e.1),
-                    h.altitude.map_or(0.0, |a| a.1),
-                )
-            },
-            epoch,
-            &mut self.state,
-        );
-        // Decoded here, not by the controller, so that every move is
-        // shortened at the edge (ROS.md) whatever the policy's edge rule.
-        let moves = policy
-            .meta
-            .action
-            .decoding
-            .decode(&policy.actor.act(&self.state), d_max);
+        let members: Vec<Member> = (0..self.held.len())
+            .map(|i| Member {
+                pos: positions[i],
+                energy: self.held[i].energy.map_or(0.0, |e| e.1),
+                altitude: self.held[i].altitude.map_or(0.0, |a| a.1),
+                status: self.status(i, epoch),
+            })
+            .collect();
+        let before = self.runner.switches().len();
+        // Decoded by the runner, shortened here, so that every move is
+        // shortened at the edge (docs/ros.md) whatever the policy's edge rule.
+        let moves = self.runner.moves(epoch, &members);
+        let d_max = self.runner.policy().meta.action.d_max;
+        let switched = self.runner.switches()[before..].last().map(|w| {
+            let stage = &self.runner.stages()[w.stage];
+            let slots = w
+                .slots
+                .iter()
+                .map(|&i| self.config.uavs[i].clone())
+                .collect();
+            (w.stage + 1, stage.label(), slots)
+        });
+        let warnings = self.runner.take_warnings();
+        let c = &self.config;
         let stamp = Time::from_secs(f64::from(epoch) * c.epoch_period);
         let mut out = Decision {
             epoch,
             commands: Vec::with_capacity(moves.len()),
             stale: Vec::new(),
             shortened: Vec::new(),
+            switched,
+            warnings,
         };
         for (i, m) in moves.iter().enumerate() {
             let m = if self.held[i].newest_epoch().or(self.start).is_none()

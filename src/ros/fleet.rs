@@ -1,6 +1,6 @@
 //! fleet_sim's epoch logic, free of DDS: the scenario's fleet and users
 //! stepped by the model, the messages each epoch publishes, and the commands
-//! collected for the next step (ROS.md, "The epoch protocol").
+//! collected for the next step (docs/ros.md).
 
 use std::sync::Arc;
 
@@ -39,7 +39,7 @@ pub enum CommandOutcome {
     Accepted,
     /// A second command for the same UAV and epoch; the first one stands.
     Duplicate,
-    /// For another epoch; ignored (ROS.md).
+    /// For another epoch; ignored (docs/ros.md).
     OtherEpoch(u32),
     /// Not a usable move (NaN, negative, beyond d_max): the warning to log;
     /// the UAV hovers unless a good command follows.

@@ -1,29 +1,29 @@
 //! The `fleet_sim` node: the fleet and users of a scenario stepped by the
 //! model; publishes `/clock`, every UAV's pose, battery and altitude and
 //! `/fleet/status`, applies `/uavK/cmd`, in lockstep or real time, and can
-//! record everything as a rosbag2 MCAP (ROS.md).
+//! record everything as a rosbag2 MCAP (docs/ros.md).
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, anyhow};
 use futures::StreamExt;
-use futures::stream::{BoxStream, select_all};
+use futures::stream::{BoxStream, SelectAll, select_all};
 use ros2_client::{Parameter, ParameterValue};
 
 use crate::scenario::Scenario;
 
 use super::args::ToParameter;
 use super::bag::BagWriter;
+use super::error::RosError;
 use super::fleet::{CommandOutcome, Fleet, RunSummary};
-use super::msg::{BatteryState, Clock, FleetStatus, Float64, MoveCommand, PoseStamped};
+use super::msg::{BatteryState, Clock, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
 use super::node::{RosNode, Validator, runtime, shutdown_signal};
-use super::topics::{CLOCK, FLEET_STATUS, UavTopic, qos_clock, qos_reliable, resolve, uav_topic};
+use super::topics::{CLOCK, FLEET_STATUS, UavTopics, qos_clock, qos_reliable, resolve};
 
 /// The node's name.
 pub const NODE_NAME: &str = "fleet_sim";
 
-/// fleet_sim's settings: its ROS parameters (ROS.md) and where it runs.
+/// fleet_sim's settings: its ROS parameters (docs/ros.md) and where it runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FleetSimOptions {
     /// `scenario`: the scenario file.
@@ -51,7 +51,7 @@ pub struct FleetSimOptions {
 }
 
 impl FleetSimOptions {
-    /// The ROS.md defaults for `scenario`.
+    /// The documented defaults for `scenario`.
     pub fn new(scenario: PathBuf) -> Self {
         Self {
             scenario,
@@ -67,7 +67,7 @@ impl FleetSimOptions {
         }
     }
 
-    /// The ROS parameter names, in ROS.md's order.
+    /// The ROS parameter names, in the documented order.
     pub const PARAMETERS: [&'static str; 5] = [
         "scenario",
         "use_sim_time",
@@ -88,84 +88,353 @@ fn validator() -> Validator {
     })
 }
 
+/// The node's parameters as declared at start-up.
+fn declared(opts: &FleetSimOptions) -> Vec<Parameter> {
+    let p = |name: &str, value: ParameterValue| Parameter {
+        name: name.into(),
+        value,
+    };
+    let record = opts.record.as_ref().map(|p| p.display().to_string());
+    vec![
+        p(
+            "scenario",
+            opts.scenario.display().to_string().to_parameter(),
+        ),
+        p("use_sim_time", opts.use_sim_time.to_parameter()),
+        p("lockstep", opts.lockstep.to_parameter()),
+        p("command_timeout", opts.command_timeout.to_parameter()),
+        p("record", record.unwrap_or_default().to_parameter()),
+    ]
+}
+
+/// Every topic the node writes or reads, UAVs in the scenario's order.
+struct Endpoints {
+    poses: Vec<ros2_client::Publisher<PoseStamped>>,
+    batteries: Vec<ros2_client::Publisher<BatteryState>>,
+    altitudes: Vec<ros2_client::Publisher<Float64>>,
+    cmds: Vec<ros2_client::Subscription<MoveCommand>>,
+    status: ros2_client::Publisher<FleetStatus>,
+    clock: Option<ros2_client::Publisher<Clock>>,
+    topics: Vec<UavTopics>,
+    status_name: String,
+    clock_name: String,
+}
+
+impl Endpoints {
+    fn open(ros: &mut RosNode, ns: &str, names: &[String], clock: bool) -> Result<Self, RosError> {
+        let qos = qos_reliable();
+        let topics = names
+            .iter()
+            .map(|name| UavTopics::of(ns, name))
+            .collect::<Result<Vec<_>, _>>()?;
+        let (mut poses, mut batteries, mut altitudes, mut cmds) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for t in &topics {
+            poses.push(ros.publisher(&t.pose, &qos)?);
+            batteries.push(ros.publisher(&t.battery, &qos)?);
+            altitudes.push(ros.publisher(&t.altitude, &qos)?);
+            cmds.push(ros.subscription(&t.cmd, &qos)?);
+        }
+        let status_name = resolve(ns, FLEET_STATUS)?;
+        let status = ros.publisher::<FleetStatus>(&status_name, &qos)?;
+        let clock_name = resolve(ns, CLOCK)?;
+        let clock = if clock {
+            Some(ros.publisher::<Clock>(&clock_name, &qos_clock())?)
+        } else {
+            None
+        };
+        Ok(Self {
+            poses,
+            batteries,
+            altitudes,
+            cmds,
+            status,
+            clock,
+            topics,
+            status_name: status_name.to_string(),
+            clock_name: clock_name.to_string(),
+        })
+    }
+
+    /// Whether a controller is on every UAV topic: a writer on each cmd
+    /// topic and a reader on each state topic.
+    fn controlled(&self, node: &ros2_client::Node) -> bool {
+        self.cmds.iter().all(|s| s.get_publisher_count(node) > 0)
+            && self
+                .poses
+                .iter()
+                .all(|p| p.get_subscription_count(node) > 0)
+            && self
+                .altitudes
+                .iter()
+                .all(|p| p.get_subscription_count(node) > 0)
+            && self
+                .batteries
+                .iter()
+                .all(|p| p.get_subscription_count(node) > 0)
+    }
+
+    /// Whether no controller writes on any cmd topic any more.
+    fn abandoned(&self, node: &ros2_client::Node) -> bool {
+        self.cmds.iter().all(|s| s.get_publisher_count(node) == 0)
+    }
+
+    /// Every cmd subscription merged into one stream, tagged by UAV.
+    fn commands(&self) -> SelectAll<BoxStream<'_, (usize, Result<MoveCommand, String>)>> {
+        select_all(self.cmds.iter().enumerate().map(|(k, s)| {
+            s.async_stream()
+                .map(move |r| (k, r.map(|(m, _)| m).map_err(|e| format!("{e:?}"))))
+                .boxed()
+        }))
+    }
+}
+
+/// Why the run ended, or the error that ended it.
+type Outcome = Result<String, RosError>;
+
+/// What a shutdown signal says about itself.
+fn signalled(s: Result<&'static str, RosError>) -> String {
+    s.map(str::to_string).unwrap_or_else(|e| e.to_string())
+}
+
+/// One episode over DDS: the fleet, its recording and its clock.
+struct Sim<'a> {
+    ros: &'a RosNode,
+    io: &'a Endpoints,
+    fleet: Fleet,
+    bag: Option<BagWriter>,
+    opts: &'a FleetSimOptions,
+    /// Epochs added to the fleet's on wall time (stamps start at the next
+    /// whole epoch); 0 on simulated time.
+    offset_epochs: u32,
+    period: f64,
+}
+
+impl Sim<'_> {
+    /// The epoch as the wire shows it.
+    fn ros_epoch(&self) -> u32 {
+        self.fleet.epoch() + self.offset_epochs
+    }
+
+    fn stamp_ns(&self) -> u64 {
+        u64::from(self.ros_epoch()) * (self.period * 1e9) as u64
+    }
+
+    /// Publishes (and records) `/clock`, every UAV's state and the status.
+    fn publish_epoch(&mut self) -> Result<(), RosError> {
+        let stamp_ns = self.stamp_ns();
+        let stamp = Time::from_nanos(stamp_ns as i64);
+        let mut m = self.fleet.messages();
+        for h in m
+            .poses
+            .iter_mut()
+            .map(|p| &mut p.header)
+            .chain(m.batteries.iter_mut().map(|b| &mut b.header))
+            .chain(std::iter::once(&mut m.status.header))
+        {
+            h.stamp = stamp;
+        }
+        m.clock.clock = stamp;
+        m.status.epoch = self.ros_epoch();
+        let (io, ros) = (self.io, self.ros);
+        if let Some(c) = &io.clock {
+            let _ = c.publish(m.clock);
+            if let Some(b) = self.bag.as_mut() {
+                b.write_qos(&io.clock_name, &m.clock, stamp_ns, true)?;
+            }
+        }
+        for (k, names) in io.topics.iter().enumerate() {
+            let uav = &self.fleet.names()[k];
+            let warn =
+                |what: &str, e: String| ros.warn(&format!("cannot publish {uav}/{what}: {e}"));
+            if let Err(e) = io.poses[k].publish(m.poses[k].clone()) {
+                warn("pose", format!("{e:?}"));
+            }
+            if let Err(e) = io.batteries[k].publish(m.batteries[k].clone()) {
+                warn("battery", format!("{e:?}"));
+            }
+            if let Err(e) = io.altitudes[k].publish(m.altitudes[k]) {
+                warn("altitude", format!("{e:?}"));
+            }
+            if let Some(b) = self.bag.as_mut() {
+                b.write(&names.pose.to_string(), &m.poses[k], stamp_ns)?;
+                b.write(&names.battery.to_string(), &m.batteries[k], stamp_ns)?;
+                b.write(&names.altitude.to_string(), &m.altitudes[k], stamp_ns)?;
+            }
+        }
+        if let Err(e) = io.status.publish(m.status.clone()) {
+            ros.warn(&format!("cannot publish {}: {e:?}", io.status_name));
+        }
+        if let Some(b) = self.bag.as_mut() {
+            b.write(&io.status_name, &m.status, stamp_ns)?;
+        }
+        Ok(())
+    }
+
+    /// How long to gather this epoch's commands: lockstep's command timeout
+    /// (the parameter, as set now), or up to the next epoch of wall time.
+    fn gather_time(&self, start: Instant) -> Duration {
+        if self.opts.lockstep {
+            let ct = match self.ros.node.get_parameter("command_timeout") {
+                Some(ParameterValue::Double(d)) if d >= 0.0 => d,
+                Some(ParameterValue::Integer(i)) if i >= 0 => i as f64,
+                _ => self.opts.command_timeout,
+            };
+            Duration::from_secs_f64(ct)
+        } else {
+            let next = Duration::from_secs_f64(f64::from(self.fleet.epoch() + 1) * self.period);
+            next.saturating_sub(start.elapsed())
+        }
+    }
+
+    /// Takes one command for UAV `k`: applied and recorded, or warned about.
+    fn on_command(&mut self, k: usize, received: MoveCommand) -> Result<(), RosError> {
+        let (now, stamp_ns) = (self.ros_epoch(), self.stamp_ns());
+        let uav = self.fleet.names()[k].clone();
+        let mut cmd = received.clone();
+        cmd.epoch = cmd.epoch.wrapping_sub(self.offset_epochs);
+        let warn = match self.fleet.command(k, &cmd) {
+            CommandOutcome::Accepted => {
+                if let Some(b) = self.bag.as_mut() {
+                    b.write(&self.io.topics[k].cmd.to_string(), &received, stamp_ns)?;
+                }
+                return Ok(());
+            }
+            CommandOutcome::Duplicate => format!("second {uav}/cmd for epoch {now} ignored"),
+            CommandOutcome::OtherEpoch(e) => format!(
+                "{uav}/cmd for epoch {} ignored (now {now})",
+                e.wrapping_add(self.offset_epochs)
+            ),
+            CommandOutcome::Invalid(w) => w,
+        };
+        self.ros.warn(&warn);
+        Ok(())
+    }
+}
+
+/// Waits for ground_control before epoch 0 (at most `wait_for_control` s);
+/// `Some(why)` when a signal came first.
+async fn wait_for_control<S>(
+    ros: &RosNode,
+    io: &Endpoints,
+    wait: f64,
+    signal: &mut S,
+) -> Option<String>
+where
+    S: std::future::Future<Output = Result<&'static str, RosError>> + Unpin,
+{
+    let t0 = Instant::now();
+    loop {
+        if io.controlled(&ros.node) {
+            // Let the other side finish matching our writers too.
+            tokio::time::sleep(Duration::from_millis(300)).await;
+            return None;
+        }
+        if t0.elapsed().as_secs_f64() > wait {
+            ros.warn(&format!(
+                "no controller on every UAV topic after {wait} s; starting anyway"
+            ));
+            return None;
+        }
+        tokio::select! {
+            _ = tokio::time::sleep(Duration::from_millis(20)) => {}
+            s = &mut *signal => return Some(signalled(s)),
+        }
+    }
+}
+
+/// Runs the episode to its end (or a signal): publish, gather, step.
+async fn episode(sim: &mut Sim<'_>) -> Outcome {
+    let signal = shutdown_signal();
+    tokio::pin!(signal);
+    if let Some(why) =
+        wait_for_control(sim.ros, sim.io, sim.opts.wait_for_control, &mut signal).await
+    {
+        return Ok(why);
+    }
+    let mut inputs = sim.io.commands();
+    let start = Instant::now();
+    loop {
+        sim.publish_epoch()?;
+        if sim.fleet.is_done() {
+            return Ok("end of episode".to_string());
+        }
+        let deadline = tokio::time::Instant::now() + sim.gather_time(start);
+        let now = sim.ros_epoch();
+        loop {
+            if sim.opts.lockstep && sim.fleet.all_commanded() {
+                break;
+            }
+            tokio::select! {
+                got = inputs.next() => match got {
+                    None => break,
+                    Some((k, Err(e))) => {
+                        let uav = &sim.fleet.names()[k];
+                        sim.ros.warn(&format!("unreadable {uav}/cmd dropped: {e}"));
+                    }
+                    Some((k, Ok(cmd))) => sim.on_command(k, cmd)?,
+                },
+                _ = tokio::time::sleep_until(deadline) => {
+                    if sim.opts.lockstep {
+                        if sim.io.abandoned(&sim.ros.node) {
+                            return Err(RosError::Stopped(format!(
+                                "epoch {now}: no controller publishes on any /uavK/cmd any more; stopping"
+                            )));
+                        }
+                        sim.ros.warn(&format!(
+                            "epoch {now}: no command from every UAV within the command timeout; the rest hover"
+                        ));
+                    }
+                    break;
+                }
+                s = &mut signal => return Ok(signalled(s)),
+            }
+        }
+        for c in sim.fleet.step() {
+            sim.ros.info(&format!(
+                "epoch {}: {} is now {}",
+                c.epoch + sim.offset_epochs,
+                c.uav,
+                c.status
+            ));
+        }
+    }
+}
+
+/// Wall-clock stamps (use_sim_time false) start at the next whole epoch.
+fn wall_offset(use_sim_time: bool, period: f64) -> u32 {
+    if use_sim_time {
+        return 0;
+    }
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0);
+    (now / period).ceil() as u32
+}
+
 /// Runs one episode of the scenario over DDS; returns its record (and
 /// writes the recording, when asked). Stops early on SIGINT or SIGTERM,
 /// keeping what was recorded.
-pub fn run(opts: FleetSimOptions) -> Result<RunSummary> {
+pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
     let scenario = Scenario::load(&opts.scenario)?;
-    let mut fleet = Fleet::new(scenario.config.clone());
+    let fleet = Fleet::new(scenario.config.clone());
     let names = fleet.names().to_vec();
     let period = fleet.env().params().slot_s;
-    let mut bag = match &opts.record {
+    let bag = match &opts.record {
         Some(dir) => Some(BagWriter::create(dir)?),
         None => None,
     };
-    let params = vec![
-        Parameter {
-            name: "scenario".into(),
-            value: opts.scenario.display().to_string().to_parameter(),
-        },
-        Parameter {
-            name: "use_sim_time".into(),
-            value: opts.use_sim_time.to_parameter(),
-        },
-        Parameter {
-            name: "lockstep".into(),
-            value: opts.lockstep.to_parameter(),
-        },
-        Parameter {
-            name: "command_timeout".into(),
-            value: opts.command_timeout.to_parameter(),
-        },
-        Parameter {
-            name: "record".into(),
-            value: opts
-                .record
-                .as_ref()
-                .map(|p| p.display().to_string())
-                .unwrap_or_default()
-                .to_parameter(),
-        },
-    ];
     let mut ros = RosNode::start(
         opts.domain,
         &opts.node_name,
         &opts.namespace,
-        params,
+        declared(&opts),
         &["scenario", "record", "lockstep"],
         validator(),
         opts.quiet,
     )?;
-    let ns = opts.namespace.clone();
-    let qos = qos_reliable();
-    let err = |e: String| anyhow!(e);
-    let mut poses = Vec::new();
-    let mut batteries = Vec::new();
-    let mut altitudes = Vec::new();
-    let mut cmds = Vec::new();
-    let mut topic_names = Vec::new();
-    for name in &names {
-        let t = |k| uav_topic(&ns, name, k).map_err(err);
-        poses.push(ros.publisher::<PoseStamped>(&t(UavTopic::Pose)?, &qos)?);
-        batteries.push(ros.publisher::<BatteryState>(&t(UavTopic::Battery)?, &qos)?);
-        altitudes.push(ros.publisher::<Float64>(&t(UavTopic::Altitude)?, &qos)?);
-        cmds.push(ros.subscription::<MoveCommand>(&t(UavTopic::Cmd)?, &qos)?);
-        topic_names.push([
-            t(UavTopic::Pose)?.to_string(),
-            t(UavTopic::Battery)?.to_string(),
-            t(UavTopic::Altitude)?.to_string(),
-            t(UavTopic::Cmd)?.to_string(),
-        ]);
-    }
-    let status_name = resolve(&ns, FLEET_STATUS).map_err(err)?;
-    let status_pub = ros.publisher::<FleetStatus>(&status_name, &qos)?;
-    let clock_name = resolve(&ns, CLOCK).map_err(err)?;
-    let clock_pub = if opts.use_sim_time {
-        Some(ros.publisher::<Clock>(&clock_name, &qos_clock())?)
-    } else {
-        None
-    };
-    let (status_name, clock_name) = (status_name.to_string(), clock_name.to_string());
+    let io = Endpoints::open(&mut ros, &opts.namespace, &names, opts.use_sim_time)?;
     ros.info(&format!(
         "scenario {} ({} UAVs, {} users), {}, {}",
         scenario.name(),
@@ -182,188 +451,36 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary> {
             "wall time"
         }
     ));
-
-    // Wall-clock stamps (use_sim_time false) start at the next whole epoch.
-    let offset_epochs: u32 = if opts.use_sim_time {
-        0
-    } else {
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_secs_f64())
-            .unwrap_or(0.0);
-        (now / period).ceil() as u32
+    let mut sim = Sim {
+        ros: &ros,
+        io: &io,
+        fleet,
+        bag,
+        opts: &opts,
+        offset_epochs: wall_offset(opts.use_sim_time, period),
+        period,
     };
-    let rt = runtime()?;
-    let outcome: Result<String> = rt.block_on(async {
-        let signal = shutdown_signal();
-        tokio::pin!(signal);
-        // Wait for ground_control before epoch 0: every cmd topic has a
-        // writer and every state topic a reader (at most wait_for_control).
-        {
-            let t0 = Instant::now();
-            loop {
-                let ready = cmds.iter().all(|s| s.get_publisher_count(&ros.node) > 0)
-                    && poses.iter().all(|p| p.get_subscription_count(&ros.node) > 0)
-                    && altitudes.iter().all(|p| p.get_subscription_count(&ros.node) > 0)
-                    && batteries.iter().all(|p| p.get_subscription_count(&ros.node) > 0);
-                if ready {
-                    // Let the other side finish matching our writers too.
-                    tokio::time::sleep(Duration::from_millis(300)).await;
-                    break;
-                }
-                if t0.elapsed().as_secs_f64() > opts.wait_for_control {
-                    ros.warn(&format!(
-                        "no controller on every UAV topic after {} s; starting anyway",
-                        opts.wait_for_control
-                    ));
-                    break;
-                }
-                tokio::select! {
-                    _ = tokio::time::sleep(Duration::from_millis(20)) => {}
-                    s = &mut signal => return Ok(s.map(str::to_string).unwrap_or_else(|e| format!("{e:#}"))),
-                }
-            }
-        }
-        let mut streams: Vec<BoxStream<'_, (usize, Result<MoveCommand, String>)>> = cmds
-            .iter()
-            .enumerate()
-            .map(|(k, s)| {
-                s.async_stream()
-                    .map(move |r| (k, r.map(|(m, _)| m).map_err(|e| format!("{e:?}"))))
-                    .boxed()
-            })
-            .collect();
-        let mut inputs = select_all(streams.drain(..));
-        let start = Instant::now();
-        loop {
-            let t = fleet.epoch();
-            let ros_epoch = t + offset_epochs;
-            let stamp_ns = u64::from(ros_epoch) * (period * 1e9) as u64;
-            let mut m = fleet.messages();
-            let stamp = super::msg::Time::from_nanos(stamp_ns as i64);
-            for h in m
-                .poses
-                .iter_mut()
-                .map(|p| &mut p.header)
-                .chain(m.batteries.iter_mut().map(|b| &mut b.header))
-                .chain(std::iter::once(&mut m.status.header))
-            {
-                h.stamp = stamp;
-            }
-            m.clock.clock = stamp;
-            m.status.epoch = ros_epoch;
-            if let Some(c) = &clock_pub {
-                let _ = c.publish(m.clock);
-                if let Some(b) = bag.as_mut() {
-                    b.write_qos(&clock_name, &m.clock, stamp_ns, true)?;
-                }
-            }
-            for k in 0..names.len() {
-                let warn = |what: &str, e: String| ros.warn(&format!("cannot publish {}/{what}: {e}", names[k]));
-                poses[k].publish(m.poses[k].clone()).unwrap_or_else(|e| warn("pose", format!("{e:?}")));
-                batteries[k].publish(m.batteries[k].clone()).unwrap_or_else(|e| warn("battery", format!("{e:?}")));
-                altitudes[k].publish(m.altitudes[k]).unwrap_or_else(|e| warn("altitude", format!("{e:?}")));
-                if let Some(b) = bag.as_mut() {
-                    b.write(&topic_names[k][0], &m.poses[k], stamp_ns)?;
-                    b.write(&topic_names[k][1], &m.batteries[k], stamp_ns)?;
-                    b.write(&topic_names[k][2], &m.altitudes[k], stamp_ns)?;
-                }
-            }
-            status_pub
-                .publish(m.status.clone())
-                .unwrap_or_else(|e| ros.warn(&format!("cannot publish {status_name}: {e:?}")));
-            if let Some(b) = bag.as_mut() {
-                b.write(&status_name, &m.status, stamp_ns)?;
-            }
-            if fleet.is_done() {
-                return Ok("end of episode".to_string());
-            }
-            // Gather the commands for epoch t.
-            let wait = if opts.lockstep {
-                let ct = match ros.node.get_parameter("command_timeout") {
-                    Some(ParameterValue::Double(d)) if d >= 0.0 => d,
-                    Some(ParameterValue::Integer(i)) if i >= 0 => i as f64,
-                    _ => opts.command_timeout,
-                };
-                Duration::from_secs_f64(ct)
-            } else {
-                let next = Duration::from_secs_f64(f64::from(t + 1) * period);
-                next.saturating_sub(start.elapsed())
-            };
-            let deadline = tokio::time::Instant::now() + wait;
-            loop {
-                if opts.lockstep && fleet.all_commanded() {
-                    break;
-                }
-                tokio::select! {
-                    got = inputs.next() => {
-                        let Some((k, r)) = got else { break };
-                        match r {
-                            Err(e) => ros.warn(&format!("unreadable {}/cmd dropped: {e}", names[k])),
-                            Ok(mut cmd) => {
-                                let received = cmd.clone();
-                                cmd.epoch = cmd.epoch.wrapping_sub(offset_epochs);
-                                match fleet.command(k, &cmd) {
-                                    CommandOutcome::Accepted => {
-                                        if let Some(b) = bag.as_mut() {
-                                            b.write(&topic_names[k][3], &received, stamp_ns)?;
-                                        }
-                                    }
-                                    CommandOutcome::Duplicate => ros.warn(&format!(
-                                        "second {}/cmd for epoch {ros_epoch} ignored", names[k]
-                                    )),
-                                    CommandOutcome::OtherEpoch(e) => ros.warn(&format!(
-                                        "{}/cmd for epoch {} ignored (now {ros_epoch})",
-                                        names[k], e.wrapping_add(offset_epochs)
-                                    )),
-                                    CommandOutcome::Invalid(w) => ros.warn(&w),
-                                }
-                            }
-                        }
-                    }
-                    _ = tokio::time::sleep_until(deadline) => {
-                        if opts.lockstep {
-                            if cmds.iter().all(|s| s.get_publisher_count(&ros.node) == 0) {
-                                return Err(anyhow!(
-                                    "epoch {ros_epoch}: no controller publishes on any /uavK/cmd any more; stopping"
-                                ));
-                            }
-                            ros.warn(&format!(
-                                "epoch {ros_epoch}: no command from every UAV within the command timeout; the rest hover"
-                            ));
-                        }
-                        break;
-                    }
-                    s = &mut signal => return Ok(s.map(str::to_string).unwrap_or_else(|e| format!("{e:#}"))),
-                }
-            }
-            for c in fleet.step() {
-                ros.info(&format!("epoch {}: {} is now {}", c.epoch + offset_epochs, c.uav, c.status));
-            }
-        }
-    });
+    let outcome = runtime().and_then(|rt| rt.block_on(episode(&mut sim)));
     // The recording is finished whatever ended the run.
-    if let Some(b) = bag.take() {
-        let n = b.message_count();
-        let dir = b.finish()?;
-        ros.info(&format!("recorded {n} messages to {}", dir.display()));
-    }
-    let why = match outcome {
-        Ok(why) => why,
-        Err(e) => {
-            ros.error(&format!("{e:#}"));
-            drop((poses, batteries, altitudes, cmds, status_pub, clock_pub));
-            ros.shutdown();
-            return Err(e);
+    let finished = match sim.bag.take() {
+        Some(b) => {
+            let n = b.message_count();
+            b.finish().map(|dir| {
+                ros.info(&format!("recorded {n} messages to {}", dir.display()));
+            })
         }
+        None => Ok(()),
     };
-    let summary = fleet.summary().clone();
-    ros.info(&format!(
-        "stopped ({why}) at epoch {}: SC {:.0}",
-        fleet.epoch(),
-        summary.score
-    ));
-    drop((poses, batteries, altitudes, cmds, status_pub, clock_pub));
+    let (epoch, summary) = (sim.fleet.epoch(), sim.fleet.summary().clone());
+    let outcome = outcome.and_then(|why| finished.map(|()| why).map_err(RosError::from));
+    match &outcome {
+        Ok(why) => ros.info(&format!(
+            "stopped ({why}) at epoch {epoch}: SC {:.0}",
+            summary.score
+        )),
+        Err(e) => ros.error(&e.to_string()),
+    }
+    drop(io);
     ros.shutdown();
-    Ok(summary)
+    outcome.map(|_| summary)
 }

@@ -1,12 +1,11 @@
 //! The `ground_control` node: subscribes to every UAV's pose, battery and
 //! altitude, decides each epoch with the trained actor (nalgebra inference)
-//! and publishes one `/uavK/cmd` per UAV per epoch (ROS.md).
+//! and publishes one `/uavK/cmd` per UAV per epoch (docs/ros.md).
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use anyhow::{Result, anyhow};
 use futures::StreamExt;
 use futures::stream::{BoxStream, select_all};
 use ros2_client::{Parameter, ParameterValue};
@@ -14,22 +13,27 @@ use serde::Serialize;
 
 use crate::control::trained::PolicyController;
 use crate::model::Params;
-use crate::policy::Policy;
+use crate::policy::{Policy, Schedule};
+use crate::scenario::Scenario;
 
 use super::args::ToParameter;
-use super::decide::{Decider, DeciderConfig, Ingest, Reading};
+use super::decide::{Decider, DeciderConfig, Decision, Ingest, Reading};
+use super::error::RosError;
 use super::msg::{BatteryState, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
 use super::node::{RosNode, Validator, runtime, shutdown_signal};
-use super::topics::{FLEET_STATUS, UavTopic, default_names, qos_reliable, resolve, uav_topic};
+use super::topics::{FLEET_STATUS, UavTopics, default_names, qos_reliable, resolve};
 
 /// The node's name.
 pub const NODE_NAME: &str = "ground_control";
 
-/// ground_control's settings: its ROS parameters (ROS.md) and where it runs.
+/// ground_control's settings: its ROS parameters (docs/ros.md) and where it runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GroundControlOptions {
-    /// `policy`: the policy sidecar.
+    /// `policy`: the policy sidecar (unused when `schedule` is given).
     pub policy: PathBuf,
+    /// `schedule`: a policy schedule (one policy per lineup change) to run
+    /// instead of one policy.
+    pub schedule: Option<PathBuf>,
     /// `uavs`: the UAV names; `None` = `uav1..uavN` from the policy.
     pub uavs: Option<Vec<String>>,
     /// `epoch_period`, s (10).
@@ -53,11 +57,12 @@ pub struct GroundControlOptions {
 }
 
 impl GroundControlOptions {
-    /// The ROS.md defaults for `policy`.
+    /// The documented defaults for `policy`.
     pub fn new(policy: PathBuf) -> Self {
         let p = Params::default();
         Self {
             policy,
+            schedule: None,
             uavs: None,
             epoch_period: p.slot_s,
             use_sim_time: false,
@@ -71,9 +76,10 @@ impl GroundControlOptions {
         }
     }
 
-    /// The ROS parameter names, in ROS.md's order.
-    pub const PARAMETERS: [&'static str; 7] = [
+    /// The ROS parameter names, in the documented order.
+    pub const PARAMETERS: [&'static str; 8] = [
         "policy",
+        "schedule",
         "uavs",
         "epoch_period",
         "use_sim_time",
@@ -101,6 +107,7 @@ pub struct GroundControlReport {
     pub stopped_by: String,
 }
 
+/// One message that reached the node, or why it could not be read.
 enum Input {
     Reading(usize, Result<(Option<Time>, Reading), String>),
     Status(Result<FleetStatus, String>),
@@ -137,10 +144,20 @@ fn get_f64(node: &ros2_client::Node, name: &str) -> Option<f64> {
     }
 }
 
+fn stale_after(node: &ros2_client::Node) -> u32 {
+    match node.get_parameter("stale_after") {
+        Some(ParameterValue::Integer(i)) if i >= 1 => i.min(i64::from(u32::MAX)) as u32,
+        _ => 3,
+    }
+}
+
 /// Loads the policy and checks it against the fleet: the one-line reason
-/// when it does not parse or does not fit (ROS.md: stop at start-up).
-pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider> {
-    let policy = Policy::load(&opts.policy).map_err(|e| anyhow!(e))?;
+/// when it does not parse or does not fit (stop at start-up).
+pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider, RosError> {
+    if let Some(file) = &opts.schedule {
+        return load_schedule(opts, file);
+    }
+    let policy = Policy::load(&opts.policy)?;
     let n = policy.meta.scenario.uavs;
     let names = opts.uavs.clone().unwrap_or_else(|| default_names(n));
     let p = Params::default();
@@ -151,14 +168,336 @@ pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider> {
         ..DeciderConfig::defaults(names)
     };
     if policy.meta.action.d_max > p.d_max + 1e-12 {
-        return Err(anyhow!(
-            "{}: the policy moves up to {} units per epoch, more than d_max = {}",
+        return Err(crate::policy::PolicyError::new(
             opts.policy.display(),
-            policy.meta.action.d_max,
-            p.d_max
-        ));
+            format!(
+                "the policy moves up to {} units per epoch, more than d_max = {}",
+                policy.meta.action.d_max, p.d_max
+            ),
+        )
+        .into());
     }
-    Decider::new(config, PolicyController::new(policy)).map_err(|e| anyhow!(e))
+    Decider::new(config, PolicyController::new(policy))
+}
+
+/// The schedule in `file`, checked against the fleet of the scenario it
+/// serves (its UAVs, or `uavs`).
+fn load_schedule(opts: &GroundControlOptions, file: &Path) -> Result<Decider, RosError> {
+    let schedule = Schedule::load(file).map_err(|e| RosError::Setup(e.to_string()))?;
+    let scenario = Scenario::load(&schedule.scenario)?;
+    let n = scenario.config.uavs.len();
+    let names = opts.uavs.clone().unwrap_or_else(|| default_names(n));
+    if names.len() != n {
+        return Err(RosError::Setup(format!(
+            "{}: the schedule's fleet ({}) has {n} UAVs but `uavs` names {}",
+            file.display(),
+            schedule.scenario.display(),
+            names.len()
+        )));
+    }
+    schedule
+        .check(&scenario.config, &names)
+        .map_err(|e| RosError::Setup(e.to_string()))?;
+    let config = DeciderConfig {
+        epoch_period: opts.epoch_period,
+        battery_capacity: opts.battery_capacity,
+        stale_after: opts.stale_after.max(1),
+        ..DeciderConfig::defaults(names)
+    };
+    Decider::scheduled(config, &schedule)
+}
+
+/// What drives the fleet, for logs: the policy or the schedule file.
+fn pilot_name(opts: &GroundControlOptions) -> String {
+    opts.schedule
+        .as_ref()
+        .unwrap_or(&opts.policy)
+        .display()
+        .to_string()
+}
+
+/// The node's parameters as declared at start-up.
+fn declared(opts: &GroundControlOptions, names: &[String]) -> Vec<Parameter> {
+    let p = |name: &str, value: ParameterValue| Parameter {
+        name: name.into(),
+        value,
+    };
+    vec![
+        p("policy", opts.policy.display().to_string().to_parameter()),
+        p(
+            "schedule",
+            opts.schedule
+                .as_ref()
+                .map(|s| s.display().to_string())
+                .unwrap_or_default()
+                .to_parameter(),
+        ),
+        p("uavs", names.to_vec().to_parameter()),
+        p("epoch_period", opts.epoch_period.to_parameter()),
+        p("use_sim_time", opts.use_sim_time.to_parameter()),
+        p("battery_capacity", opts.battery_capacity.to_parameter()),
+        p("decision_timeout", opts.decision_timeout.to_parameter()),
+        p("stale_after", opts.stale_after.to_parameter()),
+    ]
+}
+
+fn unreadable(e: impl std::fmt::Debug) -> String {
+    format!("{e:?}")
+}
+
+/// Every topic the node reads or writes, UAVs in the policy's order.
+struct Endpoints {
+    poses: Vec<ros2_client::Subscription<PoseStamped>>,
+    batteries: Vec<ros2_client::Subscription<BatteryState>>,
+    altitudes: Vec<ros2_client::Subscription<Float64>>,
+    cmds: Vec<ros2_client::Publisher<MoveCommand>>,
+    status: ros2_client::Subscription<FleetStatus>,
+}
+
+impl Endpoints {
+    fn open(ros: &mut RosNode, ns: &str, names: &[String]) -> Result<Self, RosError> {
+        let qos = qos_reliable();
+        let (mut poses, mut batteries, mut altitudes, mut cmds) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for name in names {
+            let t = UavTopics::of(ns, name)?;
+            poses.push(ros.subscription(&t.pose, &qos)?);
+            batteries.push(ros.subscription(&t.battery, &qos)?);
+            altitudes.push(ros.subscription(&t.altitude, &qos)?);
+            cmds.push(ros.publisher(&t.cmd, &qos)?);
+        }
+        let status = ros.subscription::<FleetStatus>(&resolve(ns, FLEET_STATUS)?, &qos)?;
+        Ok(Self {
+            poses,
+            batteries,
+            altitudes,
+            cmds,
+            status,
+        })
+    }
+
+    /// Every subscription merged into one stream of [`Input`]s.
+    fn inputs(&self) -> futures::stream::SelectAll<BoxStream<'_, Input>> {
+        let mut streams: Vec<BoxStream<'_, Input>> = Vec::new();
+        for (k, s) in self.poses.iter().enumerate() {
+            let s = s.async_stream().map(move |r| {
+                let r = r.map(|(m, _)| {
+                    let p = m.pose.position;
+                    let reading = Reading::Pose {
+                        x: p.x,
+                        y: p.y,
+                        z: p.z,
+                    };
+                    (Some(m.header.stamp), reading)
+                });
+                Input::Reading(k, r.map_err(unreadable))
+            });
+            streams.push(s.boxed());
+        }
+        for (k, s) in self.batteries.iter().enumerate() {
+            let s = s.async_stream().map(move |r| {
+                let r = r.map(|(m, _)| {
+                    let reading = Reading::Battery {
+                        percentage: m.percentage,
+                    };
+                    (Some(m.header.stamp), reading)
+                });
+                Input::Reading(k, r.map_err(unreadable))
+            });
+            streams.push(s.boxed());
+        }
+        for (k, s) in self.altitudes.iter().enumerate() {
+            let s = s.async_stream().map(move |r| {
+                let r = r.map(|(m, _)| (None, Reading::Altitude { metres: m.data }));
+                Input::Reading(k, r.map_err(unreadable))
+            });
+            streams.push(s.boxed());
+        }
+        let status = self
+            .status
+            .async_stream()
+            .map(move |r| Input::Status(r.map(|(m, _)| m).map_err(unreadable)));
+        streams.push(status.boxed());
+        select_all(streams)
+    }
+}
+
+/// The node's state between messages: the decider, the epochs waiting for
+/// states, and the running report.
+struct Control<'a> {
+    ros: &'a RosNode,
+    cmds: &'a [ros2_client::Publisher<MoveCommand>],
+    names: Vec<String>,
+    policy_name: String,
+    decision_timeout: f64,
+    decider: Decider,
+    /// Epochs with some state in, and when the first one came.
+    pending: BTreeMap<u32, Instant>,
+    checked_fleet: bool,
+    report: GroundControlReport,
+}
+
+impl Control<'_> {
+    /// Publishes a decision's commands and logs its stale and shortened UAVs.
+    fn publish(&mut self, d: Decision) {
+        for (k, c) in d.commands.into_iter().enumerate() {
+            match self.cmds[k].publish(c) {
+                Ok(()) => self.report.commands += 1,
+                Err(e) => self
+                    .ros
+                    .warn(&format!("cannot publish {}/cmd: {e:?}", self.names[k])),
+            }
+        }
+        self.report.decisions += 1;
+        if let Some((stage, policy, slots)) = &d.switched {
+            self.ros.info(&format!(
+                "epoch {}: schedule stage {stage} ({policy}) decides, slots [{}]",
+                d.epoch,
+                slots.join(", ")
+            ));
+        }
+        for w in &d.warnings {
+            self.ros.warn(w);
+        }
+        for &k in &d.stale {
+            self.ros.warn(&format!(
+                "{} is stale at epoch {} (no good state for {} epochs): hover",
+                self.names[k],
+                d.epoch,
+                stale_after(&self.ros.node)
+            ));
+        }
+        for &k in &d.shortened {
+            self.ros.info(&format!(
+                "{}'s command for epoch {} shortened at the area's edge",
+                self.names[k], d.epoch
+            ));
+        }
+    }
+
+    /// Takes one input; an error stops the node (the fleet does not match).
+    fn on_input(&mut self, input: Input) -> Result<(), RosError> {
+        match input {
+            Input::Status(Err(e)) | Input::Reading(_, Err(e)) => {
+                self.report.dropped += 1;
+                self.ros.warn(&format!("unreadable message dropped: {e}"));
+                Ok(())
+            }
+            Input::Status(Ok(st)) => {
+                self.check_fleet(&st)?;
+                self.decider.set_lineup(st.epoch, &st.uav_status);
+                Ok(())
+            }
+            Input::Reading(k, Ok((stamp, reading))) => {
+                self.on_reading(k, stamp, reading);
+                Ok(())
+            }
+        }
+    }
+
+    /// The first `/fleet/status` of a run must list the policy's UAVs.
+    fn check_fleet(&mut self, st: &FleetStatus) -> Result<(), RosError> {
+        if self.checked_fleet {
+            return Ok(());
+        }
+        self.checked_fleet = true;
+        if st.uav_names == self.names {
+            return Ok(());
+        }
+        let msg = format!(
+            "{}: the fleet reports UAVs [{}] but the policy drives [{}]",
+            self.policy_name,
+            st.uav_names.join(", "),
+            self.names.join(", ")
+        );
+        self.ros.error(&msg);
+        self.report.stopped_by = msg.clone();
+        Err(RosError::Stopped(msg))
+    }
+
+    /// Stores a reading and decides its epoch once every state is in.
+    fn on_reading(&mut self, k: usize, stamp: Option<Time>, reading: Reading) {
+        if let Some(e) = stamp.and_then(|s| self.decider.epoch_of(s))
+            && self.decider.is_time_jump_back(e)
+        {
+            self.ros.warn(&format!(
+                "time went back from epoch {} to {e}: a new run, starting over",
+                self.decider.decided().unwrap_or(0)
+            ));
+            self.decider.restart();
+            self.pending.clear();
+            self.checked_fleet = false;
+        }
+        match self.decider.ingest(k, stamp, reading) {
+            Err(w) => {
+                self.report.dropped += 1;
+                self.ros.warn(&w.message);
+            }
+            Ok(Ingest::Old) => {}
+            Ok(Ingest::Stored(e)) => {
+                if self.decider.decided().is_some_and(|d| e <= d) {
+                    return;
+                }
+                self.pending.entry(e).or_insert_with(Instant::now);
+                if self.decider.ready(e) {
+                    let t0 = Instant::now();
+                    if let Some(d) = self.decider.decide(e) {
+                        self.publish(d);
+                        self.report
+                            .latency_us
+                            .push(t0.elapsed().as_secs_f64() * 1e6);
+                    }
+                    self.pending.retain(|&p, _| p > e);
+                }
+            }
+        }
+    }
+
+    /// Applies parameters set through the services, then decides the newest
+    /// epoch that waited past the decision timeout.
+    fn on_tick(&mut self) {
+        let node = &self.ros.node;
+        if let Some(t) = get_f64(node, "epoch_period")
+            && t != self.decider.config().epoch_period
+            && self.decider.set_epoch_period(t).is_ok()
+        {
+            self.ros.info(&format!("epoch_period = {t} s"));
+        }
+        if let Some(e) = get_f64(node, "battery_capacity")
+            && e != self.decider.config().battery_capacity
+        {
+            let _ = self.decider.set_battery_capacity(e);
+        }
+        self.decider.set_stale_after(stale_after(node));
+        let timeout = get_f64(node, "decision_timeout").unwrap_or(self.decision_timeout);
+        let timeout = Duration::from_secs_f64(timeout.max(0.0));
+        let due = self
+            .pending
+            .iter()
+            .rev()
+            .find(|(_, t)| t.elapsed() >= timeout)
+            .map(|(&e, _)| e);
+        if let Some(e) = due {
+            if let Some(d) = self.decider.decide(e) {
+                self.report.timeouts += 1;
+                self.ros.warn(&format!(
+                    "epoch {e} decided on the timeout, without every UAV's state"
+                ));
+                self.publish(d);
+            }
+            self.pending.retain(|&p, _| p > e);
+        }
+    }
+}
+
+/// Resolves when `stop` does, or never without one.
+async fn stopped(stop: Option<tokio::sync::oneshot::Receiver<()>>) {
+    match stop {
+        Some(rx) => {
+            let _ = rx.await;
+        }
+        None => futures::future::pending::<()>().await,
+    }
 }
 
 /// Runs ground_control until SIGINT or SIGTERM (or `stop` resolves, for
@@ -166,67 +505,23 @@ pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider> {
 pub fn run(
     opts: GroundControlOptions,
     stop: Option<tokio::sync::oneshot::Receiver<()>>,
-) -> Result<GroundControlReport> {
-    let mut decider = load_decider(&opts)?;
+) -> Result<GroundControlReport, RosError> {
+    let decider = load_decider(&opts)?;
     let names = decider.config().uavs.clone();
-    let params = vec![
-        Parameter {
-            name: "policy".into(),
-            value: opts.policy.display().to_string().to_parameter(),
-        },
-        Parameter {
-            name: "uavs".into(),
-            value: names.to_parameter(),
-        },
-        Parameter {
-            name: "epoch_period".into(),
-            value: opts.epoch_period.to_parameter(),
-        },
-        Parameter {
-            name: "use_sim_time".into(),
-            value: opts.use_sim_time.to_parameter(),
-        },
-        Parameter {
-            name: "battery_capacity".into(),
-            value: opts.battery_capacity.to_parameter(),
-        },
-        Parameter {
-            name: "decision_timeout".into(),
-            value: opts.decision_timeout.to_parameter(),
-        },
-        Parameter {
-            name: "stale_after".into(),
-            value: opts.stale_after.to_parameter(),
-        },
-    ];
     let mut ros = RosNode::start(
         opts.domain,
         &opts.node_name,
         &opts.namespace,
-        params,
-        &["policy", "uavs"],
+        declared(&opts, &names),
+        &["policy", "schedule", "uavs"],
         validator(),
         opts.quiet,
     )?;
     let _ = ros
         .node
         .set_parameter("use_sim_time", ParameterValue::Boolean(opts.use_sim_time));
-    let qos = qos_reliable();
-    let ns = opts.namespace.clone();
-    let mut poses = Vec::new();
-    let mut batteries = Vec::new();
-    let mut altitudes = Vec::new();
-    let mut cmds = Vec::new();
-    for name in &names {
-        let t = |k| uav_topic(&ns, name, k).map_err(|e| anyhow!(e));
-        poses.push(ros.subscription::<PoseStamped>(&t(UavTopic::Pose)?, &qos)?);
-        batteries.push(ros.subscription::<BatteryState>(&t(UavTopic::Battery)?, &qos)?);
-        altitudes.push(ros.subscription::<Float64>(&t(UavTopic::Altitude)?, &qos)?);
-        cmds.push(ros.publisher::<MoveCommand>(&t(UavTopic::Cmd)?, &qos)?);
-    }
-    let status_sub = ros
-        .subscription::<FleetStatus>(&resolve(&ns, FLEET_STATUS).map_err(|e| anyhow!(e))?, &qos)?;
-    let policy_name = opts.policy.display().to_string();
+    let endpoints = Endpoints::open(&mut ros, &opts.namespace, &names)?;
+    let policy_name = pilot_name(&opts);
     ros.info(&format!(
         "driving {} UAVs ({}) with {policy_name}; epoch {} s, sim time {}",
         names.len(),
@@ -234,229 +529,57 @@ pub fn run(
         opts.epoch_period,
         opts.use_sim_time
     ));
-
-    let rt = runtime()?;
-    let report = rt.block_on(async {
-        let mut streams: Vec<BoxStream<'_, Input>> = Vec::new();
-        for (k, s) in poses.iter().enumerate() {
-            streams.push(
-                s.async_stream()
-                    .map(move |r| {
-                        Input::Reading(
-                            k,
-                            r.map(|(m, _)| {
-                                let p = m.pose.position;
-                                (Some(m.header.stamp), Reading::Pose { x: p.x, y: p.y, z: p.z })
-                            })
-                            .map_err(|e| format!("{e:?}")),
-                        )
-                    })
-                    .boxed(),
-            );
-        }
-        for (k, s) in batteries.iter().enumerate() {
-            streams.push(
-                s.async_stream()
-                    .map(move |r| {
-                        Input::Reading(
-                            k,
-                            r.map(|(m, _)| {
-                                (Some(m.header.stamp), Reading::Battery { percentage: m.percentage })
-                            })
-                            .map_err(|e| format!("{e:?}")),
-                        )
-                    })
-                    .boxed(),
-            );
-        }
-        for (k, s) in altitudes.iter().enumerate() {
-            streams.push(
-                s.async_stream()
-                    .map(move |r| {
-                        Input::Reading(
-                            k,
-                            r.map(|(m, _)| (None, Reading::Altitude { metres: m.data }))
-                                .map_err(|e| format!("{e:?}")),
-                        )
-                    })
-                    .boxed(),
-            );
-        }
-        streams.push(
-            status_sub
-                .async_stream()
-                .map(|r| Input::Status(r.map(|(m, _)| m).map_err(|e| format!("{e:?}"))))
-                .boxed(),
-        );
-        let mut inputs = select_all(streams);
-        let mut report = GroundControlReport::default();
-        let mut pending: BTreeMap<u32, Instant> = BTreeMap::new();
-        let mut checked_fleet = false;
-        let mut tick = tokio::time::interval(Duration::from_millis(20));
-        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-        let signal = shutdown_signal();
-        tokio::pin!(signal);
-        let stop = async move {
-            match stop {
-                Some(rx) => {
-                    let _ = rx.await;
-                }
-                None => futures::future::pending::<()>().await,
-            }
-        };
-        tokio::pin!(stop);
-        let publish = |d: super::decide::Decision,
-                       report: &mut GroundControlReport,
-                       ros: &RosNode| {
-            for (k, c) in d.commands.into_iter().enumerate() {
-                match cmds[k].publish(c) {
-                    Ok(()) => report.commands += 1,
-                    Err(e) => ros.warn(&format!("cannot publish {}/cmd: {e:?}", names[k])),
-                }
-            }
-            report.decisions += 1;
-            for &k in &d.stale {
-                ros.warn(&format!(
-                    "{} is stale at epoch {} (no good state for {} epochs): hover",
-                    names[k],
-                    d.epoch,
-                    decider_stale_after(&ros.node)
-                ));
-            }
-            for &k in &d.shortened {
-                ros.info(&format!(
-                    "{}'s command for epoch {} shortened at the area's edge",
-                    names[k], d.epoch
-                ));
-            }
-        };
-        loop {
-            tokio::select! {
-                input = inputs.next() => {
-                    let Some(input) = input else { break };
-                    match input {
-                        Input::Status(Err(e)) | Input::Reading(_, Err(e)) => {
-                            report.dropped += 1;
-                            ros.warn(&format!("unreadable message dropped: {e}"));
-                        }
-                        Input::Status(Ok(st)) => {
-                            if !checked_fleet {
-                                checked_fleet = true;
-                                if st.uav_names != names {
-                                    let msg = format!(
-                                        "{policy_name}: the fleet reports UAVs [{}] but the policy drives [{}]",
-                                        st.uav_names.join(", "),
-                                        names.join(", ")
-                                    );
-                                    ros.error(&msg);
-                                    report.stopped_by = msg.clone();
-                                    return Err(anyhow!(msg));
-                                }
-                            }
-                        }
-                        Input::Reading(k, Ok((stamp, reading))) => {
-                            if let Some(e) = stamp.and_then(|s| decider.epoch_of(s))
-                                && decider.is_time_jump_back(e)
-                            {
-                                ros.warn(&format!(
-                                    "time went back from epoch {} to {e}: a new run, starting over",
-                                    decider.decided().unwrap_or(0)
-                                ));
-                                decider.restart();
-                                pending.clear();
-                                checked_fleet = false;
-                            }
-                            match decider.ingest(k, stamp, reading) {
-                                Err(w) => {
-                                    report.dropped += 1;
-                                    ros.warn(&w);
-                                }
-                                Ok(Ingest::Old) => {}
-                                Ok(Ingest::Stored(e)) => {
-                                    if decider.decided().is_none_or(|d| e > d) {
-                                        pending.entry(e).or_insert_with(Instant::now);
-                                        if decider.ready(e) {
-                                            let t0 = Instant::now();
-                                            if let Some(d) = decider.decide(e) {
-                                                publish(d, &mut report, &ros);
-                                                report.latency_us.push(t0.elapsed().as_secs_f64() * 1e6);
-                                            }
-                                            pending.retain(|&p, _| p > e);
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                    }
-                }
-                _ = tick.tick() => {
-                    // Parameters set through the services take effect here.
-                    if let Some(t) = get_f64(&ros.node, "epoch_period")
-                        && t != decider.config().epoch_period
-                        && decider.set_epoch_period(t).is_ok()
-                    {
-                        ros.info(&format!("epoch_period = {t} s"));
-                    }
-                    if let Some(e) = get_f64(&ros.node, "battery_capacity")
-                        && e != decider.config().battery_capacity
-                    {
-                        let _ = decider.set_battery_capacity(e);
-                    }
-                    decider.set_stale_after(decider_stale_after(&ros.node));
-                    let timeout = Duration::from_secs_f64(
-                        get_f64(&ros.node, "decision_timeout").unwrap_or(opts.decision_timeout).max(0.0),
-                    );
-                    let due: Vec<u32> = pending
-                        .iter()
-                        .filter(|(_, t)| t.elapsed() >= timeout)
-                        .map(|(&e, _)| e)
-                        .collect();
-                    if let Some(&e) = due.last() {
-                        if let Some(d) = decider.decide(e) {
-                            report.timeouts += 1;
-                            ros.warn(&format!(
-                                "epoch {e} decided on the timeout, without every UAV's state"
-                            ));
-                            publish(d, &mut report, &ros);
-                        }
-                        pending.retain(|&p, _| p > e);
-                    }
-                }
-                s = &mut signal => {
-                    report.stopped_by = match s {
-                        Ok(name) => name.to_string(),
-                        Err(e) => format!("{e:#}"),
-                    };
-                    break;
-                }
-                _ = &mut stop => {
-                    report.stopped_by = "stop".into();
-                    break;
-                }
-            }
-        }
-        Ok(report)
-    });
-    let report = match report {
-        Ok(r) => r,
-        Err(e) => {
-            drop((poses, batteries, altitudes, cmds, status_sub));
-            ros.shutdown();
-            return Err(e);
-        }
+    let mut control = Control {
+        ros: &ros,
+        cmds: &endpoints.cmds,
+        names,
+        policy_name,
+        decision_timeout: opts.decision_timeout,
+        decider,
+        pending: BTreeMap::new(),
+        checked_fleet: false,
+        report: GroundControlReport::default(),
     };
-    ros.info(&format!(
-        "stopped ({}): {} epochs decided, {} commands, {} on timeout, {} readings dropped",
-        report.stopped_by, report.decisions, report.commands, report.timeouts, report.dropped
-    ));
-    drop((poses, batteries, altitudes, cmds, status_sub));
-    ros.shutdown();
-    Ok(report)
-}
-
-fn decider_stale_after(node: &ros2_client::Node) -> u32 {
-    match node.get_parameter("stale_after") {
-        Some(ParameterValue::Integer(i)) if i >= 1 => i.min(i64::from(u32::MAX)) as u32,
-        _ => 3,
+    let outcome = runtime().and_then(|rt| {
+        rt.block_on(async {
+            let mut inputs = endpoints.inputs();
+            let mut tick = tokio::time::interval(Duration::from_millis(20));
+            tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+            let signal = shutdown_signal();
+            tokio::pin!(signal);
+            let stop = stopped(stop);
+            tokio::pin!(stop);
+            loop {
+                tokio::select! {
+                    input = inputs.next() => match input {
+                        Some(input) => control.on_input(input)?,
+                        None => break,
+                    },
+                    _ = tick.tick() => control.on_tick(),
+                    s = &mut signal => {
+                        control.report.stopped_by = match s {
+                            Ok(name) => name.to_string(),
+                            Err(e) => e.to_string(),
+                        };
+                        break;
+                    }
+                    _ = &mut stop => {
+                        control.report.stopped_by = "stop".into();
+                        break;
+                    }
+                }
+            }
+            Ok(())
+        })
+    });
+    let report = std::mem::take(&mut control.report);
+    drop(endpoints);
+    if outcome.is_ok() {
+        ros.info(&format!(
+            "stopped ({}): {} epochs decided, {} commands, {} on timeout, {} readings dropped",
+            report.stopped_by, report.decisions, report.commands, report.timeouts, report.dropped
+        ));
     }
+    ros.shutdown();
+    outcome.map(|()| report)
 }

@@ -8,6 +8,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::error::CdrError;
+
 /// `builtin_interfaces/msg/Time`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, Serialize, Deserialize)]
 pub struct Time {
@@ -68,7 +70,7 @@ impl Header {
     }
 }
 
-/// The frame every message of ours is in (ROS.md: x east, y north, z up,
+/// The frame every message of ours is in (docs/ros.md: x east, y north, z up,
 /// origin at the area's south-west corner).
 pub const FRAME_ID: &str = "map";
 
@@ -130,7 +132,7 @@ pub struct PoseStamped {
     pub pose: Pose,
 }
 
-/// `sensor_msgs/msg/BatteryState`. ROS.md uses `percentage` = E / E_cap;
+/// `sensor_msgs/msg/BatteryState`. docs/ros.md uses `percentage` = E / E_cap;
 /// unmeasured float fields are NaN and `present` is true.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BatteryState {
@@ -412,9 +414,9 @@ pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
 
 /// `msg` as a serialised CDR payload (encapsulation header included), as it
 /// travels in a DDS DATA submessage and is stored in a rosbag2 file.
-pub fn to_cdr<M: Serialize>(msg: &M) -> Result<Vec<u8>, String> {
+pub fn to_cdr<M: Serialize>(msg: &M) -> Result<Vec<u8>, CdrError> {
     let body = ros2_client::dds::rustdds::cdr_encoding::to_vec::<M, byteorder::LittleEndian>(msg)
-        .map_err(|e| format!("CDR serialisation failed: {e}"))?;
+        .map_err(|e| CdrError(format!("CDR serialisation failed: {e}")))?;
     let mut out = Vec::with_capacity(body.len() + 4);
     out.extend_from_slice(&CDR_LE_HEADER);
     out.extend_from_slice(&body);
@@ -422,22 +424,26 @@ pub fn to_cdr<M: Serialize>(msg: &M) -> Result<Vec<u8>, String> {
 }
 
 /// Reads a CDR payload (encapsulation header included; little or big endian).
-pub fn from_cdr<M: for<'de> Deserialize<'de>>(bytes: &[u8]) -> Result<M, String> {
+pub fn from_cdr<M: for<'de> Deserialize<'de>>(bytes: &[u8]) -> Result<M, CdrError> {
     use ros2_client::dds::rustdds::cdr_encoding::from_bytes;
     if bytes.len() < 4 {
-        return Err(format!(
+        return Err(CdrError(format!(
             "CDR payload of {} bytes has no header",
             bytes.len()
-        ));
+        )));
     }
     let (body, rep) = (&bytes[4..], [bytes[0], bytes[1]]);
     let r = match rep {
         [0x00, 0x01] => from_bytes::<M, byteorder::LittleEndian>(body),
         [0x00, 0x00] => from_bytes::<M, byteorder::BigEndian>(body),
-        other => return Err(format!("unsupported CDR representation {other:02x?}")),
+        other => {
+            return Err(CdrError(format!(
+                "unsupported CDR representation {other:02x?}"
+            )));
+        }
     };
     r.map(|(m, _)| m)
-        .map_err(|e| format!("CDR deserialisation failed: {e}"))
+        .map_err(|e| CdrError(format!("CDR deserialisation failed: {e}")))
 }
 
 #[cfg(test)]

@@ -4,24 +4,24 @@
 
 use std::thread::JoinHandle;
 
-use anyhow::{Context as _, Result, anyhow};
 use ros2_client::log::LogLevel;
 use ros2_client::rosout::RosoutRaw;
 use ros2_client::{Context, ContextOptions, Node, NodeName, NodeOptions, Parameter};
 
+use super::error::RosError;
 use super::msg::RosMessage;
 use super::topics::type_name;
 
 /// The DDS domain: `ROS_DOMAIN_ID`, default 0; a bad value is an error.
-pub fn domain_id() -> Result<u16> {
+pub fn domain_id() -> Result<u16, RosError> {
     match std::env::var("ROS_DOMAIN_ID") {
         Ok(v) if !v.trim().is_empty() => {
             let d: u16 = v
                 .trim()
                 .parse()
-                .map_err(|_| anyhow!("ROS_DOMAIN_ID `{v}` is not a domain id (0..232)"))?;
+                .map_err(|_| setup(format!("ROS_DOMAIN_ID `{v}` is not a domain id (0..232)")))?;
             if d > 232 {
-                return Err(anyhow!("ROS_DOMAIN_ID {d} is above 232"));
+                return Err(setup(format!("ROS_DOMAIN_ID {d} is above 232")));
             }
             Ok(d)
         }
@@ -56,7 +56,7 @@ impl RosNode {
         read_only: &'static [&'static str],
         validator: Validator,
         quiet: bool,
-    ) -> Result<Self> {
+    ) -> Result<Self, RosError> {
         use std::sync::Arc;
         use std::sync::atomic::{AtomicBool, Ordering};
         let started = Arc::new(AtomicBool::new(false));
@@ -72,9 +72,9 @@ impl RosNode {
             None => domain_id()?,
         };
         let context = Context::with_options(ContextOptions::new().domain_id(domain))
-            .map_err(|e| anyhow!("cannot start DDS on domain {domain}: {e:?}"))?;
+            .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))?;
         let node_name = NodeName::new(namespace, name)
-            .map_err(|e| anyhow!("bad node name {namespace}/{name}: {e:?}"))?;
+            .map_err(|e| setup(format!("bad node name {namespace}/{name}: {e:?}")))?;
         let mut options = NodeOptions::new()
             .enable_rosout(true)
             .start_parameter_services(true)
@@ -84,11 +84,11 @@ impl RosNode {
         }
         let mut node = context
             .new_node(node_name, options)
-            .map_err(|e| anyhow!("cannot create node {name}: {e:?}"))?;
+            .map_err(|e| setup(format!("cannot create node {name}: {e:?}")))?;
         started.store(true, Ordering::SeqCst);
         let spinner = node
             .spinner()
-            .map_err(|e| anyhow!("cannot create the spinner: {e:?}"))?;
+            .map_err(|e| setup(format!("cannot create the spinner: {e:?}")))?;
         let tag = name.to_string();
         let handle = std::thread::Builder::new()
             .name(format!("{name}-spin"))
@@ -97,7 +97,7 @@ impl RosNode {
                     eprintln!("[{tag}] spinner stopped: {e:?}");
                 }
             })
-            .context("cannot start the spinner thread")?;
+            .map_err(|e| setup(format!("cannot start the spinner thread: {e}")))?;
         Ok(Self {
             node,
             namespace: namespace.to_string(),
@@ -141,10 +141,10 @@ impl RosNode {
         &self,
         name: &ros2_client::Name,
         qos: &ros2_client::QosProfile,
-    ) -> Result<ros2_client::dds::rustdds::Topic> {
+    ) -> Result<ros2_client::dds::rustdds::Topic, RosError> {
         self.node
             .create_topic(name, type_name::<M>(), qos)
-            .map_err(|e| anyhow!("cannot create topic {name}: {e:?}"))
+            .map_err(|e| setup(format!("cannot create topic {name}: {e:?}")))
     }
 
     /// A publisher of `M` on `name`.
@@ -152,11 +152,11 @@ impl RosNode {
         &mut self,
         name: &ros2_client::Name,
         qos: &ros2_client::QosProfile,
-    ) -> Result<ros2_client::Publisher<M>> {
+    ) -> Result<ros2_client::Publisher<M>, RosError> {
         let t = self.topic::<M>(name, qos)?;
         self.node
             .create_publisher(&t, Some(qos.clone()))
-            .map_err(|e| anyhow!("cannot publish {name}: {e:?}"))
+            .map_err(|e| setup(format!("cannot publish {name}: {e:?}")))
     }
 
     /// A subscription to `M` on `name`.
@@ -164,11 +164,11 @@ impl RosNode {
         &mut self,
         name: &ros2_client::Name,
         qos: &ros2_client::QosProfile,
-    ) -> Result<ros2_client::Subscription<M>> {
+    ) -> Result<ros2_client::Subscription<M>, RosError> {
         let t = self.topic::<M>(name, qos)?;
         self.node
             .create_subscription(&t, Some(qos.clone()))
-            .map_err(|e| anyhow!("cannot subscribe to {name}: {e:?}"))
+            .map_err(|e| setup(format!("cannot subscribe to {name}: {e:?}")))
     }
 
     /// Stops the spinner and waits for it.
@@ -182,10 +182,12 @@ impl RosNode {
 
 /// Resolves when SIGINT or SIGTERM arrives (or immediately, with an error,
 /// when the handlers cannot be installed).
-pub async fn shutdown_signal() -> Result<&'static str> {
+pub async fn shutdown_signal() -> Result<&'static str, RosError> {
     use tokio::signal::unix::{SignalKind, signal};
-    let mut int = signal(SignalKind::interrupt()).context("cannot catch SIGINT")?;
-    let mut term = signal(SignalKind::terminate()).context("cannot catch SIGTERM")?;
+    let mut int =
+        signal(SignalKind::interrupt()).map_err(|e| setup(format!("cannot catch SIGINT: {e}")))?;
+    let mut term =
+        signal(SignalKind::terminate()).map_err(|e| setup(format!("cannot catch SIGTERM: {e}")))?;
     Ok(tokio::select! {
         _ = int.recv() => "SIGINT",
         _ = term.recv() => "SIGTERM",
@@ -193,9 +195,13 @@ pub async fn shutdown_signal() -> Result<&'static str> {
 }
 
 /// A single-threaded tokio runtime for a node's event loop.
-pub fn runtime() -> Result<tokio::runtime::Runtime> {
+pub fn runtime() -> Result<tokio::runtime::Runtime, RosError> {
     tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
-        .context("cannot start the tokio runtime")
+        .map_err(|e| setup(format!("cannot start the tokio runtime: {e}")))
+}
+
+fn setup(message: String) -> RosError {
+    RosError::Setup(message)
 }

@@ -1,8 +1,9 @@
-//! Topic names and QoS of ROS.md, in one place.
+//! Topic names and QoS of docs/ros.md, in one place.
 
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{MessageTypeName, Name, QosProfile};
 
+use super::error::ArgsError;
 use super::msg::RosMessage;
 
 /// The fleet-status topic (relative to the node's namespace).
@@ -35,25 +36,48 @@ impl UavTopic {
     }
 }
 
-/// The default UAV names for a fleet of `n`: `uav1` .. `uavN`.
-pub fn default_names(n: usize) -> Vec<String> {
-    (1..=n).map(|k| format!("uav{k}")).collect()
-}
+pub use crate::env::default_names;
 
 /// The fully qualified topic `namespace/relative` ("" or "/" is the root).
-pub fn resolve(namespace: &str, relative: &str) -> Result<Name, String> {
+pub fn resolve(namespace: &str, relative: &str) -> Result<Name, ArgsError> {
     let full = if relative.starts_with('/') {
         relative.to_string()
     } else {
         let ns = namespace.trim_end_matches('/');
         format!("{ns}/{relative}")
     };
-    Name::parse(&full).map_err(|e| format!("bad topic name `{full}`: {e:?}"))
+    Name::parse(&full).map_err(|e| ArgsError::new(&full, format!("bad topic name `{full}`: {e:?}")))
 }
 
 /// The topic of UAV `uav`'s `kind` in `namespace`.
-pub fn uav_topic(namespace: &str, uav: &str, kind: UavTopic) -> Result<Name, String> {
+pub fn uav_topic(namespace: &str, uav: &str, kind: UavTopic) -> Result<Name, ArgsError> {
     resolve(namespace, &format!("{uav}/{}", kind.leaf()))
+}
+
+/// One UAV's four topics, fully qualified.
+#[derive(Debug, Clone)]
+pub struct UavTopics {
+    /// `uavK/pose`.
+    pub pose: Name,
+    /// `uavK/battery`.
+    pub battery: Name,
+    /// `uavK/altitude`.
+    pub altitude: Name,
+    /// `uavK/cmd`.
+    pub cmd: Name,
+}
+
+impl UavTopics {
+    /// UAV `uav`'s topics in `namespace`.
+    pub fn of(namespace: &str, uav: &str) -> Result<Self, ArgsError> {
+        let t = |k| uav_topic(namespace, uav, k);
+        Ok(Self {
+            pose: t(UavTopic::Pose)?,
+            battery: t(UavTopic::Battery)?,
+            altitude: t(UavTopic::Altitude)?,
+            cmd: t(UavTopic::Cmd)?,
+        })
+    }
 }
 
 /// The ROS type name of `M` for ros2-client.
