@@ -37,6 +37,7 @@ pub mod cli;
 pub mod control;
 pub mod env;
 pub mod episode;
+pub mod files;
 pub mod learn;
 pub mod measure;
 pub mod model;

@@ -69,12 +69,13 @@ pub fn read_points_from(reader: impl Read, origin: &str) -> Result<Vec<Point>, P
 /// Reads a points CSV file.
 pub fn read_points(path: &Path) -> Result<Vec<Point>, PointsError> {
     let origin = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|e| PointsError {
-        origin: origin.clone(),
-        line: None,
-        reason: format!("cannot open: {e}"),
-    })?;
-    read_points_from(file, &origin)
+    let bytes =
+        crate::files::read_limited(path, crate::files::MAX_TEXT).map_err(|reason| PointsError {
+            origin: origin.clone(),
+            line: None,
+            reason: reason.replacen("cannot read", "cannot open", 1),
+        })?;
+    read_points_from(&bytes[..], &origin)
 }
 
 /// Writes points as CSV with header `x,y`, shortest round-trip decimals.

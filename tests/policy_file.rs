@@ -241,13 +241,17 @@ fn every_shipped_policy_loads_fits_its_scenario_and_runs() {
     let mut names = Vec::new();
     for entry in std::fs::read_dir(root.join("policies")).unwrap() {
         let path = entry.unwrap().path();
-        if path.extension().is_none_or(|e| e != "toml") {
+        let file = path.file_name().unwrap().to_string_lossy().into_owned();
+        if !file.ends_with(".toml") || file.ends_with(".schedule.toml") {
             continue;
         }
         let p = Policy::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let scenario_path = root
-            .join("bringup/scenarios")
-            .join(format!("{}.toml", p.meta.scenario.name));
+        // The table's scenarios, or a schedule stage's (bringup/scenarios/stages).
+        let scenario_path = ["bringup/scenarios", "bringup/scenarios/stages"]
+            .iter()
+            .map(|d| root.join(d).join(format!("{}.toml", p.meta.scenario.name)))
+            .find(|f| f.exists())
+            .unwrap_or_else(|| panic!("{}: no scenario file", path.display()));
         let s = Scenario::load(&scenario_path).unwrap();
         let hash = sha256_hex(&std::fs::read(&scenario_path).unwrap());
         assert_eq!(

@@ -66,11 +66,13 @@ pub struct SearchArgs {
     /// Seed of the static-optimum search.
     #[arg(long, default_value_t = SearchConfig::default().seed)]
     pub search_seed: u64,
-    /// Annealing runs of the search.
-    #[arg(long, default_value_t = SearchConfig::default().restarts)]
+    /// Annealing runs of the search (1..=10000).
+    #[arg(long, default_value_t = SearchConfig::default().restarts,
+          value_parser = clap::value_parser!(u32).range(1..=10_000))]
     pub restarts: u32,
-    /// Proposals per run.
-    #[arg(long, default_value_t = SearchConfig::default().iterations)]
+    /// Proposals per run (1..=10000000).
+    #[arg(long, default_value_t = SearchConfig::default().iterations,
+          value_parser = clap::value_parser!(u32).range(1..=10_000_000))]
     pub iterations: u32,
 }
 

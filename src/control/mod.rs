@@ -6,10 +6,12 @@
 //! - [`optimum`]: the seeded global search for the static optimum.
 //! - [`matching`]: least-total-distance assignment of targets to UAVs.
 //! - [`planner`]: a proactive planner that moves before a known change.
+//! - [`handover`]: the placement pair a planner hands over to a joiner with.
 //! - [`trained`]: a trained actor.
 //! - [`schedule`]: a policy schedule, one trained actor per lineup change.
 //! - [`targets`]: matched optimum targets and straight flight, shared.
 
+pub mod handover;
 pub mod hold;
 pub mod matching;
 pub mod optimum;
@@ -86,8 +88,10 @@ impl ControllerError {
 }
 
 /// The model-based controller named `spec`: `hold`, `passive`, or
-/// `planner[:LEAD[:sweep]]` (LEAD epochs ahead, default 2; `sweep`: the next
-/// UAV to quit sweeps across its place). The error is one line.
+/// `planner[:LEAD[:sweep|:handover]]` (LEAD epochs ahead, default 2; `sweep`:
+/// the next UAV to quit sweeps across its place; `handover`: before a join
+/// the serving UAVs wait where one slot reaches the best placement with the
+/// joiner). The error is one line.
 pub fn model_based(
     spec: &str,
     search: optimum::SearchConfig,
@@ -110,9 +114,10 @@ pub fn model_based(
             match parts.next() {
                 None => Ok(Box::new(planner)),
                 Some("sweep") => Ok(Box::new(planner.sweeping())),
+                Some("handover") => Ok(Box::new(planner.handing_over())),
                 Some(other) => Err(ControllerError::new(
                     s,
-                    format!("{s}: unknown planner option `{other}` (expected sweep)"),
+                    format!("{s}: unknown planner option `{other}` (expected sweep or handover)"),
                 )),
             }
         }

@@ -6,6 +6,11 @@
 //! launched UAV flies to its post-join place while it climbs. It supplies the
 //! trainer's demonstrations.
 //!
+//! With `handover`, before a join the serving UAVs wait at the placement of
+//! their own optimum from which one slot of flight reaches the best
+//! placement with the joiner ([`handover`](super::handover)), instead of
+//! any placement of their optimum.
+//!
 //! With `sweep`, the next UAV to quit does not hover at its place but sweeps
 //! back and forth across it, d_max each slot, along the axis that loses the
 //! fewest users: docs/model.md's level flight at v costs 0.72 of the hover power,
@@ -14,6 +19,8 @@
 
 use std::collections::HashMap;
 
+use super::handover::{HandoverSearch, handover};
+use super::matching::assign;
 use super::optimum::SearchConfig;
 use super::targets::{fly_toward, matched_optimum};
 use super::{Controller, View};
@@ -31,6 +38,7 @@ type Targets = Vec<(usize, Point)>;
 pub struct Planner {
     lead: u32,
     sweep: bool,
+    handover: bool,
     search: SearchConfig,
     /// Sweep axis (unit vector) per (set, snapshot, UAV).
     axes: HashMap<(PlanKey, usize), Point>,
@@ -46,6 +54,7 @@ impl Planner {
         Self {
             lead,
             sweep: false,
+            handover: false,
             search,
             axes: HashMap::new(),
             access: None,
@@ -58,6 +67,66 @@ impl Planner {
     pub fn sweeping(mut self) -> Self {
         self.sweep = true;
         self
+    }
+
+    /// The same planner, handing over to a joiner (see the module).
+    pub fn handing_over(mut self) -> Self {
+        self.handover = true;
+        self
+    }
+
+    /// Before a join: the targets of the set serving now (the handover's
+    /// waiting placement, matched to them) and of the set after the join
+    /// (the same UAVs to the serving placement, the joiner last), cached
+    /// like any other targets.
+    fn prepare_handover(
+        &mut self,
+        view: &View<'_>,
+        now: &[bool],
+        change: &Option<(u32, Vec<bool>)>,
+    ) {
+        let Some((tc, after)) = change else { return };
+        let joiners: Vec<usize> = (0..after.len()).filter(|&i| after[i] && !now[i]).collect();
+        let crowd = &view.config.crowd;
+        let pre = (now.to_vec(), crowd.snapshot_at(view.epoch));
+        let post = (after.clone(), crowd.snapshot_at(*tc));
+        if joiners.len() != 1 || self.cache.contains_key(&pre) || self.cache.contains_key(&post) {
+            return;
+        }
+        let p = &view.config.params;
+        let access = self.access.get_or_insert_with(|| AccessModel::new(p));
+        crowd.positions_at(*tc, &mut self.users);
+        let idx: Vec<usize> = (0..now.len()).filter(|&i| now[i] && after[i]).collect();
+        if idx.len() + 1 != after.iter().filter(|a| **a).count() || idx.is_empty() {
+            return;
+        }
+        let h = handover(
+            access,
+            &self.users,
+            idx.len(),
+            p.area_side,
+            p.d_max,
+            &HandoverSearch::default(),
+        );
+        if h.wait.len() != idx.len() {
+            return;
+        }
+        let here: Vec<Point> = idx.iter().map(|&i| view.uavs[i].pos).collect();
+        let slot = assign(&here, &h.wait);
+        let wait: Targets = idx
+            .iter()
+            .zip(&slot)
+            .map(|(&i, &k)| (i, h.wait[k]))
+            .collect();
+        let mut serve: Targets = idx
+            .iter()
+            .zip(&slot)
+            .map(|(&i, &k)| (i, h.serve[k]))
+            .collect();
+        serve.push((joiners[0], h.serve[idx.len()]));
+        serve.sort_by_key(|(i, _)| *i);
+        self.cache.insert(pre, wait);
+        self.cache.insert(post, serve);
     }
 
     /// The sweep axis for UAV `i` placed at `targets` over the users of
@@ -188,7 +257,11 @@ fn next_change(view: &View<'_>, costs: &[f64]) -> Option<(u32, Vec<bool>)> {
 
 impl Controller for Planner {
     fn name(&self) -> String {
-        format!("planner(lead {})", self.lead)
+        if self.handover {
+            format!("planner(lead {}, handover)", self.lead)
+        } else {
+            format!("planner(lead {})", self.lead)
+        }
     }
 
     fn reset(&mut self) {
@@ -236,6 +309,9 @@ impl Controller for Planner {
             })
             .collect();
         let change = next_change(view, &costs);
+        if self.handover {
+            self.prepare_handover(view, &now, &change);
+        }
         // Which set to place, over which users: the post-change set within
         // `lead` of a lineup change, else the next snapshot within `lead` of a
         // user move, else now.

@@ -238,8 +238,7 @@ impl Policy {
     pub fn load(sidecar: &Path) -> Result<Self, PolicyError> {
         let name = sidecar.display();
         let bad = |reason: String| PolicyError::new(&name, reason);
-        let text =
-            std::fs::read_to_string(sidecar).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let text = crate::files::read_text(sidecar, crate::files::MAX_TEXT).map_err(bad)?;
         let meta: PolicyMeta = toml::from_str(&text).map_err(|e| {
             let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
             bad(format!("not a policy sidecar: {msg}"))
@@ -252,8 +251,8 @@ impl Policy {
             .unwrap_or(Path::new("."))
             .join(&meta.weights);
         let wname = wpath.display();
-        let bytes = std::fs::read(&wpath)
-            .map_err(|e| PolicyError::new(&wname, format!("cannot read: {e}")))?;
+        let bytes = crate::files::read_limited(&wpath, crate::files::MAX_WEIGHTS)
+            .map_err(|e| PolicyError::new(&wname, e))?;
         let weights =
             weights_from_safetensors(&bytes).map_err(|e| PolicyError::new(&wname, e.reason))?;
         let s = &meta.scenario;
@@ -327,6 +326,15 @@ impl Policy {
                     s.uavs,
                     config.name,
                     config.uavs.len()
+                ),
+            ));
+        }
+        if self.meta.action.d_max > config.params.d_max + 1e-12 {
+            return Err(PolicyError::new(
+                &name,
+                format!(
+                    "the policy moves up to {} units per epoch, more than scenario {}'s d_max = {}",
+                    self.meta.action.d_max, config.name, config.params.d_max
                 ),
             ));
         }

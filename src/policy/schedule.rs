@@ -162,7 +162,7 @@ impl Schedule {
             file: file.clone(),
             reason,
         };
-        let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let text = crate::files::read_text(path, crate::files::MAX_TEXT).map_err(bad)?;
         let f: ScheduleFile = toml::from_str(&text).map_err(|e| {
             let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
             bad(format!("not a schedule file: {msg}"))
@@ -211,8 +211,8 @@ impl Schedule {
         policy
             .check_fits(&scenario.config, None)
             .map_err(|e| e.to_string())?;
-        let bytes = std::fs::read(&trained_on)
-            .map_err(|e| format!("{}: cannot read: {e}", trained_on.display()))?;
+        let bytes = crate::files::read_limited(&trained_on, crate::files::MAX_TEXT)
+            .map_err(|e| format!("{}: {e}", trained_on.display()))?;
         if sha256_hex(&bytes) != policy.meta.scenario.sha256 {
             return Err(format!(
                 "{} was trained on another file than {}",

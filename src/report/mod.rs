@@ -3,6 +3,7 @@
 //! the paper's — as Markdown with SVG figures. One function per section of
 //! the page.
 
+mod chain;
 pub mod plot;
 
 use std::fmt::Write as _;
@@ -35,6 +36,9 @@ pub enum ReportError {
     /// A shipped policy.
     #[error(transparent)]
     Policy(#[from] PolicyError),
+    /// A shipped policy schedule.
+    #[error(transparent)]
+    Schedule(#[from] crate::policy::ScheduleError),
     /// A figure.
     #[error(transparent)]
     Plot(#[from] PlotError),
@@ -205,6 +209,7 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, ReportError> {
     network_size(&mut md, &inputs.out);
     time_to_quality(&mut md, &rows, inputs, &fig)?;
     dynamic_users(&mut md, &rows, &fig)?;
+    chain::section(&mut md, inputs, &fig)?;
     shipped(&mut md, &rows);
     let page = inputs.out.join("README.md");
     std::fs::write(&page, md).map_err(|e| ReportError::io(&page, e))?;

@@ -76,6 +76,19 @@ pub fn lines(
     y_label: &str,
     series: &[Series],
 ) -> Result<(), PlotError> {
+    lines_marked(path, title, x_label, y_label, series, &[])
+}
+
+/// [`lines`] with a thin grey vertical line at each x of `marks` (events
+/// such as a schedule's stage switches).
+pub fn lines_marked(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+    marks: &[f64],
+) -> Result<(), PlotError> {
     let root = SVGBackend::new(path, (720, 380)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| PlotError::new(path, e))?;
     let (x0, x1) = range(series, |p| p.0);
@@ -109,6 +122,14 @@ pub fn lines(
         })
         .draw()
         .map_err(|e| PlotError::new(path, e))?;
+    for &x in marks {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(x, y0 - pad), (x, y1 + pad)],
+                RGBColor(150, 150, 150).stroke_width(1),
+            )))
+            .map_err(|e| PlotError::new(path, e))?;
+    }
     for (i, s) in series.iter().enumerate() {
         let c = COLORS[i % COLORS.len()];
         if !s.band.is_empty() {

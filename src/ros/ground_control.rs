@@ -160,6 +160,7 @@ pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider, RosError> {
     let policy = Policy::load(&opts.policy)?;
     let n = policy.meta.scenario.uavs;
     let names = opts.uavs.clone().unwrap_or_else(|| default_names(n));
+    check_names(&names)?;
     let p = Params::default();
     let config = DeciderConfig {
         epoch_period: opts.epoch_period,
@@ -180,6 +181,18 @@ pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider, RosError> {
     Decider::new(config, PolicyController::new(policy))
 }
 
+/// Refuses a UAV named twice in `uavs`.
+fn check_names(names: &[String]) -> Result<(), RosError> {
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(
+                crate::ros::ArgsError::new("uavs", format!("uavs: `{n}` is named twice")).into(),
+            );
+        }
+    }
+    Ok(())
+}
+
 /// The schedule in `file`, checked against the fleet of the scenario it
 /// serves (its UAVs, or `uavs`).
 fn load_schedule(opts: &GroundControlOptions, file: &Path) -> Result<Decider, RosError> {
@@ -187,6 +200,7 @@ fn load_schedule(opts: &GroundControlOptions, file: &Path) -> Result<Decider, Ro
     let scenario = Scenario::load(&schedule.scenario)?;
     let n = scenario.config.uavs.len();
     let names = opts.uavs.clone().unwrap_or_else(|| default_names(n));
+    check_names(&names)?;
     if names.len() != n {
         return Err(RosError::Setup(format!(
             "{}: the schedule's fleet ({}) has {n} UAVs but `uavs` names {}",

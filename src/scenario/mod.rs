@@ -117,10 +117,12 @@ impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: name.clone(),
-            field: "file".into(),
-            reason: format!("cannot read: {e}"),
+        let text = crate::files::read_text(path, crate::files::MAX_TEXT).map_err(|reason| {
+            ScenarioError {
+                file: name.clone(),
+                field: "file".into(),
+                reason,
+            }
         })?;
         Self::parse(&text, path)
     }
