@@ -37,6 +37,20 @@ fn the_launch_file_starts_a_working_loop() {
     let gc_argv = argv("ground_control");
     let fs_argv = argv("fleet_sim");
     assert!(gc_argv.iter().any(|a| a.starts_with("policy:=")));
+    // With fleet_sim, both on simulated time; its exit ends the launch.
+    assert!(
+        gc_argv.iter().any(|a| a == "use_sim_time:=true"),
+        "{gc_argv:?}"
+    );
+    assert!(
+        fs_argv.iter().any(|a| a == "use_sim_time:=true"),
+        "{fs_argv:?}"
+    );
+    let on_exit = v["on_exit"]["fleet_sim"].to_string();
+    assert!(
+        on_exit.contains("shutdown: fleet_sim exited with status 3"),
+        "{on_exit}"
+    );
     assert!(fs_argv.iter().any(|a| a == "command_timeout:=3.0"));
     let domain = common::unique_domain(0);
     let run = |argv: &[String]| {
@@ -86,4 +100,42 @@ fn the_launch_file_starts_a_working_loop() {
         .unwrap_or_else(|| panic!("no quit of uav1 in:\n{text}"));
     assert!(quit_at >= 20, "uav1 quit at {quit_at}:\n{text}");
     assert!(bag.join("metadata.yaml").exists());
+}
+
+#[test]
+fn without_fleet_sim_ground_control_runs_on_wall_time() {
+    let out = std::process::Command::new(common::ros_python())
+        .arg(common::file("tests/py/launch_check.py"))
+        .arg(common::file("bringup/uavreg.launch.py"))
+        .arg("fleet:=false")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["processes"]["fleet_sim"].is_null(), "{v}");
+    let gc: Vec<&str> = v["processes"]["ground_control"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_str().unwrap())
+        .collect();
+    assert!(gc.contains(&"use_sim_time:=false"), "{gc:?}");
+    // An explicit value still wins.
+    let out = std::process::Command::new(common::ros_python())
+        .arg(common::file("tests/py/launch_check.py"))
+        .arg(common::file("bringup/uavreg.launch.py"))
+        .arg("fleet:=false")
+        .arg("use_sim_time:=true")
+        .output()
+        .unwrap();
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(
+        v["processes"]["ground_control"]
+            .to_string()
+            .contains("use_sim_time:=true")
+    );
 }

@@ -90,6 +90,9 @@ fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
     assert!(ok, "fleet-sim failed:\n{err}");
     assert!(gc_ok, "ground-control did not exit cleanly:\n{gc_err}");
     assert!(gc_err.is_empty() || !gc_err.contains("ERROR"), "{gc_err}");
+    // One type on /clock: the nodes' own /clock readers (ros2-client's
+    // spinner) are rosgraph_msgs/msg/Clock too, as on any ROS 2 graph.
+    assert!(!err.contains("Inconsistent topic"), "{err}");
     let run: Value = serde_json::from_str(out.trim()).unwrap();
 
     // All 100 epochs, a command for every UAV in every epoch.
@@ -228,6 +231,151 @@ fn chain_scenario_replayed_over_dds_with_a_schedule_equals_the_in_process_run() 
         let line = format!("epoch {}: schedule stage {} (", w.epoch, w.stage + 1);
         assert!(gc_err.contains(&line), "no `{line}` in:\n{gc_err}");
     }
+}
+
+#[test]
+fn remaps_and_a_params_file_are_applied_to_every_topic() {
+    let domain = common::unique_domain(7);
+    let dir = tempfile::tempdir().unwrap();
+    let params = dir.path().join("gc.yaml");
+    std::fs::write(
+        &params,
+        format!(
+            "/ground_control:\n  ros__parameters:\n    policy: {POLICY}\n    use_sim_time: true\n    qos_overrides:\n      /clock:\n        subscription:\n          depth: 1\n"
+        ),
+    )
+    .unwrap();
+    // UAV 1's pose and the fleet status travel on a bridge's names, on both
+    // sides; nothing reaches the defaults.
+    let remaps = [
+        "-r",
+        "uav1/pose:=/bridge/uav1_pose",
+        "-r",
+        "fleet/status:=/bridge/status",
+    ];
+    let mut gc_args = vec![
+        "ground-control",
+        "--ros-args",
+        "--params-file",
+        common::s(&params),
+    ];
+    gc_args.extend(remaps);
+    let gc = common::uavreg(domain, &gc_args).spawn().unwrap();
+    let bag = dir.path().join("remapped");
+    let mut fs_args = vec![
+        "fleet-sim",
+        "--scenario",
+        SCENARIO,
+        "--json",
+        "--quiet",
+        "--record",
+        common::s(&bag),
+        "--ros-args",
+    ];
+    fs_args.extend(remaps);
+    let fleet = common::uavreg(domain, &fs_args).spawn().unwrap();
+    let (ok, out, err) = finish(fleet, Duration::from_secs(120));
+    common::signal(&gc, 2);
+    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    assert!(ok, "fleet-sim failed:\n{err}");
+    assert!(gc_ok, "ground-control:\n{gc_err}");
+    assert!(
+        gc_err.contains("qos_overrides./clock.subscription.depth"),
+        "{gc_err}"
+    );
+    let run: Value = serde_json::from_str(out.trim()).unwrap();
+    let commands: Vec<usize> = serde_json::from_value(run["commands"].clone()).unwrap();
+    assert_eq!(commands, vec![5; 100], "{err}");
+    let served: Vec<usize> = serde_json::from_value(run["served"].clone()).unwrap();
+    let s = Scenario::load(&common::file(SCENARIO)).unwrap();
+    let policy = Policy::load(&common::file(POLICY)).unwrap();
+    let mut env = Env::new(s.config.clone());
+    let ep = run_episode(&mut env, &mut PolicyController::new(policy));
+    assert_eq!(served, ep.served);
+    // fleet_sim published (and recorded) on the remapped names.
+    let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+    assert!(meta.contains("name: /bridge/uav1_pose"), "{meta}");
+    assert!(meta.contains("name: /bridge/status"), "{meta}");
+    assert!(!meta.contains("name: /uav1/pose"), "{meta}");
+}
+
+#[test]
+fn a_recording_cut_by_kill_9_is_read_back_after_a_repair() {
+    let domain = common::unique_domain(8);
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("killed");
+    // Real time with 0.1 s epochs and no controller: the run is still going
+    // when it is killed.
+    let base = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
+    let fast = dir.path().join("fast.toml");
+    std::fs::write(
+        &fast,
+        format!("{base}\n[params]\nslot_s = 0.1\nmax_move_time_s = 0.09\nspeed_kmh = 5000.0\n"),
+    )
+    .unwrap();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            common::s(&fast),
+            "--lockstep",
+            "false",
+            "--record",
+            common::s(&bag),
+            "--wait-for-control",
+            "0",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    common::signal(&fleet, 9);
+    let (ok, _, _) = finish(fleet, Duration::from_secs(10));
+    assert!(!ok, "fleet-sim was killed");
+    // The metadata is there from the start; the MCAP file has no end.
+    assert!(bag.join("metadata.yaml").exists());
+    let out = common::uavreg(domain, &["bag", "repair", common::s(&bag)])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("the cut end was dropped"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let py = std::process::Command::new(common::ros_python())
+        .arg(common::file("tests/py/bag_check.py"))
+        .arg(&bag)
+        .output()
+        .unwrap();
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    let b: Value = serde_json::from_slice(&py.stdout).unwrap();
+    assert_eq!(b["decoded"], b["message_count"]);
+    // Whole epochs only: as many statuses as poses of every UAV, in order.
+    let status = b["status"].as_array().unwrap();
+    assert!(status.len() >= 5, "{} epochs kept", status.len());
+    for k in 1..=5 {
+        assert_eq!(
+            b["topics"][format!("/uav{k}/pose")]["count"].as_u64(),
+            Some(status.len() as u64)
+        );
+    }
+    assert!(
+        status
+            .iter()
+            .enumerate()
+            .all(|(t, s)| s["epoch"].as_u64() == Some(t as u64))
+    );
 }
 
 fn peer_state(x: &str, y: f64, pct: f64) -> Value {

@@ -8,6 +8,7 @@ macro_rules! outln {
     };
 }
 
+mod bag;
 mod eval;
 mod optimize;
 mod report;
@@ -55,6 +56,8 @@ pub enum Command {
     GroundControl(ros_nodes::GroundControlArgs),
     /// The ROS 2 fleet_sim node: emulates a scenario's fleet and users.
     FleetSim(ros_nodes::FleetSimArgs),
+    /// Recordings: `bag repair DIR` makes a cut one whole.
+    Bag(bag::Args),
     /// Train a policy with DDPG in the APC structure (feature `train`).
     #[cfg(feature = "train")]
     Train(train::Args),
@@ -135,6 +138,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Report(a) => report::run(a),
         Command::GroundControl(a) => ros_nodes::run_ground_control(a, &cli.ros_args),
         Command::FleetSim(a) => ros_nodes::run_fleet_sim(a, &cli.ros_args),
+        Command::Bag(a) => bag::run(a),
         #[cfg(feature = "train")]
         Command::Train(a) => train::run(a),
     }

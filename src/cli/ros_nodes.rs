@@ -12,7 +12,7 @@ use crate::control::passive::Passive;
 use crate::env::Env;
 use crate::episode::run_episode;
 use crate::measure::transition_gain;
-use crate::ros::args::{RosArgs, check_known, lookup, parse_ros_args};
+use crate::ros::args::{LogLevel, RosArgs, check_known, lookup, parse_ros_args};
 use crate::ros::fleet::RunSummary;
 use crate::ros::fleet_sim::{self, FleetSimOptions};
 use crate::ros::ground_control::{self, GroundControlOptions};
@@ -87,10 +87,39 @@ pub struct FleetSimArgs {
     pub quiet: bool,
 }
 
-fn ros_args(raw: &[String], known: &[&str]) -> Result<RosArgs> {
+/// The `--ros-args` of the node `node` (its default name): `-p` names
+/// checked against `known`, its remaps, its parameter files read (their
+/// parameters before the `-p` ones). What it ignores is warned about.
+fn ros_args(raw: &[String], known: &[&str], node: &str) -> Result<RosArgs> {
     let r = parse_ros_args(raw).map_err(|e| anyhow!("--ros-args: {e}"))?;
     check_known(&r, known).map_err(|e| anyhow!("--ros-args: {e}"))?;
+    let r = r.for_node(node).map_err(|e| anyhow!("--ros-args: {e}"))?;
+    let name = r.node_name.clone().unwrap_or_else(|| node.to_string());
+    let fqn = match r.namespace.as_deref() {
+        None | Some("/") => format!("/{name}"),
+        Some(ns) => format!("{ns}/{name}"),
+    };
+    let (r, unused) = r.with_params_files(&fqn, known)?;
+    for i in &r.ignored {
+        eprintln!("[WARN] [{name}]: --ros-args: `{i}` is not used by this node; ignored");
+    }
+    if !unused.is_empty() {
+        eprintln!(
+            "[WARN] [{name}]: --params-file: parameters {name} does not declare, ignored: {}",
+            unused.join(", ")
+        );
+    }
     Ok(r)
+}
+
+/// Whether the node logs only warnings and errors on stderr: `--quiet`, or
+/// `--log-level` warn or above; and the middleware's log backend (RustDDS,
+/// ros2-client), at warnings unless `RUST_LOG` says otherwise.
+fn quiet(flag: bool, ros: &RosArgs, node: &str) -> bool {
+    let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
+        .format_timestamp(None)
+        .try_init();
+    flag || ros.log_level(node).is_some_and(|l| l >= LogLevel::Warn)
 }
 
 fn pick<T: crate::ros::args::FromParameter>(
@@ -106,7 +135,12 @@ fn pick<T: crate::ros::args::FromParameter>(
 
 /// Runs ground_control until SIGINT/SIGTERM.
 pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()> {
-    let ros = ros_args(raw_ros, &GroundControlOptions::PARAMETERS)?;
+    let ros = ros_args(
+        raw_ros,
+        &GroundControlOptions::PARAMETERS,
+        ground_control::NODE_NAME,
+    )?;
+    let policy_flag = a.policy.is_some();
     let policy: Option<String> = pick(a.policy.map(|p| p.display().to_string()), &ros, "policy")?;
     let schedule: Option<String> = pick(
         a.schedule.map(|p| p.display().to_string()),
@@ -117,6 +151,9 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
     let policy = match (policy.filter(|p| !p.is_empty()), &schedule) {
         (Some(p), None) => p,
         (None, Some(_)) => String::new(),
+        // A schedule wins over a `policy` parameter (a launch file passes
+        // both); the two flags together are refused by the parser.
+        (Some(_), Some(_)) if !policy_flag => String::new(),
         (Some(_), Some(_)) => bail!("ground-control takes --policy or --schedule, not both"),
         (None, None) => {
             bail!("ground-control needs --policy FILE or --schedule FILE (or -p policy:=FILE)")
@@ -146,13 +183,14 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
         }
         o.stale_after = v;
     }
-    if let Some(ns) = ros.namespace {
+    if let Some(ns) = ros.namespace.clone() {
         o.namespace = ns;
     }
-    if let Some(n) = ros.node_name {
+    if let Some(n) = ros.node_name.clone() {
         o.node_name = n;
     }
-    o.quiet = a.quiet;
+    o.remaps = ros.remaps.clone();
+    o.quiet = quiet(a.quiet, &ros, ground_control::NODE_NAME);
     let report = ground_control::run(o, None)?;
     if let Some(path) = a.report_json {
         std::fs::write(&path, serde_json::to_string(&report)?)
@@ -163,7 +201,7 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
 
 /// Runs one fleet_sim episode and prints its record.
 pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
-    let ros = ros_args(raw_ros, &FleetSimOptions::PARAMETERS)?;
+    let ros = ros_args(raw_ros, &FleetSimOptions::PARAMETERS, fleet_sim::NODE_NAME)?;
     let scenario: Option<String> = pick(
         a.scenario.map(|p| p.display().to_string()),
         &ros,
@@ -185,13 +223,14 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
     let record: Option<String> = pick(a.record.map(|p| p.display().to_string()), &ros, "record")?;
     o.record = record.filter(|r| !r.is_empty()).map(PathBuf::from);
     o.wait_for_control = a.wait_for_control;
-    if let Some(ns) = ros.namespace {
+    if let Some(ns) = ros.namespace.clone() {
         o.namespace = ns;
     }
-    if let Some(n) = ros.node_name {
+    if let Some(n) = ros.node_name.clone() {
         o.node_name = n;
     }
-    o.quiet = a.quiet;
+    o.remaps = ros.remaps.clone();
+    o.quiet = quiet(a.quiet, &ros, fleet_sim::NODE_NAME);
     let compare = match a.compare.as_deref() {
         None => false,
         Some("passive") => true,

@@ -60,7 +60,7 @@ pub(super) fn section(w: &mut String, inputs: &Inputs, fig: &Path) -> Result<(),
         );
         let _ = writeln!(
             details,
-            "\n### {}\n\n{} Lineup changes under the schedule at epochs {}.\n\n| stage | policy | trained on | decides from epoch | slots |\n|---|---|---|---|---|",
+            "\n### {}\n\n{}. Lineup changes under the schedule at epochs {}.\n\n| stage | policy | trained on | decides from epoch | slots | on its own scenario: SC / passive | wall time | command |\n|---|---|---|---|---|---|---|---|",
             entry.name,
             scenario.file.description,
             ran.changes
@@ -72,9 +72,10 @@ pub(super) fn section(w: &mut String, inputs: &Inputs, fig: &Path) -> Result<(),
         for s in switches {
             let stage = &schedule.stages[s.stage];
             let slots: Vec<&str> = s.slots.iter().map(|&i| names[i].as_str()).collect();
+            let meta = &stage.policy.meta;
             let _ = writeln!(
                 details,
-                "| {} | `{}` | `{}` | {} | {} |",
+                "| {} | `{}` | `{}` | {} | {} | {:.0} / {:.0} | {:.0} s | `{}` |",
                 s.stage + 1,
                 stage.label(),
                 stage
@@ -82,7 +83,11 @@ pub(super) fn section(w: &mut String, inputs: &Inputs, fig: &Path) -> Result<(),
                     .file_name()
                     .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
                 s.epoch,
-                slots.join(", ")
+                slots.join(", "),
+                meta.evaluation.score,
+                meta.evaluation.passive_score,
+                meta.training.wall_time_s,
+                meta.training.command
             );
         }
         let served = |label: &str, ep: &Episode| Series {

@@ -2,6 +2,15 @@
 //! one `.mcap` file whose schemas are `ros2msg` definitions and whose
 //! messages are CDR, as `ros2 bag record -s mcap` writes it, so that
 //! `ros2 bag play`, Foxglove and `rosbags` open it.
+//!
+//! It survives a crash: `metadata.yaml` is written when the recording starts
+//! and again at every [`BagWriter::checkpoint`] (fleet_sim calls it every
+//! epoch), which also closes the MCAP chunk, so after `kill -9` everything
+//! up to the last checkpoint is in whole chunks. [`repair`] (`uavreg bag
+//! repair DIR`, the counterpart of `ros2 bag reindex`) rewrites such a
+//! recording as a complete one. Files are created exclusively: a planted
+//! file or symlink is refused, never followed, and `metadata.yaml` is
+//! replaced by a rename, which replaces a link rather than its target.
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -14,7 +23,7 @@ use super::msg::{RosMessage, to_cdr};
 /// rosbag2's `offered_qos_profiles` for a reliable, volatile, keep-last 10
 /// topic (enum values of rmw: reliability 1 = reliable, 2 = best effort;
 /// durability 2 = volatile; history 1 = keep last).
-fn qos_yaml(best_effort: bool) -> String {
+pub(super) fn qos_yaml(best_effort: bool) -> String {
     let (rel, depth) = if best_effort { (2, 1) } else { (1, 10) };
     let inf = "\n    sec: 2147483647\n    nsec: 4294967295";
     format!(
@@ -24,12 +33,71 @@ fn qos_yaml(best_effort: bool) -> String {
     )
 }
 
-struct Topic {
-    name: String,
-    type_name: String,
-    channel: u16,
-    count: u64,
-    best_effort: bool,
+/// One topic of a recording and its message count.
+pub(super) struct Topic {
+    pub name: String,
+    pub type_name: String,
+    pub channel: u16,
+    pub count: u64,
+    pub best_effort: bool,
+}
+
+/// A new file at `path`, created exclusively (an existing file or symlink
+/// there is an error, and never followed).
+pub(super) fn create_new(path: &Path) -> Result<File, BagError> {
+    std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| BagError::new(path.display(), format!("cannot create: {e}")))
+}
+
+/// `metadata.yaml` of a recording in `dir` with one MCAP file `file_name`.
+pub(super) fn write_metadata(
+    dir: &Path,
+    file_name: &str,
+    topics: &[Topic],
+    first_ns: Option<u64>,
+    last_ns: u64,
+) -> Result<(), BagError> {
+    let start = first_ns.unwrap_or(0);
+    let duration = last_ns.saturating_sub(start);
+    let count: u64 = topics.iter().map(|t| t.count).sum();
+    let mut y = String::new();
+    y.push_str("rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n");
+    y.push_str(&format!("  duration:\n    nanoseconds: {duration}\n"));
+    y.push_str(&format!(
+        "  starting_time:\n    nanoseconds_since_epoch: {start}\n"
+    ));
+    y.push_str(&format!(
+        "  message_count: {count}\n  topics_with_message_count:\n"
+    ));
+    for t in topics {
+        y.push_str(&format!(
+            "    - topic_metadata:\n        name: {}\n        type: {}\n        \
+             serialization_format: cdr\n        offered_qos_profiles: {}\n      \
+             message_count: {}\n",
+            t.name,
+            t.type_name,
+            yaml_quote(&qos_yaml(t.best_effort)),
+            t.count
+        ));
+    }
+    y.push_str("  compression_format: \"\"\n  compression_mode: \"\"\n");
+    y.push_str(&format!("  relative_file_paths:\n    - {file_name}\n"));
+    y.push_str(&format!(
+        "  files:\n    - path: {file_name}\n      starting_time:\n        nanoseconds_since_epoch: {start}\n      \
+         duration:\n        nanoseconds: {duration}\n      message_count: {count}\n"
+    ));
+    let meta = dir.join("metadata.yaml");
+    let tmp = dir.join(".metadata.yaml.tmp");
+    let _ = std::fs::remove_file(&tmp);
+    let mut f = create_new(&tmp)?;
+    std::io::Write::write_all(&mut f, y.as_bytes())
+        .and_then(|()| f.sync_data())
+        .map_err(|e| BagError::new(tmp.display(), format!("cannot write: {e}")))?;
+    std::fs::rename(&tmp, &meta)
+        .map_err(|e| BagError::new(meta.display(), format!("cannot write: {e}")))
 }
 
 /// Writes one rosbag2 MCAP recording.
@@ -63,15 +131,14 @@ impl BagWriter {
             .unwrap_or_else(|| "recording".into());
         let file_name = format!("{stem}_0.mcap");
         let path = dir.join(&file_name);
-        let f = File::create(&path)
-            .map_err(|e| BagError::new(path.display(), format!("cannot create: {e}")))?;
+        let f = create_new(&path)?;
         let mcap = mcap::WriteOptions::new()
             .profile("ros2")
             .library("uavreg")
             .compression(None)
             .create(BufWriter::new(f))
             .map_err(|e| BagError::new(path.display(), format!("cannot start MCAP: {e}")))?;
-        Ok(Self {
+        Self {
             dir: dir.to_path_buf(),
             file_name,
             mcap,
@@ -81,7 +148,34 @@ impl BagWriter {
             first_ns: None,
             last_ns: 0,
             sequence: 0,
-        })
+        }
+        .started()
+    }
+
+    /// Writes the (empty) metadata at once, so the folder is a recording
+    /// from its first moment.
+    fn started(self) -> Result<Self, BagError> {
+        write_metadata(
+            &self.dir,
+            &self.file_name,
+            &self.topics,
+            self.first_ns,
+            self.last_ns,
+        )?;
+        Ok(self)
+    }
+
+    /// Closes the MCAP chunk, flushes it to the file and brings
+    /// `metadata.yaml` up to date: what was written so far survives a crash.
+    pub fn checkpoint(&mut self) -> Result<(), BagError> {
+        self.mcap.flush().map_err(|e| self.mcap_error(e))?;
+        write_metadata(
+            &self.dir,
+            &self.file_name,
+            &self.topics,
+            self.first_ns,
+            self.last_ns,
+        )
     }
 
     fn topic<M: RosMessage>(&mut self, name: &str, best_effort: bool) -> Result<usize, BagError> {
@@ -170,42 +264,13 @@ impl BagWriter {
                 format!("cannot finish the MCAP file: {e}"),
             )
         })?;
-        let start = self.first_ns.unwrap_or(0);
-        let duration = self.last_ns.saturating_sub(start);
-        let count = self.message_count();
-        let mut y = String::new();
-        y.push_str("rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n");
-        y.push_str(&format!("  duration:\n    nanoseconds: {duration}\n"));
-        y.push_str(&format!(
-            "  starting_time:\n    nanoseconds_since_epoch: {start}\n"
-        ));
-        y.push_str(&format!(
-            "  message_count: {count}\n  topics_with_message_count:\n"
-        ));
-        for t in &self.topics {
-            y.push_str(&format!(
-                "    - topic_metadata:\n        name: {}\n        type: {}\n        \
-                 serialization_format: cdr\n        offered_qos_profiles: {}\n      \
-                 message_count: {}\n",
-                t.name,
-                t.type_name,
-                yaml_quote(&qos_yaml(t.best_effort)),
-                t.count
-            ));
-        }
-        y.push_str("  compression_format: \"\"\n  compression_mode: \"\"\n");
-        y.push_str(&format!(
-            "  relative_file_paths:\n    - {}\n",
-            self.file_name
-        ));
-        y.push_str(&format!(
-            "  files:\n    - path: {}\n      starting_time:\n        nanoseconds_since_epoch: {start}\n      \
-             duration:\n        nanoseconds: {duration}\n      message_count: {count}\n",
-            self.file_name
-        ));
-        let meta = self.dir.join("metadata.yaml");
-        std::fs::write(&meta, y)
-            .map_err(|e| BagError::new(meta.display(), format!("cannot write: {e}")))?;
+        write_metadata(
+            &self.dir,
+            &self.file_name,
+            &self.topics,
+            self.first_ns,
+            self.last_ns,
+        )?;
         Ok(self.dir)
     }
 }
@@ -229,6 +294,61 @@ fn yaml_quote(s: &str) -> String {
 mod tests {
     use super::*;
     use crate::ros::msg::{Float64, MoveCommand};
+
+    #[test]
+    fn a_recording_cut_after_a_checkpoint_is_repaired_to_the_checkpoint() {
+        let dir = tempfile::tempdir().unwrap();
+        let bag = dir.path().join("cut");
+        let mut w = BagWriter::create(&bag).unwrap();
+        // The folder is a recording from the start.
+        let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+        assert!(meta.contains("message_count: 0"), "{meta}");
+        for t in 0..3u64 {
+            w.write("/uav1/altitude", &Float64 { data: 300.0 }, t * 10)
+                .unwrap();
+            w.write("/uav1/cmd", &MoveCommand::default(), t * 10)
+                .unwrap();
+            w.checkpoint().unwrap();
+        }
+        let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+        assert!(meta.contains("message_count: 6"), "{meta}");
+        // Half an epoch more, then the process dies: no finish, no footer.
+        w.write("/uav1/altitude", &Float64 { data: 300.0 }, 30)
+            .unwrap();
+        std::mem::forget(w);
+        let mcap_path = bag.join("cut_0.mcap");
+        let cut = std::fs::read(&mcap_path).unwrap();
+        assert!(mcap::read::footer(&cut).is_err(), "the file is cut");
+        let r = crate::ros::bag_repair::repair(&bag).unwrap();
+        assert_eq!(r.messages, 6);
+        assert!(r.was_cut);
+        let whole = std::fs::read(&mcap_path).unwrap();
+        let n = mcap::MessageStream::new(&whole).unwrap().count();
+        assert_eq!(n, 6);
+        let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
+        assert!(meta.contains("message_count: 6"), "{meta}");
+        // Repairing a whole recording keeps it as it is.
+        let r = crate::ros::bag_repair::repair(&bag).unwrap();
+        assert_eq!((r.messages, r.was_cut), (6, false));
+    }
+
+    #[test]
+    fn a_planted_symlink_is_replaced_not_followed() {
+        let dir = tempfile::tempdir().unwrap();
+        let bag = dir.path().join("run");
+        let victim = dir.path().join("victim.txt");
+        std::fs::write(&victim, "keep me").unwrap();
+        let mut w = BagWriter::create(&bag).unwrap();
+        std::fs::remove_file(bag.join("metadata.yaml")).unwrap();
+        std::os::unix::fs::symlink(&victim, bag.join("metadata.yaml")).unwrap();
+        w.write("/uav1/altitude", &Float64 { data: 300.0 }, 0)
+            .unwrap();
+        w.checkpoint().unwrap();
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+        assert!(!bag.join("metadata.yaml").is_symlink());
+        w.finish().unwrap();
+        assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep me");
+    }
 
     #[test]
     fn writes_a_readable_mcap_and_metadata() {

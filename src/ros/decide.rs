@@ -498,7 +498,11 @@ impl Decider {
         let before = self.runner.switches().len();
         // Decoded by the runner, shortened here, so that every move is
         // shortened at the edge (docs/ros.md) whatever the policy's edge rule.
-        let moves = self.runner.moves(epoch, &members);
+        // The policy's clock starts at the run's first epoch: with wall-clock
+        // stamps the epoch itself is about 1.7e8, which no time-aware policy
+        // was trained on.
+        let t = epoch.saturating_sub(self.start.unwrap_or(0));
+        let moves = self.runner.moves(t, &members);
         let d_max = self.runner.policy().meta.action.d_max;
         let switched = self.runner.switches()[before..].last().map(|w| {
             let stage = &self.runner.stages()[w.stage];

@@ -12,13 +12,13 @@ use ros2_client::{Parameter, ParameterValue};
 
 use crate::scenario::Scenario;
 
-use super::args::ToParameter;
+use super::args::{Remap, ToParameter};
 use super::bag::BagWriter;
 use super::error::RosError;
 use super::fleet::{CommandOutcome, Fleet, RunSummary};
 use super::msg::{BatteryState, Clock, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
 use super::node::{RosNode, Validator, runtime, shutdown_signal};
-use super::topics::{CLOCK, FLEET_STATUS, UavTopics, qos_clock, qos_reliable, resolve};
+use super::topics::{CLOCK, FLEET_STATUS, Naming, UavTopics, qos_clock, qos_reliable};
 
 /// The node's name.
 pub const NODE_NAME: &str = "fleet_sim";
@@ -44,6 +44,8 @@ pub struct FleetSimOptions {
     pub namespace: String,
     /// Node name.
     pub node_name: String,
+    /// `-r from:=to` topic remappings.
+    pub remaps: Vec<Remap>,
     /// Log only warnings and errors to stderr.
     pub quiet: bool,
     /// DDS domain; `None` = `ROS_DOMAIN_ID` (default 0).
@@ -62,6 +64,7 @@ impl FleetSimOptions {
             wait_for_control: 30.0,
             namespace: "/".into(),
             node_name: NODE_NAME.into(),
+            remaps: Vec::new(),
             quiet: false,
             domain: None,
         }
@@ -121,11 +124,16 @@ struct Endpoints {
 }
 
 impl Endpoints {
-    fn open(ros: &mut RosNode, ns: &str, names: &[String], clock: bool) -> Result<Self, RosError> {
+    fn open(
+        ros: &mut RosNode,
+        naming: &Naming<'_>,
+        names: &[String],
+        clock: bool,
+    ) -> Result<Self, RosError> {
         let qos = qos_reliable();
         let topics = names
             .iter()
-            .map(|name| UavTopics::of(ns, name))
+            .map(|name| UavTopics::of(naming, name))
             .collect::<Result<Vec<_>, _>>()?;
         let (mut poses, mut batteries, mut altitudes, mut cmds) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
@@ -135,9 +143,9 @@ impl Endpoints {
             altitudes.push(ros.publisher(&t.altitude, &qos)?);
             cmds.push(ros.subscription(&t.cmd, &qos)?);
         }
-        let status_name = resolve(ns, FLEET_STATUS)?;
+        let status_name = naming.topic(FLEET_STATUS)?;
         let status = ros.publisher::<FleetStatus>(&status_name, &qos)?;
-        let clock_name = resolve(ns, CLOCK)?;
+        let clock_name = naming.topic(CLOCK)?;
         let clock = if clock {
             Some(ros.publisher::<Clock>(&clock_name, &qos_clock())?)
         } else {
@@ -324,6 +332,9 @@ where
     S: std::future::Future<Output = Result<&'static str, RosError>> + Unpin,
 {
     let t0 = Instant::now();
+    // Give the spinner a moment to register our own readers and writers
+    // (asked before that, ros2-client logs them as unknown).
+    tokio::time::sleep(Duration::from_millis(100)).await;
     loop {
         if io.controlled(&ros.node) {
             // Let the other side finish matching our writers too.
@@ -390,6 +401,10 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
                 s = &mut signal => return Ok(signalled(s)),
             }
         }
+        // The epoch is whole in the recording: it survives a crash from here.
+        if let Some(b) = sim.bag.as_mut() {
+            b.checkpoint()?;
+        }
         for c in sim.fleet.step() {
             sim.ros.info(&format!(
                 "epoch {}: {} is now {}",
@@ -434,7 +449,12 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         validator(),
         opts.quiet,
     )?;
-    let io = Endpoints::open(&mut ros, &opts.namespace, &names, opts.use_sim_time)?;
+    let naming = Naming {
+        namespace: &opts.namespace,
+        node: &opts.node_name,
+        remaps: &opts.remaps,
+    };
+    let io = Endpoints::open(&mut ros, &naming, &names, opts.use_sim_time)?;
     ros.info(&format!(
         "scenario {} ({} UAVs, {} users), {}, {}",
         scenario.name(),

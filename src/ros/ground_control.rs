@@ -16,12 +16,12 @@ use crate::model::Params;
 use crate::policy::{Policy, Schedule};
 use crate::scenario::Scenario;
 
-use super::args::ToParameter;
+use super::args::{Remap, ToParameter};
 use super::decide::{Decider, DeciderConfig, Decision, Ingest, Reading};
 use super::error::RosError;
-use super::msg::{BatteryState, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
+use super::msg::{BatteryState, FRAME_ID, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
 use super::node::{RosNode, Validator, runtime, shutdown_signal};
-use super::topics::{FLEET_STATUS, UavTopics, default_names, qos_reliable, resolve};
+use super::topics::{FLEET_STATUS, Naming, UavTopics, default_names, qos_reliable};
 
 /// The node's name.
 pub const NODE_NAME: &str = "ground_control";
@@ -50,6 +50,8 @@ pub struct GroundControlOptions {
     pub namespace: String,
     /// Node name.
     pub node_name: String,
+    /// `-r from:=to` topic remappings.
+    pub remaps: Vec<Remap>,
     /// Log only warnings and errors to stderr.
     pub quiet: bool,
     /// DDS domain; `None` = `ROS_DOMAIN_ID` (default 0).
@@ -71,6 +73,7 @@ impl GroundControlOptions {
             stale_after: 3,
             namespace: "/".into(),
             node_name: NODE_NAME.into(),
+            remaps: Vec::new(),
             quiet: false,
             domain: None,
         }
@@ -111,6 +114,8 @@ pub struct GroundControlReport {
 enum Input {
     Reading(usize, Result<(Option<Time>, Reading), String>),
     Status(Result<FleetStatus, String>),
+    /// A message read but refused, with the warning to log.
+    Refused(String),
 }
 
 fn validator() -> Validator {
@@ -269,18 +274,18 @@ struct Endpoints {
 }
 
 impl Endpoints {
-    fn open(ros: &mut RosNode, ns: &str, names: &[String]) -> Result<Self, RosError> {
+    fn open(ros: &mut RosNode, naming: &Naming<'_>, names: &[String]) -> Result<Self, RosError> {
         let qos = qos_reliable();
         let (mut poses, mut batteries, mut altitudes, mut cmds) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for name in names {
-            let t = UavTopics::of(ns, name)?;
+            let t = UavTopics::of(naming, name)?;
             poses.push(ros.subscription(&t.pose, &qos)?);
             batteries.push(ros.subscription(&t.battery, &qos)?);
             altitudes.push(ros.subscription(&t.altitude, &qos)?);
             cmds.push(ros.publisher(&t.cmd, &qos)?);
         }
-        let status = ros.subscription::<FleetStatus>(&resolve(ns, FLEET_STATUS)?, &qos)?;
+        let status = ros.subscription::<FleetStatus>(&naming.topic(FLEET_STATUS)?, &qos)?;
         Ok(Self {
             poses,
             batteries,
@@ -291,20 +296,32 @@ impl Endpoints {
     }
 
     /// Every subscription merged into one stream of [`Input`]s.
-    fn inputs(&self) -> futures::stream::SelectAll<BoxStream<'_, Input>> {
+    fn inputs<'a>(
+        &'a self,
+        names: &'a [String],
+    ) -> futures::stream::SelectAll<BoxStream<'a, Input>> {
         let mut streams: Vec<BoxStream<'_, Input>> = Vec::new();
         for (k, s) in self.poses.iter().enumerate() {
             let s = s.async_stream().map(move |r| {
-                let r = r.map(|(m, _)| {
-                    let p = m.pose.position;
-                    let reading = Reading::Pose {
-                        x: p.x,
-                        y: p.y,
-                        z: p.z,
-                    };
-                    (Some(m.header.stamp), reading)
-                });
-                Input::Reading(k, r.map_err(unreadable))
+                match r {
+                    // A pose in another frame would be read as a map position.
+                    Ok((m, _)) if m.header.frame_id != FRAME_ID => Input::Refused(format!(
+                        "dropped {}/pose: frame_id `{}` is not `{FRAME_ID}`",
+                        names[k], m.header.frame_id
+                    )),
+                    r => {
+                        let r = r.map(|(m, _)| {
+                            let p = m.pose.position;
+                            let reading = Reading::Pose {
+                                x: p.x,
+                                y: p.y,
+                                z: p.z,
+                            };
+                            (Some(m.header.stamp), reading)
+                        });
+                        Input::Reading(k, r.map_err(unreadable))
+                    }
+                }
             });
             streams.push(s.boxed());
         }
@@ -395,6 +412,11 @@ impl Control<'_> {
             Input::Status(Err(e)) | Input::Reading(_, Err(e)) => {
                 self.report.dropped += 1;
                 self.ros.warn(&format!("unreadable message dropped: {e}"));
+                Ok(())
+            }
+            Input::Refused(w) => {
+                self.report.dropped += 1;
+                self.ros.warn(&w);
                 Ok(())
             }
             Input::Status(Ok(st)) => {
@@ -534,7 +556,12 @@ pub fn run(
     let _ = ros
         .node
         .set_parameter("use_sim_time", ParameterValue::Boolean(opts.use_sim_time));
-    let endpoints = Endpoints::open(&mut ros, &opts.namespace, &names)?;
+    let naming = Naming {
+        namespace: &opts.namespace,
+        node: &opts.node_name,
+        remaps: &opts.remaps,
+    };
+    let endpoints = Endpoints::open(&mut ros, &naming, &names)?;
     let policy_name = pilot_name(&opts);
     ros.info(&format!(
         "driving {} UAVs ({}) with {policy_name}; epoch {} s, sim time {}",
@@ -543,6 +570,7 @@ pub fn run(
         opts.epoch_period,
         opts.use_sim_time
     ));
+    let uav_names = names.clone();
     let mut control = Control {
         ros: &ros,
         cmds: &endpoints.cmds,
@@ -556,7 +584,7 @@ pub fn run(
     };
     let outcome = runtime().and_then(|rt| {
         rt.block_on(async {
-            let mut inputs = endpoints.inputs();
+            let mut inputs = endpoints.inputs(&uav_names);
             let mut tick = tokio::time::interval(Duration::from_millis(20));
             tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
             let signal = shutdown_signal();

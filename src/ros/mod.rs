@@ -9,16 +9,18 @@
 //!
 //! - [`msg`]: the wire types (CDR through serde) and their definitions.
 //! - [`topics`]: topic names and QoS.
-//! - [`args`]: `--ros-args -p name:=value -r __ns:=/ns`.
+//! - [`args`]: `--ros-args -p name:=value -r from:=to --params-file FILE …`;
+//!   [`params_file`]: rcl's parameter YAML.
 //! - [`decide`]: ground_control's epoch logic, no DDS.
 //! - [`fleet`]: fleet_sim's epoch logic, no DDS.
-//! - [`bag`]: the rosbag2 MCAP recorder.
+//! - [`bag`]: the rosbag2 MCAP recorder; [`bag_repair`]: a cut recording made whole.
 //! - [`error`]: [`ArgsError`], [`BagError`], [`RosError`].
 //! - [`node`]: what both nodes share (context, spinner, logging, signals).
 //! - [`ground_control`], [`fleet_sim`]: the nodes.
 
 pub mod args;
 pub mod bag;
+pub mod bag_repair;
 pub mod decide;
 pub mod error;
 pub mod fleet;
@@ -26,6 +28,7 @@ pub mod fleet_sim;
 pub mod ground_control;
 pub mod msg;
 pub mod node;
+pub mod params_file;
 pub mod topics;
 
 pub use error::{ArgsError, BagError, CdrError, RosError};

@@ -173,6 +173,10 @@ impl RosNode {
 
     /// Stops the spinner and waits for it.
     pub fn shutdown(mut self) {
+        // The middleware reports its own teardown (a spinner already
+        // stopped, writers removed after the event loop) as errors: the
+        // process is leaving, they say nothing about the run.
+        log::set_max_level(log::LevelFilter::Off);
         self.node.stop_spinner();
         if let Some(h) = self.spinner.take() {
             let _ = h.join();

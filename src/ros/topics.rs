@@ -3,6 +3,7 @@
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{MessageTypeName, Name, QosProfile};
 
+use super::args::Remap;
 use super::error::ArgsError;
 use super::msg::RosMessage;
 
@@ -54,6 +55,63 @@ pub fn uav_topic(namespace: &str, uav: &str, kind: UavTopic) -> Result<Name, Arg
     resolve(namespace, &format!("{uav}/{}", kind.leaf()))
 }
 
+/// `name` fully qualified in `namespace` for the node `node`: absolute as it
+/// is, `~/x` in the node's private namespace, else under the namespace.
+fn expand(name: &str, namespace: &str, node: &str) -> String {
+    let ns = namespace.trim_end_matches('/');
+    if name.starts_with('/') {
+        name.to_string()
+    } else if let Some(rest) = name.strip_prefix("~/") {
+        format!("{ns}/{node}/{rest}")
+    } else {
+        format!("{ns}/{name}")
+    }
+}
+
+/// `name` after the first of `rules` whose `from` names it (both sides
+/// expanded in `namespace` for `node`, as rcl does); `name` itself when none.
+pub fn remap(name: Name, rules: &[Remap], namespace: &str, node: &str) -> Result<Name, ArgsError> {
+    let full = name.to_string();
+    match rules
+        .iter()
+        .find(|r| expand(&r.from, namespace, node) == full)
+    {
+        None => Ok(name),
+        Some(r) => {
+            let to = expand(&r.to, namespace, node);
+            Name::parse(&to).map_err(|e| {
+                ArgsError::new(
+                    &r.to,
+                    format!("-r {}:={}: bad topic name `{to}`: {e:?}", r.from, r.to),
+                )
+            })
+        }
+    }
+}
+
+/// Where a node's topics are: its namespace, its name and its remappings.
+#[derive(Debug, Clone, Copy)]
+pub struct Naming<'a> {
+    /// The node's namespace ("/" = root).
+    pub namespace: &'a str,
+    /// The node's name.
+    pub node: &'a str,
+    /// `-r from:=to` rules for this node.
+    pub remaps: &'a [Remap],
+}
+
+impl Naming<'_> {
+    /// `relative` resolved in the namespace, then remapped.
+    pub fn topic(&self, relative: &str) -> Result<Name, ArgsError> {
+        remap(
+            resolve(self.namespace, relative)?,
+            self.remaps,
+            self.namespace,
+            self.node,
+        )
+    }
+}
+
 /// One UAV's four topics, fully qualified.
 #[derive(Debug, Clone)]
 pub struct UavTopics {
@@ -68,9 +126,9 @@ pub struct UavTopics {
 }
 
 impl UavTopics {
-    /// UAV `uav`'s topics in `namespace`.
-    pub fn of(namespace: &str, uav: &str) -> Result<Self, ArgsError> {
-        let t = |k| uav_topic(namespace, uav, k);
+    /// UAV `uav`'s topics, as `naming` resolves and remaps them.
+    pub fn of(naming: &Naming<'_>, uav: &str) -> Result<Self, ArgsError> {
+        let t = |k: UavTopic| naming.topic(&format!("{uav}/{}", k.leaf()));
         Ok(Self {
             pose: t(UavTopic::Pose)?,
             battery: t(UavTopic::Battery)?,

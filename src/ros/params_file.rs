@@ -1,0 +1,175 @@
+//! rcl's parameter files (`--params-file FILE`), as `ros2 param dump` writes
+//! them and launch_ros passes them:
+//!
+//! ```yaml
+//! /ground_control:          # or ground_control, /team_a/ground_control, /**, /**/ground_control
+//!   ros__parameters:
+//!     stale_after: 5
+//!     uavs: [uav1, uav2]
+//!     qos_overrides:        # nested names become dotted: qos_overrides./clock.…
+//!       /clock: {subscription: {depth: 1}}
+//! ```
+//!
+//! The entries whose node name matches the node (`*` one name, `**` any
+//! number) are applied in file order, a later value winning.
+
+use std::path::Path;
+
+use ros2_client::ParameterValue;
+use yaml_rust2::{Yaml, YamlLoader};
+
+use super::error::ArgsError;
+
+/// The parameters `file` gives the node `fqn` (`/namespace/name`), in order.
+pub fn read(file: &Path, fqn: &str) -> Result<Vec<(String, ParameterValue)>, ArgsError> {
+    let name = file.display().to_string();
+    let bad = |reason: String| ArgsError::new(&name, format!("--params-file {name}: {reason}"));
+    let text = crate::files::read_text(file, crate::files::MAX_TEXT).map_err(bad)?;
+    parse(&text, fqn).map_err(bad)
+}
+
+/// [`read`] of YAML text; the error is the reason.
+pub fn parse(text: &str, fqn: &str) -> Result<Vec<(String, ParameterValue)>, String> {
+    let docs = YamlLoader::load_from_str(text).map_err(|e| format!("not YAML: {e}"))?;
+    let mut out = Vec::new();
+    for doc in &docs {
+        let Yaml::Hash(nodes) = doc else {
+            return Err("the top level must map node names to `ros__parameters`".into());
+        };
+        for (key, entry) in nodes {
+            let Yaml::String(pattern) = key else {
+                return Err("a node name must be a string".into());
+            };
+            let params = match entry {
+                Yaml::Hash(h) => h.get(&Yaml::String("ros__parameters".into())),
+                _ => None,
+            };
+            let Some(params) = params else {
+                return Err(format!("`{pattern}` has no `ros__parameters` map"));
+            };
+            if !node_matches(pattern, fqn) {
+                continue;
+            }
+            flatten("", params, &mut out)?;
+        }
+    }
+    Ok(out)
+}
+
+/// Whether the node-name pattern `pattern` (absolute or not, with `*` and
+/// `**` tokens) names the node `fqn`.
+pub fn node_matches(pattern: &str, fqn: &str) -> bool {
+    let pat: Vec<&str> = pattern.trim_start_matches('/').split('/').collect();
+    let name: Vec<&str> = fqn.trim_start_matches('/').split('/').collect();
+    tokens_match(&pat, &name)
+}
+
+fn tokens_match(pat: &[&str], name: &[&str]) -> bool {
+    match (pat.first(), name.first()) {
+        (None, None) => true,
+        (Some(&"**"), _) => {
+            tokens_match(&pat[1..], name) || (!name.is_empty() && tokens_match(pat, &name[1..]))
+        }
+        (Some(p), Some(n)) => glob(p, n) && tokens_match(&pat[1..], &name[1..]),
+        _ => false,
+    }
+}
+
+/// `*` within a name matches any run of characters.
+fn glob(p: &str, n: &str) -> bool {
+    match p.split_once('*') {
+        None => p == n,
+        Some((head, tail)) => {
+            n.starts_with(head) && (head.len()..=n.len()).any(|i| glob(tail, &n[i..]))
+        }
+    }
+}
+
+fn flatten(prefix: &str, v: &Yaml, out: &mut Vec<(String, ParameterValue)>) -> Result<(), String> {
+    let Yaml::Hash(h) = v else {
+        return Err("`ros__parameters` must be a map".into());
+    };
+    for (k, v) in h {
+        let k = match k {
+            Yaml::String(s) => s.clone(),
+            Yaml::Integer(i) => i.to_string(),
+            other => return Err(format!("a parameter name must be a string (got {other:?})")),
+        };
+        let name = if prefix.is_empty() {
+            k
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            Yaml::Hash(_) => flatten(&name, v, out)?,
+            _ => out.push((name.clone(), value(&name, v)?)),
+        }
+    }
+    Ok(())
+}
+
+fn value(name: &str, v: &Yaml) -> Result<ParameterValue, String> {
+    let real = |s: &str| {
+        s.parse::<f64>()
+            .map_err(|_| format!("{name}: `{s}` is not a number"))
+    };
+    Ok(match v {
+        Yaml::Boolean(b) => ParameterValue::Boolean(*b),
+        Yaml::Integer(i) => ParameterValue::Integer(*i),
+        Yaml::Real(s) => ParameterValue::Double(real(s)?),
+        Yaml::String(s) => ParameterValue::String(s.clone()),
+        Yaml::Array(items) => array(name, items)?,
+        Yaml::Null => return Err(format!("{name}: has no value")),
+        other => return Err(format!("{name}: unsupported value {other:?}")),
+    })
+}
+
+/// A list of one type (integers and reals together make doubles).
+fn array(name: &str, items: &[Yaml]) -> Result<ParameterValue, String> {
+    let all = |f: fn(&Yaml) -> bool| items.iter().all(f);
+    if items.is_empty() || all(|y| matches!(y, Yaml::String(_))) {
+        return Ok(ParameterValue::StringArray(
+            items
+                .iter()
+                .filter_map(|y| y.as_str().map(str::to_string))
+                .collect(),
+        ));
+    }
+    if all(|y| matches!(y, Yaml::Boolean(_))) {
+        return Ok(ParameterValue::BooleanArray(
+            items.iter().filter_map(Yaml::as_bool).collect(),
+        ));
+    }
+    if all(|y| matches!(y, Yaml::Integer(_))) {
+        return Ok(ParameterValue::IntegerArray(
+            items.iter().filter_map(Yaml::as_i64).collect(),
+        ));
+    }
+    if all(|y| matches!(y, Yaml::Integer(_) | Yaml::Real(_))) {
+        return Ok(ParameterValue::DoubleArray(
+            items
+                .iter()
+                .map(|y| y.as_i64().map(|i| i as f64).or_else(|| y.as_f64()))
+                .collect::<Option<Vec<_>>>()
+                .ok_or_else(|| format!("{name}: a list of numbers that do not parse"))?,
+        ));
+    }
+    Err(format!("{name}: a list must hold one type"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn patterns_match_as_rcl_does() {
+        assert!(node_matches("/ground_control", "/ground_control"));
+        assert!(node_matches("ground_control", "/ground_control"));
+        assert!(node_matches("/**", "/team_a/ground_control"));
+        assert!(node_matches("/**/ground_control", "/team_a/ground_control"));
+        assert!(node_matches("/**/ground_control", "/ground_control"));
+        assert!(node_matches("/*/ground_*", "/team_a/ground_control"));
+        assert!(!node_matches("/ground_control", "/team_a/ground_control"));
+        assert!(!node_matches("/fleet_sim", "/ground_control"));
+    }
+}
