@@ -41,7 +41,9 @@ report() { # wait for one run and say so
 }
 for name in "${names[@]}"; do
   sidecar=policies/$name.toml
-  cmd=$(sed -n 's/^command = "\(.*\)"$/\1/p' "$sidecar" | sed 's/\\"/"/g')
+  # A command with double quotes in it is a TOML """…""" string; else "…".
+  cmd=$(sed -n 's/^command = """\(.*\)"""$/\1/p' "$sidecar")
+  [ -n "$cmd" ] || cmd=$(sed -n 's/^command = "\(.*\)"$/\1/p' "$sidecar" | sed 's/\\"/"/g')
   case $cmd in
     "uavreg train "*) ;;
     *) echo "train-all: $sidecar: no \`uavreg train\` command in [training]" >&2; exit 1 ;;

@@ -41,6 +41,36 @@ pub struct RosNode {
     pub namespace: String,
     spinner: Option<JoinHandle<()>>,
     quiet: bool,
+    /// The rclcpp-style logger name: `ns.sub.node`.
+    logger: String,
+    limiter: std::sync::Mutex<Limiter>,
+}
+
+/// At most [`Limiter::PER_SECOND`] log lines a second; the rest are counted
+/// and the count is logged with the next line let through.
+#[derive(Debug)]
+struct Limiter {
+    window: std::time::Instant,
+    lines: u32,
+    suppressed: u64,
+}
+
+impl Limiter {
+    const PER_SECOND: u32 = 20;
+
+    /// Whether a line may go out now, and how many were held back before it.
+    fn admit(&mut self) -> (bool, u64) {
+        if self.window.elapsed() >= std::time::Duration::from_secs(1) {
+            self.window = std::time::Instant::now();
+            self.lines = 0;
+        }
+        if self.lines >= Self::PER_SECOND {
+            self.suppressed += 1;
+            return (false, 0);
+        }
+        self.lines += 1;
+        (true, std::mem::take(&mut self.suppressed))
+    }
 }
 
 impl RosNode {
@@ -98,42 +128,73 @@ impl RosNode {
                 }
             })
             .map_err(|e| setup(format!("cannot start the spinner thread: {e}")))?;
+        let logger = namespace
+            .trim_matches('/')
+            .split('/')
+            .filter(|t| !t.is_empty())
+            .chain(std::iter::once(name))
+            .collect::<Vec<_>>()
+            .join(".");
         Ok(Self {
             node,
             namespace: namespace.to_string(),
             spinner: Some(handle),
             quiet,
+            logger,
+            limiter: std::sync::Mutex::new(Limiter {
+                window: std::time::Instant::now(),
+                lines: 0,
+                suppressed: 0,
+            }),
         })
     }
 
-    fn log(&self, level: LogLevel, tag: &str, msg: &str) {
+    /// Logs `msg` on stderr (unless quiet and below WARN) and `/rosout`,
+    /// under the node's logger name and the caller's file and line; a flood
+    /// is cut to [`Limiter::PER_SECOND`] lines a second.
+    fn log(&self, level: LogLevel, tag: &str, msg: &str, at: &std::panic::Location<'_>) {
+        let (admit, held) = match self.limiter.lock() {
+            Ok(mut l) => l.admit(),
+            Err(_) => (true, 0),
+        };
+        if !admit {
+            return;
+        }
+        let msg = if held > 0 {
+            format!("({held} earlier messages suppressed) {msg}")
+        } else {
+            msg.to_string()
+        };
         if !self.quiet || matches!(level, LogLevel::Warn | LogLevel::Error | LogLevel::Fatal) {
-            eprintln!("[{tag}] [{}]: {msg}", self.node.base_name());
+            eprintln!("[{tag}] [{}]: {msg}", self.logger);
         }
         self.node.rosout_raw(
             self.node.time_now().into(),
             level,
-            self.node.base_name(),
-            msg,
-            file!(),
+            &self.logger,
+            &msg,
+            at.file(),
             "",
-            line!(),
+            at.line(),
         );
     }
 
     /// Logs at INFO (stderr unless quiet, and `/rosout`).
+    #[track_caller]
     pub fn info(&self, msg: &str) {
-        self.log(LogLevel::Info, "INFO", msg);
+        self.log(LogLevel::Info, "INFO", msg, std::panic::Location::caller());
     }
 
     /// Logs at WARN (stderr and `/rosout`).
+    #[track_caller]
     pub fn warn(&self, msg: &str) {
-        self.log(LogLevel::Warn, "WARN", msg);
+        self.log(LogLevel::Warn, "WARN", msg, std::panic::Location::caller());
     }
 
     /// Logs at ERROR (stderr and `/rosout`).
+    #[track_caller]
     pub fn error(&self, msg: &str) {
-        self.log(LogLevel::Error, "ERROR", msg);
+        self.log(LogLevel::Error, "ERROR", msg, std::panic::Location::caller());
     }
 
     /// A topic of `M` named `name` with `qos`.
@@ -208,4 +269,23 @@ pub fn runtime() -> Result<tokio::runtime::Runtime, RosError> {
 
 fn setup(message: String) -> RosError {
     RosError::Setup(message)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_flood_is_cut_and_counted() {
+        let mut l = Limiter {
+            window: std::time::Instant::now(),
+            lines: 0,
+            suppressed: 0,
+        };
+        let admitted = (0..25).filter(|_| l.admit().0).count();
+        assert_eq!(admitted, Limiter::PER_SECOND as usize);
+        l.window -= std::time::Duration::from_secs(2);
+        assert_eq!(l.admit(), (true, 5));
+        assert_eq!(l.admit(), (true, 0));
+    }
 }
