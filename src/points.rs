@@ -73,7 +73,7 @@ pub fn read_points(path: &Path) -> Result<Vec<Point>, PointsError> {
         crate::files::read_limited(path, crate::files::MAX_TEXT).map_err(|reason| PointsError {
             origin: origin.clone(),
             line: None,
-            reason: reason.replacen("cannot read", "cannot open", 1),
+            reason: reason.0.replacen("cannot read", "cannot open", 1),
         })?;
     read_points_from(&bytes[..], &origin)
 }

@@ -162,37 +162,66 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(path) = &a.csv {
         write_csv(path, &ep, p.beta)?;
     }
+    let switches = switches.as_deref().zip(scheduled.as_ref());
     if a.json {
-        let mut o = json!({
-            "scenario": s.name(),
-            "controller": ep.controller,
-            "score": score,
-            "served": ep.served,
-            "changes": ep.changes,
-            "terminated": ep.terminated_at,
-        });
-        if let Some(g) = gain {
-            o["gain"] = json!(g.map(|g| g.gain));
-            o["transition"] = json!(g);
-        }
-        if let (Some(sw), Some(c)) = (&switches, &scheduled) {
-            o["switches"] = json!(sw
-                .iter()
-                .map(|w| json!({
-                    "epoch": w.epoch,
-                    "stage": w.stage + 1,
-                    "policy": c.runner().stages()[w.stage].label(),
-                    "slots": w.slots.iter().map(|&i| format!("uav{}", i + 1)).collect::<Vec<_>>(),
-                }))
-                .collect::<Vec<_>>());
-        }
+        let o = as_json(s.name(), &ep, score, gain, switches);
         outln!(out, "{o}");
         return Ok(());
     }
+    print_text(out, s.name(), &ep, score, gain, switches)
+}
+
+type Gain = Option<Option<crate::measure::TransitionGain>>;
+type Switches<'a> = Option<(&'a [Switch], &'a ScheduleController)>;
+
+/// The run as one JSON object (`--json`).
+fn as_json(
+    name: &str,
+    ep: &Episode,
+    score: f64,
+    gain: Gain,
+    switches: Switches<'_>,
+) -> serde_json::Value {
+    let mut o = json!({
+        "scenario": name,
+        "controller": ep.controller,
+        "score": score,
+        "served": ep.served,
+        "changes": ep.changes,
+        "terminated": ep.terminated_at,
+    });
+    if let Some(g) = gain {
+        o["gain"] = json!(g.map(|g| g.gain));
+        o["transition"] = json!(g);
+    }
+    if let Some((sw, c)) = switches {
+        o["switches"] =
+            json!(sw
+            .iter()
+            .map(|w| json!({
+                "epoch": w.epoch,
+                "stage": w.stage + 1,
+                "policy": c.runner().stages()[w.stage].label(),
+                "slots": w.slots.iter().map(|&i| format!("uav{}", i + 1)).collect::<Vec<_>>(),
+            }))
+            .collect::<Vec<_>>());
+    }
+    o
+}
+
+/// The run as text: score, changes, switches, served users, gain.
+fn print_text(
+    mut out: impl Write,
+    name: &str,
+    ep: &Episode,
+    score: f64,
+    gain: Gain,
+    switches: Switches<'_>,
+) -> Result<()> {
     outln!(
         out,
         "{} with {}: score SC = {score:.0} over epochs 1..{} (mean served {:.2})",
-        s.name(),
+        name,
         ep.controller,
         ep.served.len() - 1,
         ep.served[1..].iter().sum::<usize>() as f64 / (ep.served.len() - 1).max(1) as f64
@@ -210,7 +239,7 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(t) = ep.terminated_at {
         outln!(out, "terminated at epoch {t}: a move left the area");
     }
-    if let (Some(sw), Some(c)) = (&switches, &scheduled) {
+    if let Some((sw, c)) = switches {
         for w in sw {
             let slots: Vec<String> = w.slots.iter().map(|&i| format!("uav{}", i + 1)).collect();
             outln!(

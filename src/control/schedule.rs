@@ -64,6 +64,11 @@ enum Rule {
     Identity,
 }
 
+/// Why a stage's slots cannot be filled from the fleet as it is.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct SlotError(pub String);
+
 /// A schedule being run.
 #[derive(Debug, Clone)]
 pub struct Runner {
@@ -145,17 +150,17 @@ impl Runner {
     }
 
     /// The fleet indices filling `stage`'s slots for the fleet `members`.
-    pub fn fill(&self, stage: &Stage, members: &[Member]) -> Result<Vec<usize>, String> {
+    pub fn fill(&self, stage: &Stage, members: &[Member]) -> Result<Vec<usize>, SlotError> {
         if let Rule::Identity = self.rule {
             return if members.len() == stage.len() {
                 Ok((0..stage.len()).collect())
             } else {
-                Err(format!(
+                Err(SlotError(format!(
                     "{} drives {} UAVs but the fleet has {}",
                     stage.label(),
                     stage.len(),
                     members.len()
-                ))
+                )))
             };
         }
         if let Some(names) = &stage.slots {
@@ -165,13 +170,13 @@ impl Runner {
                     self.names
                         .iter()
                         .position(|m| m == n)
-                        .ok_or_else(|| format!("unknown UAV `{n}`"))
+                        .ok_or_else(|| SlotError(format!("unknown UAV `{n}`")))
                 })
                 .collect();
         }
         fill_by_rule(stage, members).ok_or_else(|| {
             let count = |s: Status| members.iter().filter(|m| m.status == s).count();
-            format!(
+            SlotError(format!(
                 "{} drives {} UAVs{}, but the fleet has {} serving, {} ascending and {} waiting",
                 stage.label(),
                 stage.len(),
@@ -183,7 +188,7 @@ impl Runner {
                 count(Status::Serving),
                 count(Status::Ascending),
                 count(Status::Waiting)
-            )
+            ))
         })
     }
 

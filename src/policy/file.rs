@@ -238,7 +238,8 @@ impl Policy {
     pub fn load(sidecar: &Path) -> Result<Self, PolicyError> {
         let name = sidecar.display();
         let bad = |reason: String| PolicyError::new(&name, reason);
-        let text = crate::files::read_text(sidecar, crate::files::MAX_TEXT).map_err(bad)?;
+        let text =
+            crate::files::read_text(sidecar, crate::files::MAX_TEXT).map_err(|e| bad(e.0))?;
         let meta: PolicyMeta = toml::from_str(&text).map_err(|e| {
             let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
             bad(format!("not a policy sidecar: {msg}"))
@@ -252,7 +253,7 @@ impl Policy {
             .join(&meta.weights);
         let wname = wpath.display();
         let bytes = crate::files::read_limited(&wpath, crate::files::MAX_WEIGHTS)
-            .map_err(|e| PolicyError::new(&wname, e))?;
+            .map_err(|e| PolicyError::new(&wname, e.0))?;
         let weights =
             weights_from_safetensors(&bytes).map_err(|e| PolicyError::new(&wname, e.reason))?;
         let s = &meta.scenario;

@@ -41,6 +41,16 @@ pub struct ScheduleError {
     pub reason: String,
 }
 
+/// Why one stage is not usable (the caller names the file and the stage).
+#[derive(Debug)]
+struct StageError(String);
+
+impl std::fmt::Display for StageError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
 /// What ends a stage: the change its policy was trained for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -162,7 +172,7 @@ impl Schedule {
             file: file.clone(),
             reason,
         };
-        let text = crate::files::read_text(path, crate::files::MAX_TEXT).map_err(bad)?;
+        let text = crate::files::read_text(path, crate::files::MAX_TEXT).map_err(|e| bad(e.0))?;
         let f: ScheduleFile = toml::from_str(&text).map_err(|e| {
             let msg = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
             bad(format!("not a schedule file: {msg}"))
@@ -204,48 +214,48 @@ impl Schedule {
         })
     }
 
-    fn stage(base: &Path, s: &StageFile) -> Result<Stage, String> {
-        let policy = Policy::load(&base.join(&s.policy)).map_err(|e| e.to_string())?;
+    fn stage(base: &Path, s: &StageFile) -> Result<Stage, StageError> {
+        let policy = Policy::load(&base.join(&s.policy)).map_err(|e| StageError(e.to_string()))?;
         let trained_on = base.join(&s.trained_on);
-        let scenario = Scenario::load(&trained_on).map_err(|e| e.to_string())?;
+        let scenario = Scenario::load(&trained_on).map_err(|e| StageError(e.to_string()))?;
         policy
             .check_fits(&scenario.config, None)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| StageError(e.to_string()))?;
         let bytes = crate::files::read_limited(&trained_on, crate::files::MAX_TEXT)
-            .map_err(|e| format!("{}: {e}", trained_on.display()))?;
+            .map_err(|e| StageError(format!("{}: {e}", trained_on.display())))?;
         if sha256_hex(&bytes) != policy.meta.scenario.sha256 {
-            return Err(format!(
+            return Err(StageError(format!(
                 "{} was trained on another file than {}",
                 s.policy, s.trained_on
-            ));
+            )));
         }
         let config = &scenario.config;
         let quitter = quitter_of(config);
         let joiner = config.uavs.iter().position(|u| u.launch.is_some());
         match s.until {
             Until::Quit if quitter.is_none() => {
-                return Err(format!(
+                return Err(StageError(format!(
                     "until = \"quit\", but no UAV of {} starts with less battery than the others",
                     s.trained_on
-                ));
+                )));
             }
             Until::Join if joiner.is_none() => {
-                return Err(format!(
+                return Err(StageError(format!(
                     "until = \"join\", but no UAV of {} launches",
                     s.trained_on
-                ));
+                )));
             }
             _ => {}
         }
         if let Some(names) = &s.slots
             && names.len() != config.uavs.len()
         {
-            return Err(format!(
+            return Err(StageError(format!(
                 "`slots` names {} UAVs but {} drives {}",
                 names.len(),
                 s.policy,
                 config.uavs.len()
-            ));
+            )));
         }
         Ok(Stage {
             policy,

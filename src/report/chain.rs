@@ -90,17 +90,7 @@ pub(super) fn section(w: &mut String, inputs: &Inputs, fig: &Path) -> Result<(),
                 meta.training.command
             );
         }
-        let served = |label: &str, ep: &Episode| Series {
-            label: label.into(),
-            points: ep
-                .served
-                .iter()
-                .enumerate()
-                .skip(1)
-                .map(|(t, &n)| (t as f64, n as f64))
-                .collect(),
-            band: Vec::new(),
-        };
+        let served = |label: &str, ep: &Episode| Series::per_epoch(label, &ep.served, |n| n as f64);
         let file = format!("served-{}.svg", entry.name);
         let marks: Vec<f64> = switches[1..].iter().map(|s| f64::from(s.epoch)).collect();
         plot::lines_marked(

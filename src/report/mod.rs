@@ -524,16 +524,8 @@ fn dynamic_users(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), ReportE
     for r in &dynamic {
         let p = &r.scenario.config.params;
         let nu = r.scenario.config.crowd.len() as f64;
-        let reward = |label: &str, ep: &Episode| Series {
-            label: label.into(),
-            points: ep
-                .served
-                .iter()
-                .enumerate()
-                .skip(1)
-                .map(|(t, &n)| (t as f64, (n as f64 / nu).powf(p.beta)))
-                .collect(),
-            band: Vec::new(),
+        let reward = |label: &str, ep: &Episode| {
+            Series::per_epoch(label, &ep.served, |n| (n as f64 / nu).powf(p.beta))
         };
         let mut series = vec![reward("passive", &r.passive), reward("planner", &r.planner)];
         let best = r.policy.as_ref().map_or(&r.planner, |(_, ep)| ep);

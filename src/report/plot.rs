@@ -35,6 +35,23 @@ pub struct Series {
     pub band: Vec<(f64, f64, f64)>,
 }
 
+impl Series {
+    /// `value(n_t)` over epochs 1.. of a per-epoch count (epoch 0 left out,
+    /// as the episode score leaves it out).
+    pub fn per_epoch(label: &str, counts: &[usize], value: impl Fn(usize) -> f64) -> Self {
+        Self {
+            label: label.into(),
+            points: counts
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(t, &n)| (t as f64, value(n)))
+                .collect(),
+            band: Vec::new(),
+        }
+    }
+}
+
 const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),

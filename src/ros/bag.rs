@@ -152,23 +152,8 @@ impl BagWriter {
         .started()
     }
 
-    /// Writes the (empty) metadata at once, so the folder is a recording
-    /// from its first moment.
-    fn started(self) -> Result<Self, BagError> {
-        write_metadata(
-            &self.dir,
-            &self.file_name,
-            &self.topics,
-            self.first_ns,
-            self.last_ns,
-        )?;
-        Ok(self)
-    }
-
-    /// Closes the MCAP chunk, flushes it to the file and brings
-    /// `metadata.yaml` up to date: what was written so far survives a crash.
-    pub fn checkpoint(&mut self) -> Result<(), BagError> {
-        self.mcap.flush().map_err(|e| self.mcap_error(e))?;
+    /// Brings `metadata.yaml` up to date with what was written.
+    fn metadata(&self) -> Result<(), BagError> {
         write_metadata(
             &self.dir,
             &self.file_name,
@@ -176,6 +161,20 @@ impl BagWriter {
             self.first_ns,
             self.last_ns,
         )
+    }
+
+    /// Writes the (empty) metadata at once, so the folder is a recording
+    /// from its first moment.
+    fn started(self) -> Result<Self, BagError> {
+        self.metadata()?;
+        Ok(self)
+    }
+
+    /// Closes the MCAP chunk, flushes it to the file and brings
+    /// `metadata.yaml` up to date: what was written so far survives a crash.
+    pub fn checkpoint(&mut self) -> Result<(), BagError> {
+        self.mcap.flush().map_err(|e| self.mcap_error(e))?;
+        self.metadata()
     }
 
     fn topic<M: RosMessage>(&mut self, name: &str, best_effort: bool) -> Result<usize, BagError> {
@@ -264,13 +263,7 @@ impl BagWriter {
                 format!("cannot finish the MCAP file: {e}"),
             )
         })?;
-        write_metadata(
-            &self.dir,
-            &self.file_name,
-            &self.topics,
-            self.first_ns,
-            self.last_ns,
-        )?;
+        self.metadata()?;
         Ok(self.dir)
     }
 }

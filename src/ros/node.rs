@@ -5,6 +5,7 @@
 use std::thread::JoinHandle;
 
 use ros2_client::log::LogLevel;
+use ros2_client::parameters::SetParametersResult;
 use ros2_client::rosout::RosoutRaw;
 use ros2_client::{Context, ContextOptions, Node, NodeName, NodeOptions, Parameter};
 
@@ -31,7 +32,7 @@ pub fn domain_id() -> Result<u16, RosError> {
 
 /// A parameter check: `Err(reason)` refuses the value.
 pub type Validator =
-    Box<dyn Fn(&str, &ros2_client::ParameterValue) -> Result<(), String> + Send + Sync>;
+    Box<dyn Fn(&str, &ros2_client::ParameterValue) -> SetParametersResult + Send + Sync>;
 
 /// A running ROS 2 node: the node and its spinner thread.
 pub struct RosNode {
@@ -194,7 +195,12 @@ impl RosNode {
     /// Logs at ERROR (stderr and `/rosout`).
     #[track_caller]
     pub fn error(&self, msg: &str) {
-        self.log(LogLevel::Error, "ERROR", msg, std::panic::Location::caller());
+        self.log(
+            LogLevel::Error,
+            "ERROR",
+            msg,
+            std::panic::Location::caller(),
+        );
     }
 
     /// A topic of `M` named `name` with `qos`.

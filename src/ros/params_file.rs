@@ -24,28 +24,43 @@ use super::error::ArgsError;
 pub fn read(file: &Path, fqn: &str) -> Result<Vec<(String, ParameterValue)>, ArgsError> {
     let name = file.display().to_string();
     let bad = |reason: String| ArgsError::new(&name, format!("--params-file {name}: {reason}"));
-    let text = crate::files::read_text(file, crate::files::MAX_TEXT).map_err(bad)?;
-    parse(&text, fqn).map_err(bad)
+    let text = crate::files::read_text(file, crate::files::MAX_TEXT).map_err(|e| bad(e.0))?;
+    parse(&text, fqn).map_err(|e| bad(e.0))
 }
 
-/// [`read`] of YAML text; the error is the reason.
-pub fn parse(text: &str, fqn: &str) -> Result<Vec<(String, ParameterValue)>, String> {
-    let docs = YamlLoader::load_from_str(text).map_err(|e| format!("not YAML: {e}"))?;
+/// What is wrong with a parameter file's content (the file is named by the
+/// caller).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ParamsError(pub String);
+
+/// [`read`] of YAML text.
+pub fn parse(text: &str, fqn: &str) -> Result<Vec<(String, ParameterValue)>, ParamsError> {
+    parse_docs(text, fqn)
+}
+
+fn parse_docs(text: &str, fqn: &str) -> Result<Vec<(String, ParameterValue)>, ParamsError> {
+    let docs =
+        YamlLoader::load_from_str(text).map_err(|e| ParamsError(format!("not YAML: {e}")))?;
     let mut out = Vec::new();
     for doc in &docs {
         let Yaml::Hash(nodes) = doc else {
-            return Err("the top level must map node names to `ros__parameters`".into());
+            return Err(ParamsError(
+                "the top level must map node names to `ros__parameters`".into(),
+            ));
         };
         for (key, entry) in nodes {
             let Yaml::String(pattern) = key else {
-                return Err("a node name must be a string".into());
+                return Err(ParamsError("a node name must be a string".into()));
             };
             let params = match entry {
                 Yaml::Hash(h) => h.get(&Yaml::String("ros__parameters".into())),
                 _ => None,
             };
             let Some(params) = params else {
-                return Err(format!("`{pattern}` has no `ros__parameters` map"));
+                return Err(ParamsError(format!(
+                    "`{pattern}` has no `ros__parameters` map"
+                )));
             };
             if !node_matches(pattern, fqn) {
                 continue;
@@ -85,15 +100,23 @@ fn glob(p: &str, n: &str) -> bool {
     }
 }
 
-fn flatten(prefix: &str, v: &Yaml, out: &mut Vec<(String, ParameterValue)>) -> Result<(), String> {
+fn flatten(
+    prefix: &str,
+    v: &Yaml,
+    out: &mut Vec<(String, ParameterValue)>,
+) -> Result<(), ParamsError> {
     let Yaml::Hash(h) = v else {
-        return Err("`ros__parameters` must be a map".into());
+        return Err(ParamsError("`ros__parameters` must be a map".into()));
     };
     for (k, v) in h {
         let k = match k {
             Yaml::String(s) => s.clone(),
             Yaml::Integer(i) => i.to_string(),
-            other => return Err(format!("a parameter name must be a string (got {other:?})")),
+            other => {
+                return Err(ParamsError(format!(
+                    "a parameter name must be a string (got {other:?})"
+                )));
+            }
         };
         let name = if prefix.is_empty() {
             k
@@ -108,10 +131,10 @@ fn flatten(prefix: &str, v: &Yaml, out: &mut Vec<(String, ParameterValue)>) -> R
     Ok(())
 }
 
-fn value(name: &str, v: &Yaml) -> Result<ParameterValue, String> {
+fn value(name: &str, v: &Yaml) -> Result<ParameterValue, ParamsError> {
     let real = |s: &str| {
         s.parse::<f64>()
-            .map_err(|_| format!("{name}: `{s}` is not a number"))
+            .map_err(|_| ParamsError(format!("{name}: `{s}` is not a number")))
     };
     Ok(match v {
         Yaml::Boolean(b) => ParameterValue::Boolean(*b),
@@ -119,13 +142,13 @@ fn value(name: &str, v: &Yaml) -> Result<ParameterValue, String> {
         Yaml::Real(s) => ParameterValue::Double(real(s)?),
         Yaml::String(s) => ParameterValue::String(s.clone()),
         Yaml::Array(items) => array(name, items)?,
-        Yaml::Null => return Err(format!("{name}: has no value")),
-        other => return Err(format!("{name}: unsupported value {other:?}")),
+        Yaml::Null => return Err(ParamsError(format!("{name}: has no value"))),
+        other => return Err(ParamsError(format!("{name}: unsupported value {other:?}"))),
     })
 }
 
 /// A list of one type (integers and reals together make doubles).
-fn array(name: &str, items: &[Yaml]) -> Result<ParameterValue, String> {
+fn array(name: &str, items: &[Yaml]) -> Result<ParameterValue, ParamsError> {
     let all = |f: fn(&Yaml) -> bool| items.iter().all(f);
     if items.is_empty() || all(|y| matches!(y, Yaml::String(_))) {
         return Ok(ParameterValue::StringArray(
@@ -151,10 +174,12 @@ fn array(name: &str, items: &[Yaml]) -> Result<ParameterValue, String> {
                 .iter()
                 .map(|y| y.as_i64().map(|i| i as f64).or_else(|| y.as_f64()))
                 .collect::<Option<Vec<_>>>()
-                .ok_or_else(|| format!("{name}: a list of numbers that do not parse"))?,
+                .ok_or_else(|| {
+                    ParamsError(format!("{name}: a list of numbers that do not parse"))
+                })?,
         ));
     }
-    Err(format!("{name}: a list must hold one type"))
+    Err(ParamsError(format!("{name}: a list must hold one type")))
 }
 
 #[cfg(test)]

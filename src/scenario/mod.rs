@@ -117,13 +117,12 @@ impl Scenario {
     /// Reads and validates a scenario file.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let name = path.display().to_string();
-        let text = crate::files::read_text(path, crate::files::MAX_TEXT).map_err(|reason| {
-            ScenarioError {
+        let text =
+            crate::files::read_text(path, crate::files::MAX_TEXT).map_err(|e| ScenarioError {
                 file: name.clone(),
                 field: "file".into(),
-                reason,
-            }
-        })?;
+                reason: e.0,
+            })?;
         Self::parse(&text, path)
     }
 
