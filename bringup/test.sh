@@ -10,6 +10,8 @@ source bringup/ros-py-env.sh
 cargo fmt --all --check
 cargo clippy --release --locked --all-targets -- -D warnings
 cargo test --release --locked
+# The Humble build (24-byte GIDs): it builds and its unit tests pass.
+cargo test --release --locked --no-default-features --features humble --lib
 # shellcheck source=torch-env.sh
 source bringup/torch-env.sh
 cargo clippy --release --locked --all-targets --features train -- -D warnings

@@ -282,6 +282,13 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_build_speaks_its_distributions_gids() {
+        // Humble's graph takes 24-byte GIDs, Iron and later 16-byte ones.
+        let want = if cfg!(feature = "jazzy") { 16 } else { 24 };
+        assert_eq!(ros2_client::gid::GID_LENGTH, want);
+    }
+
+    #[test]
     fn a_flood_is_cut_and_counted() {
         let mut l = Limiter {
             window: std::time::Instant::now(),
