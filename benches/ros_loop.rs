@@ -4,7 +4,9 @@
 //!   commands published, p50 and p99 over 1,000 epochs at N = 6 (quit-n6
 //!   with N_T = 1000; target p99 ≤ 5 ms);
 //! - the wall time of a full 100-epoch lockstep run of quit-n5 (target
-//!   ≤ 10 s), with and without the discovery wait before epoch 0.
+//!   ≤ 10 s), with and without the discovery wait before epoch 0;
+//! - the same latency for chain-n5 under its policy schedule (three stages,
+//!   two switches), the same target.
 //!
 //! `cargo bench --bench ros_loop` prints the figures.
 
@@ -19,8 +21,15 @@ fn root() -> &'static Path {
 }
 
 fn run_pair(scenario: PathBuf, policy: PathBuf, domain: u16) -> (f64, GroundControlReport) {
+    run_with(scenario, GroundControlOptions::new(policy), domain)
+}
+
+fn run_with(
+    scenario: PathBuf,
+    mut g: GroundControlOptions,
+    domain: u16,
+) -> (f64, GroundControlReport) {
     let (tx, rx) = tokio::sync::oneshot::channel();
-    let mut g = GroundControlOptions::new(policy);
     g.use_sim_time = true;
     g.quiet = true;
     g.domain = Some(domain);
@@ -85,5 +94,23 @@ fn main() {
     println!(
         "ros_loop/100-epoch lockstep run quit-n5 (discovery included): median {:.2} s, min {:.2} s, max {:.2} s (target ≤ 10 s)",
         walls[1], walls[0], walls[2]
+    );
+    let mut g = GroundControlOptions::new(PathBuf::new());
+    g.schedule = Some(root().join("policies/chain-n5.schedule.toml"));
+    let (wall, rep) = run_with(
+        root().join("bringup/scenarios/chain-n5.toml"),
+        g,
+        domain + 4,
+    );
+    let mut lat = rep.latency_us.clone();
+    lat.sort_by(f64::total_cmp);
+    println!(
+        "ros_loop/latency chain-n5 schedule (N=6, 3 stages), {} epochs: p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (target p99 ≤ 5000 µs); {} on timeout; run {:.2} s",
+        lat.len(),
+        percentile(&lat, 0.5),
+        percentile(&lat, 0.99),
+        lat.last().copied().unwrap_or(0.0),
+        rep.timeouts,
+        wall
     );
 }
