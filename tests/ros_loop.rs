@@ -559,6 +559,24 @@ fn a_bad_or_mismatched_policy_stops_ground_control_in_one_line() {
 }
 
 #[test]
+fn an_enforced_security_strategy_is_refused_not_ignored() {
+    for node in [
+        vec!["ground-control", "--policy", POLICY],
+        vec!["fleet-sim", "--scenario", SCENARIO],
+    ] {
+        let out = common::uavreg(common::unique_domain(9), &node)
+            .env("ROS_SECURITY_ENABLE", "true")
+            .env("ROS_SECURITY_STRATEGY", "Enforce")
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{node:?} started: {e}");
+        assert!(e.contains("refusing to start unsecured"), "{e}");
+        assert_eq!(e.trim().lines().count(), 1, "{e}");
+    }
+}
+
+#[test]
 fn ground_control_stops_when_the_fleet_is_not_the_policys() {
     let domain = common::unique_domain(3);
     // A 4-UAV fleet under a 5-UAV policy: the first /fleet/status tells.

@@ -30,6 +30,26 @@ pub fn domain_id() -> Result<u16, RosError> {
     }
 }
 
+/// SROS2 is not supported: with `ROS_SECURITY_ENABLE=true` and
+/// `ROS_SECURITY_STRATEGY=Enforce` a node must not start unsecured (rcl
+/// refuses too), so it stops with one line; with security enabled but
+/// permissive it starts, saying it runs unsecured.
+pub fn check_security() -> Result<(), RosError> {
+    let var = |k: &str| std::env::var(k).unwrap_or_default();
+    if var("ROS_SECURITY_ENABLE").trim() != "true" {
+        return Ok(());
+    }
+    if var("ROS_SECURITY_STRATEGY").trim() == "Enforce" {
+        return Err(setup(
+            "ROS_SECURITY_ENABLE=true with ROS_SECURITY_STRATEGY=Enforce, but these nodes have no SROS2 support: refusing to start unsecured".into(),
+        ));
+    }
+    eprintln!(
+        "[WARN] uavreg: ROS_SECURITY_ENABLE=true, but these nodes have no SROS2 support: running unsecured"
+    );
+    Ok(())
+}
+
 /// A parameter check: `Err(reason)` refuses the value.
 pub type Validator =
     Box<dyn Fn(&str, &ros2_client::ParameterValue) -> SetParametersResult + Send + Sync>;
@@ -102,6 +122,7 @@ impl RosNode {
             Some(d) => d,
             None => domain_id()?,
         };
+        check_security()?;
         let context = Context::with_options(ContextOptions::new().domain_id(domain))
             .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))?;
         let node_name = NodeName::new(namespace, name)
