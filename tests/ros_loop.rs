@@ -559,12 +559,66 @@ fn a_bad_or_mismatched_policy_stops_ground_control_in_one_line() {
 }
 
 #[test]
+fn with_sensor_qos_a_best_effort_bridge_drives_ground_control() {
+    let domain = common::unique_domain(9);
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            POLICY,
+            "--sensor-qos",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let e0 = vec![
+        peer_state("200", 300.0, 0.175),
+        peer_state("500", 500.0, 1.0),
+        peer_state("700", 200.0, 1.0),
+        peer_state("300", 700.0, 1.0),
+        peer_state("800", 800.0, 1.0),
+    ];
+    let plan = serde_json::json!({
+        "uavs": ["uav1", "uav2", "uav3", "uav4", "uav5"],
+        "timeout": 30,
+        "best_effort": true,
+        "epochs": [{"epoch": 0, "states": e0}],
+    });
+    let dir = tempfile::tempdir().unwrap();
+    let plan_path = dir.path().join("plan.json");
+    let out_path = dir.path().join("out.json");
+    std::fs::write(&plan_path, plan.to_string()).unwrap();
+    let py = std::process::Command::new(common::ros_python())
+        .arg(common::file("tests/py/dds_peer.py"))
+        .arg(&plan_path)
+        .arg(&out_path)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .output()
+        .unwrap();
+    common::signal(&gc, 2);
+    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    assert!(
+        py.status.success(),
+        "{}",
+        String::from_utf8_lossy(&py.stderr)
+    );
+    assert!(gc_ok, "{gc_err}");
+    let got: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    for k in 1..=5 {
+        let cmds = got["cmds"][format!("uav{k}")].as_array().unwrap();
+        assert_eq!(cmds.len(), 1, "uav{k}: {cmds:?}\n{gc_err}");
+    }
+}
+
+#[test]
 fn an_enforced_security_strategy_is_refused_not_ignored() {
     for node in [
         vec!["ground-control", "--policy", POLICY],
         vec!["fleet-sim", "--scenario", SCENARIO],
     ] {
-        let out = common::uavreg(common::unique_domain(9), &node)
+        let out = common::uavreg(common::unique_domain(8), &node)
             .env("ROS_SECURITY_ENABLE", "true")
             .env("ROS_SECURITY_STRATEGY", "Enforce")
             .output()

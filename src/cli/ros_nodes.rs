@@ -45,6 +45,10 @@ pub struct GroundControlArgs {
     /// Epochs without a good state after which a UAV hovers (3).
     #[arg(long)]
     pub stale_after: Option<u32>,
+    /// Read the UAV states with SensorDataQoS (best effort), for a
+    /// best-effort publisher such as an autopilot bridge.
+    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
+    pub sensor_qos: Option<bool>,
     /// Log only warnings and errors to stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -188,6 +192,9 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
     }
     if let Some(n) = ros.node_name.clone() {
         o.node_name = n;
+    }
+    if let Some(v) = pick(a.sensor_qos, &ros, "sensor_qos")? {
+        o.sensor_qos = v;
     }
     o.remaps = ros.remaps.clone();
     o.quiet = quiet(a.quiet, &ros, ground_control::NODE_NAME);

@@ -21,7 +21,9 @@ use super::decide::{Decider, DeciderConfig, Decision, Ingest, Reading};
 use super::error::RosError;
 use super::msg::{BatteryState, FRAME_ID, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
 use super::node::{RosNode, Validator, runtime, shutdown_signal};
-use super::topics::{FLEET_STATUS, Naming, UavTopics, default_names, qos_reliable};
+use super::topics::{
+    FLEET_STATUS, Naming, UavTopics, default_names, qos_reliable, qos_sensor_data,
+};
 
 /// The node's name.
 pub const NODE_NAME: &str = "ground_control";
@@ -46,6 +48,10 @@ pub struct GroundControlOptions {
     pub decision_timeout: f64,
     /// `stale_after`, epochs (3).
     pub stale_after: u32,
+    /// `sensor_qos`: read pose, battery and altitude with rclcpp's
+    /// SensorDataQoS (best effort), so that a best-effort publisher (an
+    /// autopilot bridge) matches; false: reliable, as fleet_sim publishes.
+    pub sensor_qos: bool,
     /// Namespace ("/" = root).
     pub namespace: String,
     /// Node name.
@@ -71,6 +77,7 @@ impl GroundControlOptions {
             battery_capacity: p.e_cap,
             decision_timeout: 2.0,
             stale_after: 3,
+            sensor_qos: false,
             namespace: "/".into(),
             node_name: NODE_NAME.into(),
             remaps: Vec::new(),
@@ -80,7 +87,7 @@ impl GroundControlOptions {
     }
 
     /// The ROS parameter names, in the documented order.
-    pub const PARAMETERS: [&'static str; 8] = [
+    pub const PARAMETERS: [&'static str; 9] = [
         "policy",
         "schedule",
         "uavs",
@@ -89,6 +96,7 @@ impl GroundControlOptions {
         "battery_capacity",
         "decision_timeout",
         "stale_after",
+        "sensor_qos",
     ];
 }
 
@@ -257,6 +265,7 @@ fn declared(opts: &GroundControlOptions, names: &[String]) -> Vec<Parameter> {
         p("battery_capacity", opts.battery_capacity.to_parameter()),
         p("decision_timeout", opts.decision_timeout.to_parameter()),
         p("stale_after", opts.stale_after.to_parameter()),
+        p("sensor_qos", opts.sensor_qos.to_parameter()),
     ]
 }
 
@@ -274,15 +283,25 @@ struct Endpoints {
 }
 
 impl Endpoints {
-    fn open(ros: &mut RosNode, naming: &Naming<'_>, names: &[String]) -> Result<Self, RosError> {
+    fn open(
+        ros: &mut RosNode,
+        naming: &Naming<'_>,
+        names: &[String],
+        sensor_qos: bool,
+    ) -> Result<Self, RosError> {
         let qos = qos_reliable();
+        let states = if sensor_qos {
+            qos_sensor_data()
+        } else {
+            qos_reliable()
+        };
         let (mut poses, mut batteries, mut altitudes, mut cmds) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for name in names {
             let t = UavTopics::of(naming, name)?;
-            poses.push(ros.subscription(&t.pose, &qos)?);
-            batteries.push(ros.subscription(&t.battery, &qos)?);
-            altitudes.push(ros.subscription(&t.altitude, &qos)?);
+            poses.push(ros.subscription(&t.pose, &states)?);
+            batteries.push(ros.subscription(&t.battery, &states)?);
+            altitudes.push(ros.subscription(&t.altitude, &states)?);
             cmds.push(ros.publisher(&t.cmd, &qos)?);
         }
         let status = ros.subscription::<FleetStatus>(&naming.topic(FLEET_STATUS)?, &qos)?;
@@ -549,7 +568,7 @@ pub fn run(
         &opts.node_name,
         &opts.namespace,
         declared(&opts, &names),
-        &["policy", "schedule", "uavs"],
+        &["policy", "schedule", "uavs", "sensor_qos"],
         validator(),
         opts.quiet,
     )?;
@@ -561,7 +580,7 @@ pub fn run(
         node: &opts.node_name,
         remaps: &opts.remaps,
     };
-    let endpoints = Endpoints::open(&mut ros, &naming, &names)?;
+    let endpoints = Endpoints::open(&mut ros, &naming, &names, opts.sensor_qos)?;
     let policy_name = pilot_name(&opts);
     ros.info(&format!(
         "driving {} UAVs ({}) with {policy_name}; epoch {} s, sim time {}",

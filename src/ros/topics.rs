@@ -151,6 +151,16 @@ pub fn qos_reliable() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
+/// rclcpp's `SensorDataQoS`: best effort, volatile, keep-last 5, what
+/// autopilot bridges publish states with. A subscription with it matches
+/// reliable and best-effort publishers alike.
+pub fn qos_sensor_data() -> QosProfile {
+    QosProfile::subscription_default()
+        .reliability_best_effort()
+        .durability(Durability::Volatile)
+        .history(History::KeepLast { depth: 5 })
+}
+
 /// QoS of `/clock`: best effort, volatile, keep-last 1.
 pub fn qos_clock() -> QosProfile {
     QosProfile::subscription_default()

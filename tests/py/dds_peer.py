@@ -121,13 +121,22 @@ def main():
         Policy.History.KeepLast(10),
         Policy.DataRepresentation(use_cdrv0_representation=True),
     )
+    # An autopilot bridge's states: rclcpp's SensorDataQoS (best effort).
+    state_qos = qos
+    if plan.get("best_effort"):
+        state_qos = Qos(
+            Policy.Reliability.BestEffort,
+            Policy.Durability.Volatile,
+            Policy.History.KeepLast(5),
+            Policy.DataRepresentation(use_cdrv0_representation=True),
+        )
     dp = DomainParticipant(domain)
     uavs = plan["uavs"]
     w_pose, w_bat, w_alt, r_cmd = [], [], [], []
     for u in uavs:
-        w_pose.append(DataWriter(dp, Topic(dp, f"rt/{u}/pose", PoseStamped), qos=qos))
-        w_bat.append(DataWriter(dp, Topic(dp, f"rt/{u}/battery", BatteryState), qos=qos))
-        w_alt.append(DataWriter(dp, Topic(dp, f"rt/{u}/altitude", Float64), qos=qos))
+        w_pose.append(DataWriter(dp, Topic(dp, f"rt/{u}/pose", PoseStamped), qos=state_qos))
+        w_bat.append(DataWriter(dp, Topic(dp, f"rt/{u}/battery", BatteryState), qos=state_qos))
+        w_alt.append(DataWriter(dp, Topic(dp, f"rt/{u}/altitude", Float64), qos=state_qos))
         r_cmd.append(DataReader(dp, Topic(dp, f"rt/{u}/cmd", MoveCommand), qos=qos))
     r_log = DataReader(
         dp,
