@@ -613,6 +613,58 @@ fn with_sensor_qos_a_best_effort_bridge_drives_ground_control() {
 }
 
 #[test]
+fn a_second_ground_control_is_ignored_and_reported() {
+    // Two ground_controls with different policies on one domain: the run
+    // takes one controller's commands only, and says so.
+    let domain = common::unique_domain(8);
+    let other = "policies/static-n5.toml";
+    let spawn = |policy: &str| {
+        common::uavreg(
+            domain,
+            &[
+                "ground-control",
+                "--policy",
+                policy,
+                "--use-sim-time",
+                "--quiet",
+            ],
+        )
+        .spawn()
+        .unwrap()
+    };
+    let (a, b) = (spawn(POLICY), spawn(other));
+    std::thread::sleep(Duration::from_millis(500));
+    let fleet = common::uavreg(
+        domain,
+        &["fleet-sim", "--scenario", SCENARIO, "--json", "--quiet"],
+    )
+    .spawn()
+    .unwrap();
+    let (ok, out, err) = finish(fleet, Duration::from_secs(120));
+    common::signal(&a, 2);
+    common::signal(&b, 2);
+    let _ = (
+        finish(a, Duration::from_secs(20)),
+        finish(b, Duration::from_secs(20)),
+    );
+    assert!(ok, "fleet-sim failed:\n{err}");
+    assert!(err.contains("this run is bound to the controller"), "{err}");
+    let run: Value = serde_json::from_str(out.trim()).unwrap();
+    let served: Vec<usize> = serde_json::from_value(run["served"].clone()).unwrap();
+    let s = Scenario::load(&common::file(SCENARIO)).unwrap();
+    let mut env = Env::new(s.config.clone());
+    let alone: Vec<Vec<usize>> = [POLICY, other]
+        .iter()
+        .map(|p| {
+            let policy = Policy::load(&common::file(p)).unwrap();
+            run_episode(&mut env, &mut PolicyController::new(policy)).served
+        })
+        .collect();
+    assert_ne!(alone[0], alone[1]);
+    assert!(alone.contains(&served), "the run mixed both controllers");
+}
+
+#[test]
 fn an_enforced_security_strategy_is_refused_not_ignored() {
     for node in [
         vec!["ground-control", "--policy", POLICY],

@@ -188,13 +188,33 @@ impl Endpoints {
     }
 
     /// Every cmd subscription merged into one stream, tagged by UAV.
-    fn commands(&self) -> SelectAll<BoxStream<'_, (usize, Result<MoveCommand, String>)>> {
+    /// Every cmd subscription merged into one stream, tagged by UAV, each
+    /// command with the DDS participant that wrote it.
+    fn commands(&self) -> SelectAll<BoxStream<'_, (usize, Result<(MoveCommand, Writer), String>)>> {
         select_all(self.cmds.iter().enumerate().map(|(k, s)| {
             s.async_stream()
-                .map(move |r| (k, r.map(|(m, _)| m).map_err(|e| format!("{e:?}"))))
+                .map(move |r| {
+                    let r = r.map(|(m, info)| (m, writer_of(&info)));
+                    (k, r.map_err(|e| format!("{e:?}")))
+                })
                 .boxed()
         }))
     }
+}
+
+/// A DDS participant: the 12-byte prefix of its writers' GIDs (one
+/// ground_control writes every `/uavK/cmd` from one participant).
+type Writer = [u8; 12];
+
+fn writer_of(info: &ros2_client::MessageInfo) -> Writer {
+    let gid = info.publisher_gid();
+    let mut w = [0u8; 12];
+    w.copy_from_slice(&gid.as_bytes()[..12]);
+    w
+}
+
+fn hex(w: &Writer) -> String {
+    w.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Why the run ended, or the error that ended it.
@@ -216,6 +236,11 @@ struct Sim<'a> {
     /// whole epoch); 0 on simulated time.
     offset_epochs: u32,
     period: f64,
+    /// The controller this episode is bound to: the participant whose
+    /// command was the first one taken.
+    controller: Option<Writer>,
+    /// Commands from other participants ignored so far.
+    strangers: u64,
 }
 
 impl Sim<'_> {
@@ -296,13 +321,35 @@ impl Sim<'_> {
     }
 
     /// Takes one command for UAV `k`: applied and recorded, or warned about.
-    fn on_command(&mut self, k: usize, received: MoveCommand) -> Result<(), RosError> {
+    fn on_command(
+        &mut self,
+        k: usize,
+        received: MoveCommand,
+        from: Writer,
+    ) -> Result<(), RosError> {
         let (now, stamp_ns) = (self.ros_epoch(), self.stamp_ns());
         let uav = self.fleet.names()[k].clone();
+        if let Some(bound) = self.controller
+            && bound != from
+        {
+            self.strangers += 1;
+            self.ros.warn(&format!(
+                "{uav}/cmd from participant {} ignored: this run is bound to the controller {} (a second ground_control or a stranger on the domain; {} ignored so far)",
+                hex(&from),
+                hex(&bound),
+                self.strangers
+            ));
+            return Ok(());
+        }
         let mut cmd = received.clone();
         cmd.epoch = cmd.epoch.wrapping_sub(self.offset_epochs);
         let warn = match self.fleet.command(k, &cmd) {
             CommandOutcome::Accepted => {
+                if self.controller.is_none() {
+                    self.controller = Some(from);
+                    self.ros
+                        .info(&format!("bound to the controller {}", hex(&from)));
+                }
                 if let Some(b) = self.bag.as_mut() {
                     b.write(&self.io.topics[k].cmd.to_string(), &received, stamp_ns)?;
                 }
@@ -383,7 +430,7 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
                         let uav = &sim.fleet.names()[k];
                         sim.ros.warn(&format!("unreadable {uav}/cmd dropped: {e}"));
                     }
-                    Some((k, Ok(cmd))) => sim.on_command(k, cmd)?,
+                    Some((k, Ok((cmd, from)))) => sim.on_command(k, cmd, from)?,
                 },
                 _ = tokio::time::sleep_until(deadline) => {
                     if sim.opts.lockstep {
@@ -479,6 +526,8 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         opts: &opts,
         offset_epochs: wall_offset(opts.use_sim_time, period),
         period,
+        controller: None,
+        strangers: 0,
     };
     let outcome = runtime().and_then(|rt| rt.block_on(episode(&mut sim)));
     // The recording is finished whatever ended the run.
