@@ -190,7 +190,7 @@ impl Endpoints {
     /// Every cmd subscription merged into one stream, tagged by UAV.
     /// Every cmd subscription merged into one stream, tagged by UAV, each
     /// command with the DDS participant that wrote it.
-    fn commands(&self) -> SelectAll<BoxStream<'_, (usize, Result<(MoveCommand, Writer), String>)>> {
+    fn commands(&self) -> SelectAll<BoxStream<'_, Command>> {
         select_all(self.cmds.iter().enumerate().map(|(k, s)| {
             s.async_stream()
                 .map(move |r| {
@@ -216,6 +216,10 @@ fn writer_of(info: &ros2_client::MessageInfo) -> Writer {
 fn hex(w: &Writer) -> String {
     w.iter().map(|b| format!("{b:02x}")).collect()
 }
+
+/// One command as it arrived on UAV k's topic, with its writer, or why it
+/// could not be read.
+type Command = (usize, Result<(MoveCommand, Writer), String>);
 
 /// Why the run ended, or the error that ended it.
 type Outcome = Result<String, RosError>;
