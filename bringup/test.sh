@@ -9,6 +9,7 @@ bash bringup/setup.sh --torch --ros-py
 source bringup/ros-py-env.sh
 cargo fmt --all --check
 cargo clippy --release --locked --all-targets -- -D warnings
+RUSTDOCFLAGS="-D warnings" cargo doc --release --locked --no-deps
 cargo test --release --locked
 # The Humble build (24-byte GIDs): it builds and its unit tests pass.
 cargo test --release --locked --no-default-features --features humble --lib

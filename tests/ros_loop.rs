@@ -559,7 +559,7 @@ fn a_bad_or_mismatched_policy_stops_ground_control_in_one_line() {
 }
 
 #[test]
-fn with_sensor_qos_a_best_effort_bridge_drives_ground_control() {
+fn with_sensor_qos_a_best_effort_bridge_drives_ground_control_and_future_stamps_are_dropped() {
     let domain = common::unique_domain(9);
     let gc = common::uavreg(
         domain,
@@ -580,11 +580,13 @@ fn with_sensor_qos_a_best_effort_bridge_drives_ground_control() {
         peer_state("300", 700.0, 1.0),
         peer_state("800", 800.0, 1.0),
     ];
+    // Then a state stamped far ahead of the clock, as a forger would: it
+    // is dropped, not decided (the run would jump to that epoch).
     let plan = serde_json::json!({
         "uavs": ["uav1", "uav2", "uav3", "uav4", "uav5"],
-        "timeout": 30,
+        "timeout": 8,
         "best_effort": true,
-        "epochs": [{"epoch": 0, "states": e0}],
+        "epochs": [{"epoch": 0, "states": e0}, {"epoch": 200_000_000, "states": e0}],
     });
     let dir = tempfile::tempdir().unwrap();
     let plan_path = dir.path().join("plan.json");
@@ -608,15 +610,22 @@ fn with_sensor_qos_a_best_effort_bridge_drives_ground_control() {
     let got: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
     for k in 1..=5 {
         let cmds = got["cmds"][format!("uav{k}")].as_array().unwrap();
-        assert_eq!(cmds.len(), 1, "uav{k}: {cmds:?}\n{gc_err}");
+        assert_eq!(cmds[0][0], 0, "uav{k}: {cmds:?}\n{gc_err}");
+        // (An unstamped altitude still opens the next epoch, decided on the
+        // timeout; the forged epoch never is.)
+        assert!(
+            cmds.iter().all(|c| c[0].as_u64().unwrap() < 10),
+            "uav{k}: {cmds:?}"
+        );
     }
+    assert!(gc_err.contains("stamped in epoch 200000000"), "{gc_err}");
 }
 
 #[test]
 fn a_second_ground_control_is_ignored_and_reported() {
     // Two ground_controls with different policies on one domain: the run
     // takes one controller's commands only, and says so.
-    let domain = common::unique_domain(8);
+    let domain = common::unique_domain(10);
     let other = "policies/static-n5.toml";
     let spawn = |policy: &str| {
         common::uavreg(
@@ -670,7 +679,7 @@ fn an_enforced_security_strategy_is_refused_not_ignored() {
         vec!["ground-control", "--policy", POLICY],
         vec!["fleet-sim", "--scenario", SCENARIO],
     ] {
-        let out = common::uavreg(common::unique_domain(8), &node)
+        let out = common::uavreg(common::unique_domain(11), &node)
             .env("ROS_SECURITY_ENABLE", "true")
             .env("ROS_SECURITY_STRATEGY", "Enforce")
             .output()

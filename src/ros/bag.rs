@@ -6,7 +6,7 @@
 //! It survives a crash: `metadata.yaml` is written when the recording starts
 //! and again at every [`BagWriter::checkpoint`] (fleet_sim calls it every
 //! epoch), which also closes the MCAP chunk, so after `kill -9` everything
-//! up to the last checkpoint is in whole chunks. [`repair`] (`uavreg bag
+//! up to the last checkpoint is in whole chunks. [`repair`](super::bag_repair::repair) (`uavreg bag
 //! repair DIR`, the counterpart of `ros2 bag reindex`) rewrites such a
 //! recording as a complete one. Files are created exclusively: a planted
 //! file or symlink is refused, never followed, and `metadata.yaml` is

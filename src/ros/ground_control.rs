@@ -17,7 +17,7 @@ use crate::policy::{Policy, Schedule};
 use crate::scenario::Scenario;
 
 use super::args::{Remap, ToParameter};
-use super::decide::{Decider, DeciderConfig, Decision, Ingest, Reading};
+use super::decide::{Decider, DeciderConfig, Decision, Ingest, Reading, epoch_of};
 use super::error::RosError;
 use super::msg::{BatteryState, FRAME_ID, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
 use super::node::{RosNode, Validator, runtime, shutdown_signal};
@@ -470,8 +470,33 @@ impl Control<'_> {
         Err(RosError::Stopped(msg))
     }
 
+    /// The latest epoch a reading may be stamped in: the one after the
+    /// node's clock (the newest `/clock` on simulated time, else now), with
+    /// `stale_after` epochs of slack (the spinner takes `/clock` on its own
+    /// thread, and may lag the states a little).
+    fn latest_epoch(&self) -> u32 {
+        let now = self.ros.node.time_now().to_nanos().max(0) as f64 * 1e-9;
+        let c = self.decider.config();
+        epoch_of(now, c.epoch_period)
+            .saturating_add(1)
+            .saturating_add(c.stale_after)
+    }
+
     /// Stores a reading and decides its epoch once every state is in.
     fn on_reading(&mut self, k: usize, stamp: Option<Time>, reading: Reading) {
+        // A stamp ahead of the clock is forged or from a broken clock: taken,
+        // it would move the epoch there and stall the run.
+        if let Some(e) = stamp.and_then(|s| self.decider.epoch_of(s))
+            && e > self.latest_epoch()
+        {
+            self.report.dropped += 1;
+            self.ros.warn(&format!(
+                "dropped a reading of {} stamped in epoch {e}: ahead of the clock (at most epoch {} is taken)",
+                self.names[k],
+                self.latest_epoch()
+            ));
+            return;
+        }
         if let Some(e) = stamp.and_then(|s| self.decider.epoch_of(s))
             && self.decider.is_time_jump_back(e)
         {

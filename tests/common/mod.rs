@@ -33,13 +33,13 @@ pub fn ros_python() -> PathBuf {
     p
 }
 
-/// A DDS domain no other test uses at the same time: `slot` (0..10) tells
+/// A DDS domain no other test uses at the same time: `slot` (0..20) tells
 /// the tests of one binary apart (they run in parallel threads, and DDS
 /// discovery would join them), the process id runs apart from a stale run.
 /// Stays ≤ 209 (domains above 232 have no ports).
 pub fn unique_domain(slot: u16) -> u16 {
-    assert!(slot < 10);
-    10 + (std::process::id() % 20) as u16 * 10 + slot
+    assert!(slot < 20);
+    10 + (std::process::id() % 10) as u16 * 20 + slot
 }
 
 /// `uavreg ARGS` on domain `domain`, stdout and stderr piped.
