@@ -674,6 +674,51 @@ fn a_second_ground_control_is_ignored_and_reported() {
 }
 
 #[test]
+fn a_second_fleet_sim_on_the_domain_stops_in_one_line() {
+    let domain = common::unique_domain(12);
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
+    let fast = dir.path().join("fast.toml");
+    std::fs::write(
+        &fast,
+        format!("{base}\n[params]\nslot_s = 0.1\nmax_move_time_s = 0.09\nspeed_kmh = 5000.0\n"),
+    )
+    .unwrap();
+    let fleet = |wait: &str| {
+        common::uavreg(
+            domain,
+            &[
+                "fleet-sim",
+                "--scenario",
+                common::s(&fast),
+                "--lockstep",
+                "false",
+                "--wait-for-control",
+                wait,
+                "--quiet",
+            ],
+        )
+        .spawn()
+        .unwrap()
+    };
+    let first = fleet("0");
+    std::thread::sleep(Duration::from_millis(1000));
+    let second = fleet("2");
+    let (ok, _, err) = finish(second, Duration::from_secs(30));
+    common::signal(&first, 2);
+    let (first_ok, _, first_err) = finish(first, Duration::from_secs(20));
+    assert!(!ok, "the second fleet_sim ran: {err}");
+    assert!(
+        err.contains("another fleet_sim already publishes /fleet/status"),
+        "{err}"
+    );
+    assert!(
+        first_ok,
+        "the first fleet_sim did not keep going: {first_err}"
+    );
+}
+
+#[test]
 fn an_enforced_security_strategy_is_refused_not_ignored() {
     for node in [
         vec!["ground-control", "--policy", POLICY],

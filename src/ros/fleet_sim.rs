@@ -117,6 +117,9 @@ struct Endpoints {
     altitudes: Vec<ros2_client::Publisher<Float64>>,
     cmds: Vec<ros2_client::Subscription<MoveCommand>>,
     status: ros2_client::Publisher<FleetStatus>,
+    /// The status topic read back: a writer there besides ours is another
+    /// fleet_sim.
+    status_in: ros2_client::Subscription<FleetStatus>,
     clock: Option<ros2_client::Publisher<Clock>>,
     topics: Vec<UavTopics>,
     status_name: String,
@@ -145,6 +148,7 @@ impl Endpoints {
         }
         let status_name = naming.topic(FLEET_STATUS)?;
         let status = ros.publisher::<FleetStatus>(&status_name, &qos)?;
+        let status_in = ros.subscription::<FleetStatus>(&status_name, &qos)?;
         let clock_name = naming.topic(CLOCK)?;
         let clock = if clock {
             Some(ros.publisher::<Clock>(&clock_name, &qos_clock())?)
@@ -157,6 +161,7 @@ impl Endpoints {
             altitudes,
             cmds,
             status,
+            status_in,
             clock,
             topics,
             status_name: status_name.to_string(),
@@ -371,6 +376,19 @@ impl Sim<'_> {
     }
 }
 
+/// One fleet per domain: a `/fleet/status` writer besides our own is
+/// another fleet_sim already running, and this newer one stops.
+fn alone(ros: &RosNode, io: &Endpoints) -> Result<(), RosError> {
+    let writers = io.status_in.get_publisher_count(&ros.node);
+    if writers > 1 {
+        return Err(RosError::Stopped(format!(
+            "another fleet_sim already publishes {} on this domain ({} writers): stopping before epoch 0; run one fleet per domain or namespace",
+            io.status_name, writers
+        )));
+    }
+    Ok(())
+}
+
 /// Waits for ground_control before epoch 0 (at most `wait_for_control` s);
 /// `Some(why)` when a signal came first.
 async fn wait_for_control<S>(
@@ -378,7 +396,7 @@ async fn wait_for_control<S>(
     io: &Endpoints,
     wait: f64,
     signal: &mut S,
-) -> Option<String>
+) -> Result<Option<String>, RosError>
 where
     S: std::future::Future<Output = Result<&'static str, RosError>> + Unpin,
 {
@@ -390,17 +408,17 @@ where
         if io.controlled(&ros.node) {
             // Let the other side finish matching our writers too.
             tokio::time::sleep(Duration::from_millis(300)).await;
-            return None;
+            return alone(ros, io).map(|()| None);
         }
         if t0.elapsed().as_secs_f64() > wait {
             ros.warn(&format!(
                 "no controller on every UAV topic after {wait} s; starting anyway"
             ));
-            return None;
+            return alone(ros, io).map(|()| None);
         }
         tokio::select! {
             _ = tokio::time::sleep(Duration::from_millis(20)) => {}
-            s = &mut *signal => return Some(signalled(s)),
+            s = &mut *signal => return Ok(Some(signalled(s))),
         }
     }
 }
@@ -410,7 +428,7 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
     let signal = shutdown_signal();
     tokio::pin!(signal);
     if let Some(why) =
-        wait_for_control(sim.ros, sim.io, sim.opts.wait_for_control, &mut signal).await
+        wait_for_control(sim.ros, sim.io, sim.opts.wait_for_control, &mut signal).await?
     {
         return Ok(why);
     }
