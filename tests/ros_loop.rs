@@ -719,6 +719,52 @@ fn a_second_fleet_sim_on_the_domain_stops_in_one_line() {
 }
 
 #[test]
+fn fleet_sim_stops_soon_after_its_controller_is_killed() {
+    let domain = common::unique_domain(13);
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
+    let long = dir.path().join("long.toml");
+    std::fs::write(&long, format!("{base}\n[params]\nhorizon = 5000\n")).unwrap();
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            POLICY,
+            "--use-sim-time",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            common::s(&long),
+            "--command-timeout",
+            "0.5",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    common::signal(&gc, 9);
+    let t0 = Instant::now();
+    let (ok, _, err) = finish(fleet, Duration::from_secs(30));
+    let _ = finish(gc, Duration::from_secs(5));
+    assert!(!ok, "fleet_sim ran on: {err}");
+    assert!(err.contains("it is gone; stopping"), "{err}");
+    assert!(
+        t0.elapsed() < Duration::from_secs(5),
+        "{:?} to notice",
+        t0.elapsed()
+    );
+}
+
+#[test]
 fn an_enforced_security_strategy_is_refused_not_ignored() {
     for node in [
         vec!["ground-control", "--policy", POLICY],

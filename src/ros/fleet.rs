@@ -221,6 +221,11 @@ impl Fleet {
         CommandOutcome::Accepted
     }
 
+    /// Whether some UAV has its command for the current epoch.
+    pub fn any_commanded(&self) -> bool {
+        self.pending.iter().any(Option::is_some)
+    }
+
     /// Whether every UAV has its command for the current epoch.
     pub fn all_commanded(&self) -> bool {
         self.pending.iter().all(Option::is_some)

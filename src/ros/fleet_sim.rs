@@ -250,6 +250,9 @@ struct Sim<'a> {
     controller: Option<Writer>,
     /// Commands from other participants ignored so far.
     strangers: u64,
+    /// Lockstep epochs in a row without a single command since the
+    /// controller was bound.
+    silent: u32,
 }
 
 impl Sim<'_> {
@@ -474,6 +477,22 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
         if let Some(b) = sim.bag.as_mut() {
             b.checkpoint()?;
         }
+        // A controller that sent nothing for two whole command timeouts is
+        // gone (killed: DDS still lists its writers until their lease ends);
+        // stop rather than hover on, timeout after timeout.
+        if sim.opts.lockstep && sim.controller.is_some() {
+            sim.silent = if sim.fleet.any_commanded() {
+                0
+            } else {
+                sim.silent + 1
+            };
+            if sim.silent >= 2 {
+                return Err(RosError::Stopped(format!(
+                    "epochs {}..{now}: not one command from the controller: it is gone; stopping",
+                    now - 1
+                )));
+            }
+        }
         for c in sim.fleet.step() {
             sim.ros.info(&format!(
                 "epoch {}: {} is now {}",
@@ -550,6 +569,7 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         period,
         controller: None,
         strangers: 0,
+        silent: 0,
     };
     let outcome = runtime().and_then(|rt| rt.block_on(episode(&mut sim)));
     // The recording is finished whatever ended the run.
