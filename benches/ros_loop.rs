@@ -54,10 +54,26 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[i.min(sorted.len() - 1)]
 }
 
+/// The latency line of a run: p50, p99 and max over its decisions.
+fn print_latency(label: &str, wall: f64, rep: &GroundControlReport) {
+    let mut lat = rep.latency_us.clone();
+    lat.sort_by(f64::total_cmp);
+    println!(
+        "ros_loop/latency {label}, {} epochs: p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (target p99 ≤ 5000 µs); {} on timeout; run {:.2} s",
+        lat.len(),
+        percentile(&lat, 0.5),
+        percentile(&lat, 0.99),
+        lat.last().copied().unwrap_or(0.0),
+        rep.timeouts,
+        wall
+    );
+}
+
 fn main() {
     // `cargo bench` passes --bench; `cargo test --benches` passes nothing
     // useful either: always run.
-    let domain = 200 + (std::process::id() % 30) as u16;
+    // Domains up to 232 have ports: 200 + 24 + 4 at most.
+    let domain = 200 + (std::process::id() % 25) as u16;
     let dir = tempfile::tempdir().expect("tempdir");
     let base =
         std::fs::read_to_string(root().join("bringup/scenarios/quit-n6.toml")).expect("quit-n6");
@@ -69,17 +85,7 @@ fn main() {
     };
     std::fs::write(&long, text).expect("write scenario");
     let (wall, rep) = run_pair(long, root().join("policies/quit-n6.toml"), domain);
-    let mut lat = rep.latency_us.clone();
-    lat.sort_by(f64::total_cmp);
-    println!(
-        "ros_loop/latency N=6, {} epochs: p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (target p99 ≤ 5000 µs); {} on timeout; run {:.2} s",
-        lat.len(),
-        percentile(&lat, 0.5),
-        percentile(&lat, 0.99),
-        lat.last().copied().unwrap_or(0.0),
-        rep.timeouts,
-        wall
-    );
+    print_latency("N=6", wall, &rep);
     let mut walls = Vec::new();
     for i in 0..3 {
         let (w, rep) = run_pair(
@@ -102,15 +108,5 @@ fn main() {
         g,
         domain + 4,
     );
-    let mut lat = rep.latency_us.clone();
-    lat.sort_by(f64::total_cmp);
-    println!(
-        "ros_loop/latency chain-n5 schedule (N=6, 3 stages), {} epochs: p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs (target p99 ≤ 5000 µs); {} on timeout; run {:.2} s",
-        lat.len(),
-        percentile(&lat, 0.5),
-        percentile(&lat, 0.99),
-        lat.last().copied().unwrap_or(0.0),
-        rep.timeouts,
-        wall
-    );
+    print_latency("chain-n5 schedule (N=6, 3 stages)", wall, &rep);
 }

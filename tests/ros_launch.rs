@@ -8,16 +8,13 @@ use std::time::Duration;
 
 use serde_json::Value;
 
-#[test]
-fn the_launch_file_starts_a_working_loop() {
-    let dir = tempfile::tempdir().unwrap();
-    let bag = dir.path().join("launched");
+/// What bringup/uavreg.launch.py declares with the launch arguments `args`
+/// (`name:=value`), rendered by the stand-ins of tests/py/launch_check.py.
+fn render(args: &[&str]) -> Value {
     let out = std::process::Command::new(common::ros_python())
         .arg(common::file("tests/py/launch_check.py"))
         .arg(common::file("bringup/uavreg.launch.py"))
-        .arg(format!("record:={}", bag.display()))
-        .arg(format!("uavreg:={}", env!("CARGO_BIN_EXE_uavreg")))
-        .arg("command_timeout:=3.0")
+        .args(args)
         .output()
         .unwrap();
     assert!(
@@ -25,7 +22,18 @@ fn the_launch_file_starts_a_working_loop() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn the_launch_file_starts_a_working_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let bag = dir.path().join("launched");
+    let v = render(&[
+        &format!("record:={}", bag.display()),
+        &format!("uavreg:={}", env!("CARGO_BIN_EXE_uavreg")),
+        "command_timeout:=3.0",
+    ]);
     let argv = |name: &str| -> Vec<String> {
         v["processes"][name]
             .as_array()
@@ -104,18 +112,7 @@ fn the_launch_file_starts_a_working_loop() {
 
 #[test]
 fn without_fleet_sim_ground_control_runs_on_wall_time() {
-    let out = std::process::Command::new(common::ros_python())
-        .arg(common::file("tests/py/launch_check.py"))
-        .arg(common::file("bringup/uavreg.launch.py"))
-        .arg("fleet:=false")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = render(&["fleet:=false"]);
     assert!(v["processes"]["fleet_sim"].is_null(), "{v}");
     let gc: Vec<&str> = v["processes"]["ground_control"]
         .as_array()
@@ -125,14 +122,7 @@ fn without_fleet_sim_ground_control_runs_on_wall_time() {
         .collect();
     assert!(gc.contains(&"use_sim_time:=false"), "{gc:?}");
     // An explicit value still wins.
-    let out = std::process::Command::new(common::ros_python())
-        .arg(common::file("tests/py/launch_check.py"))
-        .arg(common::file("bringup/uavreg.launch.py"))
-        .arg("fleet:=false")
-        .arg("use_sim_time:=true")
-        .output()
-        .unwrap();
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = render(&["fleet:=false", "use_sim_time:=true"]);
     assert!(
         v["processes"]["ground_control"]
             .to_string()

@@ -306,13 +306,7 @@ fn a_recording_cut_by_kill_9_is_read_back_after_a_repair() {
     let bag = dir.path().join("killed");
     // Real time with 0.1 s epochs and no controller: the run is still going
     // when it is killed.
-    let base = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
-    let fast = dir.path().join("fast.toml");
-    std::fs::write(
-        &fast,
-        format!("{base}\n[params]\nslot_s = 0.1\nmax_move_time_s = 0.09\nspeed_kmh = 5000.0\n"),
-    )
-    .unwrap();
+    let fast = quit_n5_with(dir.path(), "fast.toml", FAST);
     let fleet = common::uavreg(
         domain,
         &[
@@ -382,6 +376,49 @@ fn peer_state(x: &str, y: f64, pct: f64) -> Value {
     serde_json::json!({"x": x, "y": y, "z": 300.0, "percentage": pct, "altitude": 300.0})
 }
 
+/// Good states for the five UAVs of quit-n5, UAV 1 low on battery.
+fn five_states() -> Vec<Value> {
+    vec![
+        peer_state("200", 300.0, 0.175),
+        peer_state("500", 500.0, 1.0),
+        peer_state("700", 200.0, 1.0),
+        peer_state("300", 700.0, 1.0),
+        peer_state("800", 800.0, 1.0),
+    ]
+}
+
+/// Runs the independent Cyclone DDS peer (`tests/py/dds_peer.py`) on
+/// `domain` with `plan`; its exit and, when it wrote one, what it saw.
+fn run_peer(domain: u16, plan: &Value) -> (std::process::Output, Option<Value>) {
+    let dir = tempfile::tempdir().unwrap();
+    let plan_path = dir.path().join("plan.json");
+    let out_path = dir.path().join("out.json");
+    std::fs::write(&plan_path, plan.to_string()).unwrap();
+    let py = std::process::Command::new(common::ros_python())
+        .arg(common::file("tests/py/dds_peer.py"))
+        .arg(&plan_path)
+        .arg(&out_path)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .output()
+        .unwrap();
+    let got = std::fs::read_to_string(&out_path)
+        .ok()
+        .map(|t| serde_json::from_str(&t).unwrap());
+    (py, got)
+}
+
+/// quit-n5 with `params` added as its `[params]` table, written in `dir`.
+fn quit_n5_with(dir: &std::path::Path, name: &str, params: &str) -> std::path::PathBuf {
+    let base = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
+    assert!(!base.contains("[params]"));
+    let path = dir.join(name);
+    std::fs::write(&path, format!("{base}\n[params]\n{params}")).unwrap();
+    path
+}
+
+/// quit-n5 with 0.1 s epochs, for runs on the wall clock.
+const FAST: &str = "slot_s = 0.1\nmax_move_time_s = 0.09\nspeed_kmh = 5000.0\n";
+
 #[test]
 fn an_independent_dds_sees_our_commands_and_its_states_drive_them() {
     let domain = common::unique_domain(1);
@@ -398,13 +435,7 @@ fn an_independent_dds_sees_our_commands_and_its_states_drive_them() {
     .spawn()
     .unwrap();
     // Epoch 0, then epoch 1 with UAV 2 and 5 elsewhere and UAV 1's pose NaN.
-    let e0 = vec![
-        peer_state("200", 300.0, 0.175),
-        peer_state("500", 500.0, 1.0),
-        peer_state("700", 200.0, 1.0),
-        peer_state("300", 700.0, 1.0),
-        peer_state("800", 800.0, 1.0),
-    ];
+    let e0 = five_states();
     let mut e1 = e0.clone();
     e1[0] = peer_state("nan", 300.0, 0.17);
     e1[1] = peer_state("100", 100.0, 0.9);
@@ -414,17 +445,7 @@ fn an_independent_dds_sees_our_commands_and_its_states_drive_them() {
         "timeout": 30,
         "epochs": [{"epoch": 0, "states": e0}, {"epoch": 1, "states": e1}],
     });
-    let dir = tempfile::tempdir().unwrap();
-    let plan_path = dir.path().join("plan.json");
-    let out_path = dir.path().join("out.json");
-    std::fs::write(&plan_path, plan.to_string()).unwrap();
-    let py = std::process::Command::new(common::ros_python())
-        .arg(common::file("tests/py/dds_peer.py"))
-        .arg(&plan_path)
-        .arg(&out_path)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .output()
-        .unwrap();
+    let (py, got) = run_peer(domain, &plan);
     common::signal(&gc, 15); // SIGTERM: a clean shutdown too
     let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
     assert!(
@@ -434,7 +455,7 @@ fn an_independent_dds_sees_our_commands_and_its_states_drive_them() {
     );
     assert!(gc_ok, "{gc_err}");
     assert!(gc_err.contains("stopped (SIGTERM)"), "{gc_err}");
-    let got: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    let got = got.expect("the peer wrote what it saw");
     assert_eq!(
         got["matched"], true,
         "cyclonedds never matched ground_control"
@@ -573,13 +594,7 @@ fn with_sensor_qos_a_best_effort_bridge_drives_ground_control_and_future_stamps_
     )
     .spawn()
     .unwrap();
-    let e0 = vec![
-        peer_state("200", 300.0, 0.175),
-        peer_state("500", 500.0, 1.0),
-        peer_state("700", 200.0, 1.0),
-        peer_state("300", 700.0, 1.0),
-        peer_state("800", 800.0, 1.0),
-    ];
+    let e0 = five_states();
     // Then a state stamped far ahead of the clock, as a forger would: it
     // is dropped, not decided (the run would jump to that epoch).
     let plan = serde_json::json!({
@@ -588,17 +603,7 @@ fn with_sensor_qos_a_best_effort_bridge_drives_ground_control_and_future_stamps_
         "best_effort": true,
         "epochs": [{"epoch": 0, "states": e0}, {"epoch": 200_000_000, "states": e0}],
     });
-    let dir = tempfile::tempdir().unwrap();
-    let plan_path = dir.path().join("plan.json");
-    let out_path = dir.path().join("out.json");
-    std::fs::write(&plan_path, plan.to_string()).unwrap();
-    let py = std::process::Command::new(common::ros_python())
-        .arg(common::file("tests/py/dds_peer.py"))
-        .arg(&plan_path)
-        .arg(&out_path)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .output()
-        .unwrap();
+    let (py, got) = run_peer(domain, &plan);
     common::signal(&gc, 2);
     let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
     assert!(
@@ -607,7 +612,7 @@ fn with_sensor_qos_a_best_effort_bridge_drives_ground_control_and_future_stamps_
         String::from_utf8_lossy(&py.stderr)
     );
     assert!(gc_ok, "{gc_err}");
-    let got: Value = serde_json::from_str(&std::fs::read_to_string(&out_path).unwrap()).unwrap();
+    let got = got.expect("the peer wrote what it saw");
     for k in 1..=5 {
         let cmds = got["cmds"][format!("uav{k}")].as_array().unwrap();
         assert_eq!(cmds[0][0], 0, "uav{k}: {cmds:?}\n{gc_err}");
@@ -677,13 +682,7 @@ fn a_second_ground_control_is_ignored_and_reported() {
 fn a_second_fleet_sim_on_the_domain_stops_in_one_line() {
     let domain = common::unique_domain(12);
     let dir = tempfile::tempdir().unwrap();
-    let base = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
-    let fast = dir.path().join("fast.toml");
-    std::fs::write(
-        &fast,
-        format!("{base}\n[params]\nslot_s = 0.1\nmax_move_time_s = 0.09\nspeed_kmh = 5000.0\n"),
-    )
-    .unwrap();
+    let fast = quit_n5_with(dir.path(), "fast.toml", FAST);
     let fleet = |wait: &str| {
         common::uavreg(
             domain,
@@ -722,9 +721,7 @@ fn a_second_fleet_sim_on_the_domain_stops_in_one_line() {
 fn fleet_sim_stops_soon_after_its_controller_is_killed() {
     let domain = common::unique_domain(13);
     let dir = tempfile::tempdir().unwrap();
-    let base = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
-    let long = dir.path().join("long.toml");
-    std::fs::write(&long, format!("{base}\n[params]\nhorizon = 5000\n")).unwrap();
+    let long = quit_n5_with(dir.path(), "long.toml", "horizon = 5000\n");
     let gc = common::uavreg(
         domain,
         &[
@@ -828,16 +825,11 @@ fn real_time_mode_steps_on_the_wall_clock() {
     // quit-n5 with 0.25 s epochs and 8 of them, so that real time is quick.
     let domain = common::unique_domain(4);
     let dir = tempfile::tempdir().unwrap();
-    let base = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
-    assert!(!base.contains("[params]"));
-    let fast = dir.path().join("fast.toml");
-    std::fs::write(
-        &fast,
-        format!(
-            "{base}\n[params]\nslot_s = 0.25\nmax_move_time_s = 0.225\nspeed_kmh = 2000.0\nhorizon = 8\n"
-        ),
-    )
-    .unwrap();
+    let fast = quit_n5_with(
+        dir.path(),
+        "fast.toml",
+        "slot_s = 0.25\nmax_move_time_s = 0.225\nspeed_kmh = 2000.0\nhorizon = 8\n",
+    );
     let gc = common::uavreg(
         domain,
         &[

@@ -117,13 +117,17 @@ fn ros_args(raw: &[String], known: &[&str], node: &str) -> Result<RosArgs> {
 }
 
 /// Whether the node logs only warnings and errors on stderr: `--quiet`, or
-/// `--log-level` warn or above; and the middleware's log backend (RustDDS,
-/// ros2-client), at warnings unless `RUST_LOG` says otherwise.
+/// `--log-level` warn or above.
 fn quiet(flag: bool, ros: &RosArgs, node: &str) -> bool {
+    flag || ros.log_level(node).is_some_and(|l| l >= LogLevel::Warn)
+}
+
+/// The middleware's log backend (RustDDS, ros2-client): stderr, at
+/// warnings unless `RUST_LOG` says otherwise.
+fn init_middleware_log() {
     let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
         .format_timestamp(None)
         .try_init();
-    flag || ros.log_level(node).is_some_and(|l| l >= LogLevel::Warn)
 }
 
 fn pick<T: crate::ros::args::FromParameter>(
@@ -198,6 +202,7 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
     }
     o.remaps = ros.remaps.clone();
     o.quiet = quiet(a.quiet, &ros, ground_control::NODE_NAME);
+    init_middleware_log();
     let report = ground_control::run(o, None)?;
     if let Some(path) = a.report_json {
         std::fs::write(&path, serde_json::to_string(&report)?)
@@ -238,6 +243,7 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
     }
     o.remaps = ros.remaps.clone();
     o.quiet = quiet(a.quiet, &ros, fleet_sim::NODE_NAME);
+    init_middleware_log();
     let compare = match a.compare.as_deref() {
         None => false,
         Some("passive") => true,

@@ -42,14 +42,9 @@ pub struct ScheduleError {
 }
 
 /// Why one stage is not usable (the caller names the file and the stage).
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
 struct StageError(String);
-
-impl std::fmt::Display for StageError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
 
 /// What ends a stage: the change its policy was trained for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
