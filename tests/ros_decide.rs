@@ -355,3 +355,32 @@ fn a_new_run_from_epoch_zero_is_recognised() {
     assert!(d.ready(0));
     assert_eq!(d.decide(0).unwrap().epoch, 0);
 }
+
+#[test]
+fn readings_back_in_time_restart_only_when_they_come_epochs_in_a_row() {
+    use uavreg::ros::decide::Back;
+    let mut d = Decider::new(config(5), PolicyController::new(quit_n5())).unwrap();
+    for t in 0..10 {
+        for k in 0..5 {
+            feed(&mut d, k, t, 100.0 * (k + 1) as f64, 500.0);
+        }
+        assert!(d.decide(t).is_some());
+    }
+    // Late by less than stale_after (3): no time jump at all.
+    assert_eq!(d.back_in_time(8), Back::No);
+    // One stream going backwards while the run goes on never restarts it.
+    for e in 0..20 {
+        assert_eq!(d.back_in_time(e % 5), Back::Dropped, "epoch {e}");
+        assert_eq!(d.back_in_time(10), Back::No);
+    }
+    // A forged stamp repeated forever is one epoch, not a row.
+    for _ in 0..10 {
+        assert_eq!(d.back_in_time(4), Back::Dropped);
+    }
+    assert_eq!(d.back_in_time(10), Back::No);
+    // A restarted run: epochs 0, 1, 2 in a row (several readings each).
+    assert_eq!(d.back_in_time(0), Back::Dropped);
+    assert_eq!(d.back_in_time(0), Back::Dropped);
+    assert_eq!(d.back_in_time(1), Back::Dropped);
+    assert_eq!(d.back_in_time(2), Back::Restart);
+}

@@ -580,20 +580,13 @@ fn a_bad_or_mismatched_policy_stops_ground_control_in_one_line() {
 }
 
 #[test]
-fn with_sensor_qos_a_best_effort_bridge_drives_ground_control_and_future_stamps_are_dropped() {
+fn a_best_effort_bridge_drives_ground_control_and_future_stamps_are_dropped() {
+    // The state subscriptions are best effort, so a best-effort writer
+    // (rclcpp's SensorDataQoS) matches them with no parameter.
     let domain = common::unique_domain(9);
-    let gc = common::uavreg(
-        domain,
-        &[
-            "ground-control",
-            "--policy",
-            POLICY,
-            "--sensor-qos",
-            "--quiet",
-        ],
-    )
-    .spawn()
-    .unwrap();
+    let gc = common::uavreg(domain, &["ground-control", "--policy", POLICY, "--quiet"])
+        .spawn()
+        .unwrap();
     let e0 = five_states();
     // Then a state stamped far ahead of the clock, as a forger would: it
     // is dropped, not decided (the run would jump to that epoch).
@@ -877,8 +870,10 @@ fn real_time_mode_steps_on_the_wall_clock() {
 
 #[test]
 fn one_ground_control_serves_two_runs_in_a_row() {
-    // A restarted simulation starts again at epoch 0: ground_control sees
-    // time go back and starts over instead of waiting for epoch 101.
+    // A restarted simulation starts again at epoch 0 from a new
+    // /fleet/status writer: ground_control starts over at once (its epoch-0
+    // states, held back until then, are the new run's first) instead of
+    // waiting for epoch 101.
     let domain = common::unique_domain(5);
     let gc = common::uavreg(domain, &["ground-control", "--policy", POLICY, "--quiet"])
         .spawn()
@@ -903,8 +898,8 @@ fn one_ground_control_serves_two_runs_in_a_row() {
     // its final states (epoch 100, after which nothing steps) reach
     // ground_control: seen once with the whole suite running.
     assert!(
-        err.contains("time went back from epoch 100 to 0")
-            || err.contains("time went back from epoch 99 to 0"),
+        err.contains("a new fleet publishes /fleet/status at epoch 0 (epoch 100 decided)")
+            || err.contains("a new fleet publishes /fleet/status at epoch 0 (epoch 99 decided)"),
         "{err}"
     );
 }

@@ -152,3 +152,81 @@ fn parameters_are_served_and_settable() {
     assert!(gc.wait().unwrap().success());
     let _ = gc.kill();
 }
+
+#[test]
+fn parameter_services_answer_an_rmw_cyclonedds_client() {
+    // With RMW_IMPLEMENTATION=rmw_cyclonedds_cpp (the system's middleware)
+    // the services use rmw_cyclonedds' mapping: the request header in the
+    // payload. tests/py/param_client.py is such a client, on Cyclone DDS.
+    let domain = common::unique_domain(1);
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            "policies/quit-n5.toml",
+            "--quiet",
+        ],
+    )
+    .env("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp")
+    .spawn()
+    .unwrap();
+    let out = std::env::temp_dir().join(format!("uavreg-params-{}.json", std::process::id()));
+    let client = std::process::Command::new(common::ros_python())
+        .arg(common::file("tests/py/param_client.py"))
+        .arg("/ground_control")
+        .arg(&out)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .output()
+        .unwrap();
+    common::signal(&gc, 2);
+    let _ = gc.wait_with_output();
+    assert!(
+        client.status.success(),
+        "{}",
+        String::from_utf8_lossy(&client.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let _ = std::fs::remove_file(&out);
+    let names: Vec<&str> = r["list"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    let mut want = uavreg::ros::params::names(uavreg::ros::params::GROUND_CONTROL);
+    want.push("use_sim_time");
+    want.sort();
+    want.dedup();
+    assert_eq!(names, want);
+    // get: a double, a string, a string array, and NOT_SET for a stranger.
+    assert_eq!(r["get"][0]["type"], 3);
+    assert_eq!(r["get"][0]["double"], 2.0);
+    assert_eq!(r["get"][1]["string"], "policies/quit-n5.toml");
+    assert_eq!(r["get"][2]["string_array"].as_array().unwrap().len(), 5);
+    assert_eq!(r["get"][3]["type"], 0);
+    // set: a good value taken; a wrong type, a read-only parameter and a
+    // value out of range refused, each with its reason.
+    let set = r["set"].as_array().unwrap();
+    assert_eq!(set[0]["ok"], true, "{set:?}");
+    for (i, why) in [(1, "epoch_period"), (2, "read-only"), (3, "[0, 3600]")] {
+        assert_eq!(set[i]["ok"], false, "{set:?}");
+        assert!(set[i]["reason"].as_str().unwrap().contains(why), "{set:?}");
+    }
+    assert_eq!(r["after"][0]["integer"], 5);
+    // describe: the table's description, range and read-only flag.
+    let d = r["describe"].as_array().unwrap();
+    let spec = |n| uavreg::ros::params::find(uavreg::ros::params::GROUND_CONTROL, n).unwrap();
+    assert!(
+        d[0]["description"]
+            .as_str()
+            .unwrap()
+            .starts_with(spec("decision_timeout").description)
+    );
+    assert_eq!(d[0]["float_range"], serde_json::json!([[0.0, 3600.0]]));
+    assert_eq!(d[0]["read_only"], false);
+    assert_eq!(d[1]["int_range"], serde_json::json!([[1, 1_000_000]]));
+    assert_eq!(d[2]["name"], "policy");
+    assert_eq!(d[2]["read_only"], true);
+}

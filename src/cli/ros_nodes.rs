@@ -14,41 +14,100 @@ use crate::episode::run_episode;
 use crate::measure::transition_gain;
 use crate::ros::args::{LogLevel, RosArgs, check_known, lookup, parse_ros_args};
 use crate::ros::fleet::RunSummary;
-use crate::ros::fleet_sim::{self, FleetSimOptions};
+use crate::ros::fleet_sim::{self, FleetSimOptions, OnLost};
 use crate::ros::ground_control::{self, GroundControlOptions};
+use crate::ros::middleware_log;
+use crate::ros::params::{self, Kind, ParamSpec};
 
-/// Options of `ground-control`.
+/// The parameters of a node's table (src/ros/params.rs), as flags.
+pub trait NodeTable {
+    /// The node's parameters.
+    const TABLE: &'static [ParamSpec];
+}
+
+/// ground_control's table.
+#[derive(Debug, Clone)]
+pub struct GroundControlTable;
+impl NodeTable for GroundControlTable {
+    const TABLE: &'static [ParamSpec] = GroundControlOptions::PARAMETERS;
+}
+
+/// fleet_sim's table.
+#[derive(Debug, Clone)]
+pub struct FleetSimTable;
+impl NodeTable for FleetSimTable {
+    const TABLE: &'static [ParamSpec] = FleetSimOptions::PARAMETERS;
+}
+
+/// One flag per parameter of the table `T` (`--epoch-period S` for
+/// `epoch_period`), as given on the command line.
+#[derive(Debug, Clone)]
+pub struct ParamFlags<T> {
+    /// (parameter name, text given), in table order.
+    pub given: Vec<(&'static str, String)>,
+    table: std::marker::PhantomData<T>,
+}
+
+impl<T: NodeTable> clap::FromArgMatches for ParamFlags<T> {
+    fn from_arg_matches(m: &clap::ArgMatches) -> Result<Self, clap::Error> {
+        let given = T::TABLE
+            .iter()
+            .filter_map(|s| m.get_one::<String>(s.name).map(|v| (s.name, v.clone())))
+            .collect();
+        Ok(Self {
+            given,
+            table: std::marker::PhantomData,
+        })
+    }
+
+    fn update_from_arg_matches(&mut self, m: &clap::ArgMatches) -> Result<(), clap::Error> {
+        *self = Self::from_arg_matches(m)?;
+        Ok(())
+    }
+}
+
+impl<T: NodeTable> clap::Args for ParamFlags<T> {
+    fn augment_args(cmd: clap::Command) -> clap::Command {
+        T::TABLE.iter().fold(cmd, |cmd, s| {
+            let unit = if s.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" [{}]", s.unit)
+            };
+            // clap keeps a flag's name for the life of the program; these
+            // few are made once, at start-up.
+            let long: &'static str = Box::leak(s.flag().into_boxed_str());
+            let mut arg = clap::Arg::new(s.name).long(long).help(format!(
+                "{}{unit}; default {} (or -p {}:=…)",
+                s.description,
+                s.default_doc(),
+                s.name
+            ));
+            arg = match s.kind {
+                Kind::Bool => arg
+                    .value_name("BOOL")
+                    .num_args(0..=1)
+                    .default_missing_value("true"),
+                Kind::StringArray => arg.value_name("A,B,…"),
+                Kind::Integer => arg.value_name("N"),
+                Kind::Double => arg.value_name("X"),
+                Kind::String => arg.value_name("TEXT"),
+            };
+            cmd.arg(arg)
+        })
+    }
+
+    fn augment_args_for_update(cmd: clap::Command) -> clap::Command {
+        Self::augment_args(cmd)
+    }
+}
+
+/// Options of `ground-control` besides its parameters' flags.
 #[derive(Debug, clap::Args)]
 pub struct GroundControlArgs {
-    /// Policy sidecar (`policies/NAME.toml`); or `-p policy:=FILE`.
-    #[arg(long)]
-    pub policy: Option<PathBuf>,
-    /// Policy schedule (`policies/NAME.schedule.toml`), instead of a policy:
-    /// one policy per lineup change; or `-p schedule:=FILE`.
-    #[arg(long, conflicts_with = "policy")]
-    pub schedule: Option<PathBuf>,
-    /// UAV names, comma-separated (default `uav1..uavN` from the policy).
-    #[arg(long, value_delimiter = ',')]
-    pub uavs: Option<Vec<String>>,
-    /// Epoch period T, s (10).
-    #[arg(long)]
-    pub epoch_period: Option<f64>,
-    /// Follow `/clock` (simulated time).
-    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
-    pub use_sim_time: Option<bool>,
-    /// Battery capacity E_cap, unit·s (2000).
-    #[arg(long)]
-    pub battery_capacity: Option<f64>,
-    /// Longest wall-time wait for an epoch's states, s (2).
-    #[arg(long)]
-    pub decision_timeout: Option<f64>,
-    /// Epochs without a good state after which a UAV hovers (3).
-    #[arg(long)]
-    pub stale_after: Option<u32>,
-    /// Read the UAV states with SensorDataQoS (best effort), for a
-    /// best-effort publisher such as an autopilot bridge.
-    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
-    pub sensor_qos: Option<bool>,
+    /// Every parameter as a flag.
+    #[command(flatten)]
+    pub params: ParamFlags<GroundControlTable>,
     /// Log only warnings and errors to stderr.
     #[arg(long)]
     pub quiet: bool,
@@ -57,25 +116,12 @@ pub struct GroundControlArgs {
     pub report_json: Option<PathBuf>,
 }
 
-/// Options of `fleet-sim`.
+/// Options of `fleet-sim` besides its parameters' flags.
 #[derive(Debug, clap::Args)]
 pub struct FleetSimArgs {
-    /// Scenario file (TOML); or `-p scenario:=FILE`.
-    #[arg(long)]
-    pub scenario: Option<PathBuf>,
-    /// Publish `/clock` and stamp with simulated time (default true).
-    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
-    pub use_sim_time: Option<bool>,
-    /// Step as soon as every command is in (default: as use_sim_time);
-    /// false steps every epoch period of wall time.
-    #[arg(long, num_args = 0..=1, default_missing_value = "true")]
-    pub lockstep: Option<bool>,
-    /// Lockstep's longest wait for the commands, s (5).
-    #[arg(long)]
-    pub command_timeout: Option<f64>,
-    /// Write a rosbag2 MCAP recording to this (new) folder.
-    #[arg(long, value_name = "DIR")]
-    pub record: Option<PathBuf>,
+    /// Every parameter as a flag.
+    #[command(flatten)]
+    pub params: ParamFlags<FleetSimTable>,
     /// Longest wait for ground_control before epoch 0, s (30).
     #[arg(long, default_value_t = 30.0)]
     pub wait_for_control: f64,
@@ -94,16 +140,22 @@ pub struct FleetSimArgs {
 /// The `--ros-args` of the node `node` (its default name): `-p` names
 /// checked against `known`, its remaps, its parameter files read (their
 /// parameters before the `-p` ones). What it ignores is warned about.
-fn ros_args(raw: &[String], known: &[&str], node: &str) -> Result<RosArgs> {
+fn ros_args(
+    raw: &[String],
+    table: &'static [ParamSpec],
+    flags: &[(&'static str, String)],
+    node: &str,
+) -> Result<RosArgs> {
+    let known = params::names(table);
     let r = parse_ros_args(raw).map_err(|e| anyhow!("--ros-args: {e}"))?;
-    check_known(&r, known).map_err(|e| anyhow!("--ros-args: {e}"))?;
+    check_known(&r, &known).map_err(|e| anyhow!("--ros-args: {e}"))?;
     let r = r.for_node(node).map_err(|e| anyhow!("--ros-args: {e}"))?;
     let name = r.node_name.clone().unwrap_or_else(|| node.to_string());
     let fqn = match r.namespace.as_deref() {
         None | Some("/") => format!("/{name}"),
         Some(ns) => format!("{ns}/{name}"),
     };
-    let (r, unused) = r.with_params_files(&fqn, known)?;
+    let (mut r, unused) = r.with_params_files(&fqn, &known)?;
     for i in &r.ignored {
         eprintln!("[WARN] [{name}]: --ros-args: `{i}` is not used by this node; ignored");
     }
@@ -112,6 +164,17 @@ fn ros_args(raw: &[String], known: &[&str], node: &str) -> Result<RosArgs> {
             "[WARN] [{name}]: --params-file: parameters {name} does not declare, ignored: {}",
             unused.join(", ")
         );
+    }
+    for (k, v) in &r.params {
+        if let Some(s) = params::find(table, k) {
+            s.check(v).map_err(|e| anyhow!("--ros-args: {e}"))?;
+        }
+    }
+    // A flag wins over the same `-p` (it comes last).
+    for (k, text) in flags {
+        let s = params::find(table, k).ok_or_else(|| anyhow!("unknown parameter {k}"))?;
+        let v = s.parse_flag(text).map_err(|e| anyhow!(e))?;
+        r.params.push(((*k).to_string(), v));
     }
     Ok(r)
 }
@@ -122,46 +185,31 @@ fn quiet(flag: bool, ros: &RosArgs, node: &str) -> bool {
     flag || ros.log_level(node).is_some_and(|l| l >= LogLevel::Warn)
 }
 
-/// The middleware's log backend (RustDDS, ros2-client): stderr, at
-/// warnings unless `RUST_LOG` says otherwise.
-fn init_middleware_log() {
-    let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
-        .format_timestamp(None)
-        .try_init();
-}
-
-fn pick<T: crate::ros::args::FromParameter>(
-    flag: Option<T>,
-    ros: &RosArgs,
-    name: &str,
-) -> Result<Option<T>> {
-    match flag {
-        Some(v) => Ok(Some(v)),
-        None => lookup(ros, name).map_err(|e| anyhow!("--ros-args: {e}")),
-    }
+fn get<T: crate::ros::args::FromParameter>(ros: &RosArgs, name: &str) -> Result<Option<T>> {
+    lookup(ros, name).map_err(|e| anyhow!("--ros-args: {e}"))
 }
 
 /// Runs ground_control until SIGINT/SIGTERM.
 pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()> {
     let ros = ros_args(
         raw_ros,
-        &GroundControlOptions::PARAMETERS,
+        GroundControlOptions::PARAMETERS,
+        &a.params.given,
         ground_control::NODE_NAME,
     )?;
-    let policy_flag = a.policy.is_some();
-    let policy: Option<String> = pick(a.policy.map(|p| p.display().to_string()), &ros, "policy")?;
-    let schedule: Option<String> = pick(
-        a.schedule.map(|p| p.display().to_string()),
-        &ros,
-        "schedule",
-    )?;
+    let flag = |name: &str| a.params.given.iter().any(|(k, _)| *k == name);
+    if flag("policy") && flag("schedule") {
+        bail!("ground-control takes --policy or --schedule, not both");
+    }
+    let policy: Option<String> = get(&ros, "policy")?;
+    let schedule: Option<String> = get(&ros, "schedule")?;
     let schedule = schedule.filter(|s| !s.is_empty()).map(PathBuf::from);
     let policy = match (policy.filter(|p| !p.is_empty()), &schedule) {
         (Some(p), None) => p,
         (None, Some(_)) => String::new(),
         // A schedule wins over a `policy` parameter (a launch file passes
-        // both); the two flags together are refused by the parser.
-        (Some(_), Some(_)) if !policy_flag => String::new(),
+        // both); the two flags together are refused above.
+        (Some(_), Some(_)) if !flag("policy") => String::new(),
         (Some(_), Some(_)) => bail!("ground-control takes --policy or --schedule, not both"),
         (None, None) => {
             bail!("ground-control needs --policy FILE or --schedule FILE (or -p policy:=FILE)")
@@ -169,27 +217,27 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
     };
     let mut o = GroundControlOptions::new(PathBuf::from(policy));
     o.schedule = schedule;
-    o.uavs = pick(a.uavs, &ros, "uavs")?;
-    if let Some(v) = pick(a.epoch_period, &ros, "epoch_period")? {
+    o.uavs = get(&ros, "uavs")?;
+    if let Some(v) = get(&ros, "epoch_period")? {
         o.epoch_period = v;
     }
-    if let Some(v) = pick(a.use_sim_time, &ros, "use_sim_time")? {
+    if let Some(v) = get(&ros, "use_sim_time")? {
         o.use_sim_time = v;
     }
-    if let Some(v) = pick(a.battery_capacity, &ros, "battery_capacity")? {
+    if let Some(v) = get(&ros, "battery_capacity")? {
         o.battery_capacity = v;
     }
-    if let Some(v) = pick(a.decision_timeout, &ros, "decision_timeout")? {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(anyhow!("decision_timeout must be ≥ 0 s, got {v}"));
-        }
+    if let Some(v) = get(&ros, "decision_timeout")? {
         o.decision_timeout = v;
     }
-    if let Some(v) = pick(a.stale_after, &ros, "stale_after")? {
-        if v == 0 {
-            return Err(anyhow!("stale_after must be ≥ 1 epoch"));
-        }
+    if let Some(v) = get(&ros, "stale_after")? {
         o.stale_after = v;
+    }
+    if let Some(v) = get(&ros, "frame_id")? {
+        o.frame_id = v;
+    }
+    if let Some(v) = get::<i64>(&ros, "epoch_origin")? {
+        o.epoch_origin = u32::try_from(v).ok();
     }
     if let Some(ns) = ros.namespace.clone() {
         o.namespace = ns;
@@ -197,12 +245,9 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
     if let Some(n) = ros.node_name.clone() {
         o.node_name = n;
     }
-    if let Some(v) = pick(a.sensor_qos, &ros, "sensor_qos")? {
-        o.sensor_qos = v;
-    }
     o.remaps = ros.remaps.clone();
     o.quiet = quiet(a.quiet, &ros, ground_control::NODE_NAME);
-    init_middleware_log();
+    middleware_log::install();
     let report = ground_control::run(o, None)?;
     if let Some(path) = a.report_json {
         std::fs::write(&path, serde_json::to_string(&report)?)
@@ -213,27 +258,29 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
 
 /// Runs one fleet_sim episode and prints its record.
 pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
-    let ros = ros_args(raw_ros, &FleetSimOptions::PARAMETERS, fleet_sim::NODE_NAME)?;
-    let scenario: Option<String> = pick(
-        a.scenario.map(|p| p.display().to_string()),
-        &ros,
-        "scenario",
+    let ros = ros_args(
+        raw_ros,
+        FleetSimOptions::PARAMETERS,
+        &a.params.given,
+        fleet_sim::NODE_NAME,
     )?;
+    let scenario: Option<String> = get(&ros, "scenario")?;
     let scenario = scenario
+        .filter(|s| !s.is_empty())
         .ok_or_else(|| anyhow!("fleet-sim needs --scenario FILE (or -p scenario:=FILE)"))?;
     let mut o = FleetSimOptions::new(PathBuf::from(scenario));
-    if let Some(v) = pick(a.use_sim_time, &ros, "use_sim_time")? {
+    if let Some(v) = get(&ros, "use_sim_time")? {
         o.use_sim_time = v;
     }
-    o.lockstep = pick(a.lockstep, &ros, "lockstep")?.unwrap_or(o.use_sim_time);
-    if let Some(v) = pick(a.command_timeout, &ros, "command_timeout")? {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(anyhow!("command_timeout must be ≥ 0 s, got {v}"));
-        }
+    o.lockstep = get(&ros, "lockstep")?.unwrap_or(o.use_sim_time);
+    if let Some(v) = get(&ros, "command_timeout")? {
         o.command_timeout = v;
     }
-    let record: Option<String> = pick(a.record.map(|p| p.display().to_string()), &ros, "record")?;
+    let record: Option<String> = get(&ros, "record")?;
     o.record = record.filter(|r| !r.is_empty()).map(PathBuf::from);
+    if let Some(v) = get::<String>(&ros, "on_controller_lost")? {
+        o.on_controller_lost = OnLost::parse(&v)?;
+    }
     o.wait_for_control = a.wait_for_control;
     if let Some(ns) = ros.namespace.clone() {
         o.namespace = ns;
@@ -243,7 +290,7 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
     }
     o.remaps = ros.remaps.clone();
     o.quiet = quiet(a.quiet, &ros, fleet_sim::NODE_NAME);
-    init_middleware_log();
+    middleware_log::install();
     let compare = match a.compare.as_deref() {
         None => false,
         Some("passive") => true,

@@ -384,6 +384,15 @@ impl FromParameter for u32 {
     }
 }
 
+impl FromParameter for i64 {
+    fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, ArgsError> {
+        match v {
+            ParameterValue::Integer(i) => Ok(*i),
+            _ => Err(wrong(name, "an integer", v)),
+        }
+    }
+}
+
 impl FromParameter for String {
     fn from_parameter(name: &str, v: &ParameterValue) -> Result<Self, ArgsError> {
         match v {

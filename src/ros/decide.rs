@@ -46,6 +46,9 @@ pub struct DeciderConfig {
     pub h_min: f64,
     /// E_Thre, unit·s: a UAV at or below it has quit.
     pub e_thre: f64,
+    /// The epoch counted as the policy's t = 0; `None`: the run's first
+    /// epoch heard.
+    pub epoch_origin: Option<u32>,
 }
 
 impl DeciderConfig {
@@ -64,6 +67,7 @@ impl DeciderConfig {
             altitude: p.altitude,
             h_min: p.h_min,
             e_thre: p.e_thre,
+            epoch_origin: None,
         }
     }
 }
@@ -177,6 +181,20 @@ pub struct Decider {
     start: Option<u32>,
     /// The newest epoch decided.
     decided: Option<u32>,
+    /// The epochs (first, last) of the readings in a row stamped back in
+    /// time (see [`Decider::back_in_time`]).
+    back: Option<(u32, u32)>,
+}
+
+/// What a reading's epoch means against the epochs decided.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Back {
+    /// Not back in time: take it.
+    No,
+    /// Back in time, but not yet `stale_after` epochs in a row: drop it.
+    Dropped,
+    /// Back in time for `stale_after` epochs in a row: a restarted run.
+    Restart,
 }
 
 /// A reading refused as bad: the warning to log, naming the UAV and topic.
@@ -248,6 +266,7 @@ impl Decider {
             runner,
             start: None,
             decided: None,
+            back: None,
         })
     }
 
@@ -316,6 +335,7 @@ impl Decider {
         self.runner.reset();
         self.start = None;
         self.decided = None;
+        self.back = None;
     }
 
     /// Whether a reading stamped in `epoch` means time went backwards: more
@@ -323,6 +343,29 @@ impl Decider {
     pub fn is_time_jump_back(&self, epoch: u32) -> bool {
         self.decided
             .is_some_and(|d| epoch.saturating_add(self.config.stale_after.max(1)) < d)
+    }
+
+    /// Sorts a reading stamped in `epoch`: one back in time (more than
+    /// `stale_after` epochs before the newest decided) is dropped, unless
+    /// such readings come `stale_after` epochs in a row (a restarted run:
+    /// each epoch the one before or after the last); any other reading
+    /// breaks the row. A single stream going backwards (a broken clock, a
+    /// forged stamp) therefore never restarts a run that goes on.
+    pub fn back_in_time(&mut self, epoch: u32) -> Back {
+        if !self.is_time_jump_back(epoch) {
+            self.back = None;
+            return Back::No;
+        }
+        let run = match self.back {
+            Some((first, last)) if epoch.abs_diff(last) <= 1 => (first.min(epoch), last.max(epoch)),
+            _ => (epoch, epoch),
+        };
+        self.back = Some(run);
+        if run.1 - run.0 + 1 >= self.config.stale_after.max(1) {
+            Back::Restart
+        } else {
+            Back::Dropped
+        }
     }
 
     /// The newest epoch decided.
@@ -501,7 +544,8 @@ impl Decider {
         // The policy's clock starts at the run's first epoch: with wall-clock
         // stamps the epoch itself is about 1.7e8, which no time-aware policy
         // was trained on.
-        let t = epoch.saturating_sub(self.start.unwrap_or(0));
+        let origin = self.config.epoch_origin.or(self.start).unwrap_or(0);
+        let t = epoch.saturating_sub(origin);
         let moves = self.runner.moves(t, &members);
         let d_max = self.runner.policy().meta.action.d_max;
         let switched = self.runner.switches()[before..].last().map(|w| {

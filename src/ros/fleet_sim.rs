@@ -17,7 +17,8 @@ use super::bag::BagWriter;
 use super::error::RosError;
 use super::fleet::{CommandOutcome, Fleet, RunSummary};
 use super::msg::{BatteryState, Clock, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
-use super::node::{RosNode, Validator, runtime, shutdown_signal};
+use super::node::{RosNode, runtime, shutdown_signal};
+use super::params::{self, ParamSpec};
 use super::topics::{CLOCK, FLEET_STATUS, Naming, UavTopics, qos_clock, qos_reliable};
 
 /// The node's name.
@@ -37,6 +38,9 @@ pub struct FleetSimOptions {
     pub command_timeout: f64,
     /// `record`: rosbag2 MCAP folder to write; `None` = no recording.
     pub record: Option<PathBuf>,
+    /// `on_controller_lost`: what a lockstep run does when its controller
+    /// goes away.
+    pub on_controller_lost: OnLost,
     /// How long to wait for ground_control to appear before epoch 0, s
     /// (either mode; then it starts anyway, with a warning).
     pub wait_for_control: f64,
@@ -61,6 +65,7 @@ impl FleetSimOptions {
             lockstep: true,
             command_timeout: 5.0,
             record: None,
+            on_controller_lost: OnLost::Stop,
             wait_for_control: 30.0,
             namespace: "/".into(),
             node_name: NODE_NAME.into(),
@@ -70,25 +75,43 @@ impl FleetSimOptions {
         }
     }
 
-    /// The ROS parameter names, in the documented order.
-    pub const PARAMETERS: [&'static str; 5] = [
-        "scenario",
-        "use_sim_time",
-        "lockstep",
-        "command_timeout",
-        "record",
-    ];
+    /// The ROS parameters (name, type, default, range, read-only).
+    pub const PARAMETERS: &'static [ParamSpec] = params::FLEET_SIM;
 }
 
-fn validator() -> Validator {
-    Box::new(|name: &str, v: &ParameterValue| match name {
-        "command_timeout" => match v {
-            ParameterValue::Double(d) if d.is_finite() && *d >= 0.0 => Ok(()),
-            ParameterValue::Integer(i) if *i >= 0 => Ok(()),
-            _ => Err("command_timeout must be a number ≥ 0".into()),
-        },
-        _ => Ok(()),
-    })
+/// What a lockstep run does when its controller goes away (`kill -9`, a
+/// crash): no command for two command timeouts in a row, or no writer left
+/// on any cmd topic.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnLost {
+    /// End the run, keeping the recording.
+    Stop,
+    /// Hold the fleet at the epoch reached (no epoch passes, nothing is
+    /// recorded twice), publishing its states again every command timeout,
+    /// until a controller (the same or a new one) commands it; the run is
+    /// then bound to that controller.
+    Hover,
+}
+
+impl OnLost {
+    /// The parameter's value for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            OnLost::Stop => "stop",
+            OnLost::Hover => "hover",
+        }
+    }
+
+    /// `stop` or `hover`.
+    pub fn parse(s: &str) -> Result<Self, RosError> {
+        match s {
+            "stop" => Ok(OnLost::Stop),
+            "hover" => Ok(OnLost::Hover),
+            other => Err(RosError::Setup(format!(
+                "on_controller_lost must be `stop` or `hover`, got `{other}`"
+            ))),
+        }
+    }
 }
 
 /// The node's parameters as declared at start-up.
@@ -107,6 +130,10 @@ fn declared(opts: &FleetSimOptions) -> Vec<Parameter> {
         p("lockstep", opts.lockstep.to_parameter()),
         p("command_timeout", opts.command_timeout.to_parameter()),
         p("record", record.unwrap_or_default().to_parameter()),
+        p(
+            "on_controller_lost",
+            opts.on_controller_lost.name().to_string().to_parameter(),
+        ),
     ]
 }
 
@@ -253,6 +280,8 @@ struct Sim<'a> {
     /// Lockstep epochs in a row without a single command since the
     /// controller was bound.
     silent: u32,
+    /// Holding the fleet for a lost controller (`on_controller_lost` hover).
+    holding: bool,
 }
 
 impl Sim<'_> {
@@ -265,8 +294,10 @@ impl Sim<'_> {
         u64::from(self.ros_epoch()) * (self.period * 1e9) as u64
     }
 
-    /// Publishes (and records) `/clock`, every UAV's state and the status.
-    fn publish_epoch(&mut self) -> Result<(), RosError> {
+    /// Publishes `/clock`, every UAV's state and the status, and records
+    /// them unless `again` (the epoch held for a lost controller, already
+    /// recorded).
+    fn publish_epoch(&mut self, again: bool) -> Result<(), RosError> {
         let stamp_ns = self.stamp_ns();
         let stamp = Time::from_nanos(stamp_ns as i64);
         let mut m = self.fleet.messages();
@@ -284,7 +315,7 @@ impl Sim<'_> {
         let (io, ros) = (self.io, self.ros);
         if let Some(c) = &io.clock {
             let _ = c.publish(m.clock);
-            if let Some(b) = self.bag.as_mut() {
+            if let Some(b) = self.bag.as_mut().filter(|_| !again) {
                 b.write_qos(&io.clock_name, &m.clock, stamp_ns, true)?;
             }
         }
@@ -301,7 +332,7 @@ impl Sim<'_> {
             if let Err(e) = io.altitudes[k].publish(m.altitudes[k]) {
                 warn("altitude", format!("{e:?}"));
             }
-            if let Some(b) = self.bag.as_mut() {
+            if let Some(b) = self.bag.as_mut().filter(|_| !again) {
                 b.write(&names.pose.to_string(), &m.poses[k], stamp_ns)?;
                 b.write(&names.battery.to_string(), &m.batteries[k], stamp_ns)?;
                 b.write(&names.altitude.to_string(), &m.altitudes[k], stamp_ns)?;
@@ -310,7 +341,7 @@ impl Sim<'_> {
         if let Err(e) = io.status.publish(m.status.clone()) {
             ros.warn(&format!("cannot publish {}: {e:?}", io.status_name));
         }
-        if let Some(b) = self.bag.as_mut() {
+        if let Some(b) = self.bag.as_mut().filter(|_| !again) {
             b.write(&io.status_name, &m.status, stamp_ns)?;
         }
         Ok(())
@@ -438,12 +469,13 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
     let mut inputs = sim.io.commands();
     let start = Instant::now();
     loop {
-        sim.publish_epoch()?;
+        sim.publish_epoch(sim.holding)?;
         if sim.fleet.is_done() {
             return Ok("end of episode".to_string());
         }
         let deadline = tokio::time::Instant::now() + sim.gather_time(start);
         let now = sim.ros_epoch();
+        let mut lost = None;
         loop {
             if sim.opts.lockstep && sim.fleet.all_commanded() {
                 break;
@@ -458,40 +490,72 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
                     Some((k, Ok((cmd, from)))) => sim.on_command(k, cmd, from)?,
                 },
                 _ = tokio::time::sleep_until(deadline) => {
-                    if sim.opts.lockstep {
+                    if sim.opts.lockstep && !sim.holding {
                         if sim.io.abandoned(&sim.ros.node) {
-                            return Err(RosError::Stopped(format!(
-                                "epoch {now}: no controller publishes on any /uavK/cmd any more; stopping"
-                            )));
+                            lost = Some(format!(
+                                "epoch {now}: no controller publishes on any /uavK/cmd any more"
+                            ));
+                        } else {
+                            sim.ros.warn(&format!(
+                                "epoch {now}: no command from every UAV within the command timeout; the rest hover"
+                            ));
                         }
-                        sim.ros.warn(&format!(
-                            "epoch {now}: no command from every UAV within the command timeout; the rest hover"
-                        ));
                     }
                     break;
                 }
                 s = &mut signal => return Ok(signalled(s)),
             }
         }
-        // The epoch is whole in the recording: it survives a crash from here.
-        if let Some(b) = sim.bag.as_mut() {
-            b.checkpoint()?;
+        if sim.holding {
+            if !sim.fleet.any_commanded() {
+                continue;
+            }
+            sim.holding = false;
+            sim.ros.info(&format!(
+                "epoch {now}: a controller commands the fleet again; the run goes on"
+            ));
         }
         // A controller that sent nothing for two whole command timeouts is
         // gone (killed: DDS still lists its writers until their lease ends);
-        // stop rather than hover on, timeout after timeout.
-        if sim.opts.lockstep && sim.controller.is_some() {
+        // stop, or hold the fleet, rather than hover on timeout after timeout.
+        if sim.opts.lockstep && sim.controller.is_some() && lost.is_none() {
             sim.silent = if sim.fleet.any_commanded() {
                 0
             } else {
                 sim.silent + 1
             };
             if sim.silent >= 2 {
-                return Err(RosError::Stopped(format!(
-                    "epochs {}..{now}: not one command from the controller: it is gone; stopping",
+                lost = Some(format!(
+                    "epochs {}..{now}: not one command from the controller: it is gone",
                     now - 1
-                )));
+                ));
             }
+        }
+        if let Some(why) = lost {
+            match sim.opts.on_controller_lost {
+                OnLost::Stop => {
+                    if let Some(b) = sim.bag.as_mut() {
+                        b.checkpoint()?;
+                    }
+                    return Err(RosError::Stopped(format!("{why}; stopping")));
+                }
+                OnLost::Hover => {
+                    sim.ros.warn(&format!(
+                        "{why}; holding the fleet at epoch {now} (hover) until a controller commands it"
+                    ));
+                    if let Some(b) = sim.bag.as_mut() {
+                        b.checkpoint()?;
+                    }
+                    sim.controller = None;
+                    sim.silent = 0;
+                    sim.holding = true;
+                    continue;
+                }
+            }
+        }
+        // The epoch is whole in the recording: it survives a crash from here.
+        if let Some(b) = sim.bag.as_mut() {
+            b.checkpoint()?;
         }
         for c in sim.fleet.step() {
             sim.ros.info(&format!(
@@ -533,8 +597,7 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         &opts.node_name,
         &opts.namespace,
         declared(&opts),
-        &["scenario", "record", "lockstep"],
-        validator(),
+        params::FLEET_SIM,
         opts.quiet,
     )?;
     let naming = Naming {
@@ -570,6 +633,7 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         controller: None,
         strangers: 0,
         silent: 0,
+        holding: false,
     };
     let outcome = runtime().and_then(|rt| rt.block_on(episode(&mut sim)));
     // The recording is finished whatever ended the run.

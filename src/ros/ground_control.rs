@@ -17,13 +17,12 @@ use crate::policy::{Policy, Schedule};
 use crate::scenario::Scenario;
 
 use super::args::{Remap, ToParameter};
-use super::decide::{Decider, DeciderConfig, Decision, Ingest, Reading, epoch_of};
+use super::decide::{Back, Decider, DeciderConfig, Decision, Ingest, Reading, epoch_of};
 use super::error::RosError;
 use super::msg::{BatteryState, FRAME_ID, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
-use super::node::{RosNode, Validator, runtime, shutdown_signal};
-use super::topics::{
-    FLEET_STATUS, Naming, UavTopics, default_names, qos_reliable, qos_sensor_data,
-};
+use super::node::{RosNode, runtime, shutdown_signal};
+use super::params::{self, ParamSpec};
+use super::topics::{FLEET_STATUS, Naming, UavTopics, default_names, qos_reliable, qos_states};
 
 /// The node's name.
 pub const NODE_NAME: &str = "ground_control";
@@ -48,10 +47,11 @@ pub struct GroundControlOptions {
     pub decision_timeout: f64,
     /// `stale_after`, epochs (3).
     pub stale_after: u32,
-    /// `sensor_qos`: read pose, battery and altitude with rclcpp's
-    /// SensorDataQoS (best effort), so that a best-effort publisher (an
-    /// autopilot bridge) matches; false: reliable, as fleet_sim publishes.
-    pub sensor_qos: bool,
+    /// `frame_id`: the frame poses must be in (`map`).
+    pub frame_id: String,
+    /// `epoch_origin`: the epoch counted as the policy's t = 0; `None`: the
+    /// first epoch heard in each run.
+    pub epoch_origin: Option<u32>,
     /// Namespace ("/" = root).
     pub namespace: String,
     /// Node name.
@@ -77,7 +77,8 @@ impl GroundControlOptions {
             battery_capacity: p.e_cap,
             decision_timeout: 2.0,
             stale_after: 3,
-            sensor_qos: false,
+            frame_id: FRAME_ID.into(),
+            epoch_origin: None,
             namespace: "/".into(),
             node_name: NODE_NAME.into(),
             remaps: Vec::new(),
@@ -86,18 +87,8 @@ impl GroundControlOptions {
         }
     }
 
-    /// The ROS parameter names, in the documented order.
-    pub const PARAMETERS: [&'static str; 9] = [
-        "policy",
-        "schedule",
-        "uavs",
-        "epoch_period",
-        "use_sim_time",
-        "battery_capacity",
-        "decision_timeout",
-        "stale_after",
-        "sensor_qos",
-    ];
+    /// The ROS parameters (name, type, default, range, read-only).
+    pub const PARAMETERS: &'static [ParamSpec] = params::GROUND_CONTROL;
 }
 
 /// What a ground_control run did, returned when it shuts down.
@@ -121,32 +112,10 @@ pub struct GroundControlReport {
 /// One message that reached the node, or why it could not be read.
 enum Input {
     Reading(usize, Result<(Option<Time>, Reading), String>),
-    Status(Result<FleetStatus, String>),
+    /// A `/fleet/status` and the GUID of the writer that sent it.
+    Status(Result<(FleetStatus, ros2_client::gid::Gid), String>),
     /// A message read but refused, with the warning to log.
     Refused(String),
-}
-
-fn validator() -> Validator {
-    Box::new(|name: &str, v: &ParameterValue| {
-        let positive = |v: &ParameterValue| match v {
-            ParameterValue::Double(d) if d.is_finite() && *d > 0.0 => Ok(()),
-            ParameterValue::Integer(i) if *i > 0 => Ok(()),
-            _ => Err(format!("{name} must be a number > 0")),
-        };
-        match name {
-            "epoch_period" | "battery_capacity" => positive(v),
-            "decision_timeout" => match v {
-                ParameterValue::Double(d) if d.is_finite() && *d >= 0.0 => Ok(()),
-                ParameterValue::Integer(i) if *i >= 0 => Ok(()),
-                _ => Err("decision_timeout must be a number ≥ 0".into()),
-            },
-            "stale_after" => match v {
-                ParameterValue::Integer(i) if *i >= 1 => Ok(()),
-                _ => Err("stale_after must be an integer ≥ 1".into()),
-            },
-            _ => Ok(()),
-        }
-    })
 }
 
 fn get_f64(node: &ros2_client::Node, name: &str) -> Option<f64> {
@@ -179,6 +148,7 @@ pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider, RosError> {
         epoch_period: opts.epoch_period,
         battery_capacity: opts.battery_capacity,
         stale_after: opts.stale_after.max(1),
+        epoch_origin: opts.epoch_origin,
         ..DeciderConfig::defaults(names)
     };
     if policy.meta.action.d_max > p.d_max + 1e-12 {
@@ -229,6 +199,7 @@ fn load_schedule(opts: &GroundControlOptions, file: &Path) -> Result<Decider, Ro
         epoch_period: opts.epoch_period,
         battery_capacity: opts.battery_capacity,
         stale_after: opts.stale_after.max(1),
+        epoch_origin: opts.epoch_origin,
         ..DeciderConfig::defaults(names)
     };
     Decider::scheduled(config, &schedule)
@@ -265,7 +236,11 @@ fn declared(opts: &GroundControlOptions, names: &[String]) -> Vec<Parameter> {
         p("battery_capacity", opts.battery_capacity.to_parameter()),
         p("decision_timeout", opts.decision_timeout.to_parameter()),
         p("stale_after", opts.stale_after.to_parameter()),
-        p("sensor_qos", opts.sensor_qos.to_parameter()),
+        p("frame_id", opts.frame_id.clone().to_parameter()),
+        p(
+            "epoch_origin",
+            ParameterValue::Integer(opts.epoch_origin.map_or(-1, i64::from)),
+        ),
     ]
 }
 
@@ -283,18 +258,9 @@ struct Endpoints {
 }
 
 impl Endpoints {
-    fn open(
-        ros: &mut RosNode,
-        naming: &Naming<'_>,
-        names: &[String],
-        sensor_qos: bool,
-    ) -> Result<Self, RosError> {
+    fn open(ros: &mut RosNode, naming: &Naming<'_>, names: &[String]) -> Result<Self, RosError> {
         let qos = qos_reliable();
-        let states = if sensor_qos {
-            qos_sensor_data()
-        } else {
-            qos_reliable()
-        };
+        let states = qos_states();
         let (mut poses, mut batteries, mut altitudes, mut cmds) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for name in names {
@@ -318,14 +284,15 @@ impl Endpoints {
     fn inputs<'a>(
         &'a self,
         names: &'a [String],
+        frame_id: &'a str,
     ) -> futures::stream::SelectAll<BoxStream<'a, Input>> {
         let mut streams: Vec<BoxStream<'_, Input>> = Vec::new();
         for (k, s) in self.poses.iter().enumerate() {
             let s = s.async_stream().map(move |r| {
                 match r {
                     // A pose in another frame would be read as a map position.
-                    Ok((m, _)) if m.header.frame_id != FRAME_ID => Input::Refused(format!(
-                        "dropped {}/pose: frame_id `{}` is not `{FRAME_ID}`",
+                    Ok((m, _)) if m.header.frame_id != frame_id => Input::Refused(format!(
+                        "dropped {}/pose: frame_id `{}` is not `{frame_id}`",
                         names[k], m.header.frame_id
                     )),
                     r => {
@@ -363,10 +330,9 @@ impl Endpoints {
             });
             streams.push(s.boxed());
         }
-        let status = self
-            .status
-            .async_stream()
-            .map(move |r| Input::Status(r.map(|(m, _)| m).map_err(unreadable)));
+        let status = self.status.async_stream().map(move |r| {
+            Input::Status(r.map(|(m, i)| (m, i.publisher_gid())).map_err(unreadable))
+        });
         streams.push(status.boxed());
         select_all(streams)
     }
@@ -384,6 +350,11 @@ struct Control<'a> {
     /// Epochs with some state in, and when the first one came.
     pending: BTreeMap<u32, Instant>,
     checked_fleet: bool,
+    /// The writer of the last `/fleet/status`.
+    fleet_writer: Option<ros2_client::gid::Gid>,
+    /// The readings dropped as back in time since the last one that was
+    /// not (replayed if they turn out to start a new run).
+    held_back: Vec<(usize, Option<Time>, Reading)>,
     report: GroundControlReport,
 }
 
@@ -438,7 +409,8 @@ impl Control<'_> {
                 self.ros.warn(&w);
                 Ok(())
             }
-            Input::Status(Ok(st)) => {
+            Input::Status(Ok((st, writer))) => {
+                self.on_fleet(&st, writer);
                 self.check_fleet(&st)?;
                 self.decider.set_lineup(st.epoch, &st.uav_status);
                 Ok(())
@@ -447,6 +419,21 @@ impl Control<'_> {
                 self.on_reading(k, stamp, reading);
                 Ok(())
             }
+        }
+    }
+
+    /// A `/fleet/status` from another writer, stamped back in time, is a
+    /// new fleet (a restarted simulation): a new run at once, without
+    /// waiting for `stale_after` epochs of readings.
+    fn on_fleet(&mut self, st: &FleetStatus, writer: ros2_client::gid::Gid) {
+        let other = self.fleet_writer.is_some_and(|w| w != writer);
+        self.fleet_writer = Some(writer);
+        if other && self.decider.is_time_jump_back(st.epoch) {
+            self.new_run(&format!(
+                "a new fleet publishes /fleet/status at epoch {} (epoch {} decided)",
+                st.epoch,
+                self.decider.decided().unwrap_or(0)
+            ));
         }
     }
 
@@ -497,16 +484,32 @@ impl Control<'_> {
             ));
             return;
         }
-        if let Some(e) = stamp.and_then(|s| self.decider.epoch_of(s))
-            && self.decider.is_time_jump_back(e)
-        {
-            self.ros.warn(&format!(
-                "time went back from epoch {} to {e}: a new run, starting over",
-                self.decider.decided().unwrap_or(0)
-            ));
-            self.decider.restart();
-            self.pending.clear();
-            self.checked_fleet = false;
+        if let Some(e) = stamp.and_then(|s| self.decider.epoch_of(s)) {
+            match self.decider.back_in_time(e) {
+                Back::No => self.held_back.clear(),
+                Back::Dropped => {
+                    // Kept (a few epochs' worth): if they turn out to be a
+                    // new run, they are its first states.
+                    if self.held_back.len() < 16 * self.names.len() {
+                        self.held_back.push((k, stamp, reading));
+                    }
+                    self.report.dropped += 1;
+                    self.ros.warn(&format!(
+                        "dropped a reading of {} stamped in epoch {e}: back in time (epoch {} decided); {} epochs in a row would mean a new run",
+                        self.names[k],
+                        self.decider.decided().unwrap_or(0),
+                        self.decider.config().stale_after
+                    ));
+                    return;
+                }
+                Back::Restart => {
+                    self.new_run(&format!(
+                        "time went back from epoch {} to {e} for {} epochs in a row",
+                        self.decider.decided().unwrap_or(0),
+                        self.decider.config().stale_after
+                    ));
+                }
+            }
         }
         match self.decider.ingest(k, stamp, reading) {
             Err(w) => {
@@ -530,6 +533,18 @@ impl Control<'_> {
                     self.pending.retain(|&p, _| p > e);
                 }
             }
+        }
+    }
+
+    /// Forgets the run (time went back: a restarted simulation) and says why.
+    fn new_run(&mut self, why: &str) {
+        self.ros.warn(&format!("{why}: a new run, starting over"));
+        self.decider.restart();
+        self.pending.clear();
+        self.checked_fleet = false;
+        // The readings held back were the new run's first ones.
+        for (k, stamp, reading) in std::mem::take(&mut self.held_back) {
+            self.on_reading(k, stamp, reading);
         }
     }
 
@@ -593,8 +608,7 @@ pub fn run(
         &opts.node_name,
         &opts.namespace,
         declared(&opts, &names),
-        &["policy", "schedule", "uavs", "sensor_qos"],
-        validator(),
+        params::GROUND_CONTROL,
         opts.quiet,
     )?;
     let _ = ros
@@ -605,7 +619,7 @@ pub fn run(
         node: &opts.node_name,
         remaps: &opts.remaps,
     };
-    let endpoints = Endpoints::open(&mut ros, &naming, &names, opts.sensor_qos)?;
+    let endpoints = Endpoints::open(&mut ros, &naming, &names)?;
     let policy_name = pilot_name(&opts);
     ros.info(&format!(
         "driving {} UAVs ({}) with {policy_name}; epoch {} s, sim time {}",
@@ -624,11 +638,13 @@ pub fn run(
         decider,
         pending: BTreeMap::new(),
         checked_fleet: false,
+        fleet_writer: None,
+        held_back: Vec::new(),
         report: GroundControlReport::default(),
     };
     let outcome = runtime().and_then(|rt| {
         rt.block_on(async {
-            let mut inputs = endpoints.inputs(&uav_names);
+            let mut inputs = endpoints.inputs(&uav_names, &opts.frame_id);
             let mut tick = tokio::time::interval(Duration::from_millis(20));
             tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
             let signal = shutdown_signal();

@@ -15,7 +15,10 @@
 //! - [`fleet`]: fleet_sim's epoch logic, no DDS.
 //! - [`bag`]: the rosbag2 MCAP recorder; [`bag_repair`]: a cut recording made whole.
 //! - [`error`]: [`ArgsError`], [`BagError`], [`RosError`].
-//! - [`node`]: what both nodes share (context, spinner, logging, signals).
+//! - [`params`]: every parameter of both nodes, defined once.
+//! - [`node`]: what both nodes share (context, spinner, logging, signals);
+//!   [`middleware_log`]: RustDDS's and ros2-client's messages to stderr and `/rosout`;
+//!   [`ratelimit`]: log floods cut per cause and overall.
 //! - [`ground_control`], [`fleet_sim`]: the nodes.
 
 pub mod args;
@@ -26,9 +29,12 @@ pub mod error;
 pub mod fleet;
 pub mod fleet_sim;
 pub mod ground_control;
+pub mod middleware_log;
 pub mod msg;
 pub mod node;
+pub mod params;
 pub mod params_file;
+pub mod ratelimit;
 pub mod topics;
 
 pub use error::{ArgsError, BagError, CdrError, RosError};

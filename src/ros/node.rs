@@ -4,14 +4,84 @@
 
 use std::thread::JoinHandle;
 
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::log::LogLevel;
 use ros2_client::parameters::SetParametersResult;
 use ros2_client::rosout::RosoutRaw;
-use ros2_client::{Context, ContextOptions, Node, NodeName, NodeOptions, Parameter};
+use ros2_client::{Context, Node, NodeName, NodeOptions, Parameter, ServiceMapping};
 
 use super::error::RosError;
+use super::middleware_log;
 use super::msg::RosMessage;
+use super::params::{self, ParamSpec};
+use super::ratelimit::Limiter;
 use super::topics::type_name;
+
+/// The distributions whose graph this build speaks: Humble's 24-byte GIDs
+/// (feature `humble`) or the 16-byte GIDs of Iron and later (`jazzy`).
+pub const DISTROS: &[&str] = if cfg!(feature = "jazzy") {
+    &["iron", "jazzy", "kilted", "rolling"]
+} else {
+    &["humble"]
+};
+
+/// Refuses, in one line, to start on a ROS 2 distribution (`ROS_DISTRO`,
+/// when set) this build cannot talk to.
+pub fn check_distro(ros_distro: Option<&str>) -> Result<(), RosError> {
+    let Some(d) = ros_distro.map(str::trim).filter(|d| !d.is_empty()) else {
+        return Ok(());
+    };
+    if DISTROS.contains(&d.to_ascii_lowercase().as_str()) {
+        return Ok(());
+    }
+    let (built, other) = if cfg!(feature = "jazzy") {
+        (
+            "Jazzy (Iron and later)",
+            "cargo build --release --no-default-features --features humble",
+        )
+    } else {
+        ("Humble", "cargo build --release")
+    };
+    Err(setup(format!(
+        "ROS_DISTRO={d}, but this build speaks {built}: build the other one with `{other}`"
+    )))
+}
+
+/// How far discovery reaches (rcl's `ROS_AUTOMATIC_DISCOVERY_RANGE`, and
+/// the older `ROS_LOCALHOST_ONLY`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiscoveryRange {
+    /// Only this machine: the participant announces and is reached on
+    /// 127.0.0.1 alone.
+    Localhost,
+    /// Every interface (the default).
+    Subnet,
+}
+
+/// The discovery range from the two variables' values: a set
+/// `ROS_AUTOMATIC_DISCOVERY_RANGE` wins (`LOCALHOST` or `OFF`: this
+/// machine), else `ROS_LOCALHOST_ONLY=1`.
+pub fn discovery_range(range: Option<&str>, localhost_only: Option<&str>) -> DiscoveryRange {
+    match range.map(str::trim).filter(|r| !r.is_empty()) {
+        Some(r) if r.eq_ignore_ascii_case("LOCALHOST") || r.eq_ignore_ascii_case("OFF") => {
+            DiscoveryRange::Localhost
+        }
+        Some(_) => DiscoveryRange::Subnet,
+        None if localhost_only.map(str::trim) == Some("1") => DiscoveryRange::Localhost,
+        None => DiscoveryRange::Subnet,
+    }
+}
+
+/// The parameter services' DDS mapping for the system's middleware
+/// (`RMW_IMPLEMENTATION`): rmw_cyclonedds clients put the request header in
+/// the payload, the others (rmw_fastrtps, the default; rmw_connextdds) in
+/// the sample's related identity.
+pub fn service_mapping(rmw: Option<&str>) -> ServiceMapping {
+    match rmw.map(str::trim) {
+        Some(r) if r.starts_with("rmw_cyclonedds") => ServiceMapping::Cyclone,
+        _ => ServiceMapping::Enhanced,
+    }
+}
 
 /// The DDS domain: `ROS_DOMAIN_ID`, default 0; a bad value is an error.
 pub fn domain_id() -> Result<u16, RosError> {
@@ -67,70 +137,62 @@ pub struct RosNode {
     limiter: std::sync::Mutex<Limiter>,
 }
 
-/// At most [`Limiter::PER_SECOND`] log lines a second; the rest are counted
-/// and the count is logged with the next line let through.
-#[derive(Debug)]
-struct Limiter {
-    window: std::time::Instant,
-    lines: u32,
-    suppressed: u64,
-}
-
-impl Limiter {
-    const PER_SECOND: u32 = 20;
-
-    /// Whether a line may go out now, and how many were held back before it.
-    fn admit(&mut self) -> (bool, u64) {
-        if self.window.elapsed() >= std::time::Duration::from_secs(1) {
-            self.window = std::time::Instant::now();
-            self.lines = 0;
-        }
-        if self.lines >= Self::PER_SECOND {
-            self.suppressed += 1;
-            return (false, 0);
-        }
-        self.lines += 1;
-        (true, std::mem::take(&mut self.suppressed))
-    }
-}
-
 impl RosNode {
     /// Starts node `name` in `namespace` on DDS domain `domain` (`None`:
-    /// `ROS_DOMAIN_ID`) with the parameters `params`
-    /// (settable through the parameter services but for `read_only`;
-    /// `validator` refuses a bad value with its reason).
+    /// `ROS_DOMAIN_ID`) with the parameters `params`, each described and
+    /// checked by its row of `table` (type, range, read-only once running).
     pub fn start(
         domain: Option<u16>,
         name: &str,
         namespace: &str,
         params: Vec<Parameter>,
-        read_only: &'static [&'static str],
-        validator: Validator,
+        table: &'static [ParamSpec],
         quiet: bool,
     ) -> Result<Self, RosError> {
         use std::sync::Arc;
         use std::sync::atomic::{AtomicBool, Ordering};
+        check_distro(std::env::var("ROS_DISTRO").ok().as_deref())?;
         let started = Arc::new(AtomicBool::new(false));
         let flag = Arc::clone(&started);
-        let validator: Validator = Box::new(move |name, value| {
-            if flag.load(Ordering::SeqCst) && read_only.contains(&name) {
-                return Err(format!("{name} is read-only once the node runs"));
+        let validator: Validator = Box::new(move |name, value| match params::find(table, name) {
+            Some(s) if s.read_only && flag.load(Ordering::SeqCst) => {
+                Err(format!("{name} is read-only once the node runs"))
             }
-            validator(name, value)
+            Some(s) => s.check(value),
+            None if name == "use_sim_time" => Ok(()),
+            None => Err(format!("{name} is not a parameter of this node")),
         });
         let domain = match domain {
             Some(d) => d,
             None => domain_id()?,
         };
         check_security()?;
-        let context = Context::with_options(ContextOptions::new().domain_id(domain))
+        let mut builder = DomainParticipantBuilder::new(domain);
+        let range = discovery_range(
+            std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
+                .ok()
+                .as_deref(),
+            std::env::var("ROS_LOCALHOST_ONLY").ok().as_deref(),
+        );
+        if range == DiscoveryRange::Localhost {
+            builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
+        }
+        let participant = builder
+            .build()
+            .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))?;
+        let context = Context::from_domain_participant(participant)
             .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))?;
         let node_name = NodeName::new(namespace, name)
             .map_err(|e| setup(format!("bad node name {namespace}/{name}: {e:?}")))?;
+        let mapping = service_mapping(std::env::var("RMW_IMPLEMENTATION").ok().as_deref());
         let mut options = NodeOptions::new()
             .enable_rosout(true)
             .start_parameter_services(true)
+            .parameter_service_mapping(mapping)
             .parameter_validator(validator);
+        for s in table {
+            options = options.describe_parameter(s.descriptor());
+        }
         for p in params {
             options = options.declare_parameter(&p.name, p.value);
         }
@@ -157,35 +219,27 @@ impl RosNode {
             .chain(std::iter::once(name))
             .collect::<Vec<_>>()
             .join(".");
+        middleware_log::forward_to_rosout(node.logging_handle(), logger.clone());
         Ok(Self {
             node,
             namespace: namespace.to_string(),
             spinner: Some(handle),
             quiet,
             logger,
-            limiter: std::sync::Mutex::new(Limiter {
-                window: std::time::Instant::now(),
-                lines: 0,
-                suppressed: 0,
-            }),
+            limiter: std::sync::Mutex::new(Limiter::default()),
         })
     }
 
     /// Logs `msg` on stderr (unless quiet and below WARN) and `/rosout`,
     /// under the node's logger name and the caller's file and line; a flood
-    /// is cut to [`Limiter::PER_SECOND`] lines a second.
+    /// is cut per cause and overall ([`super::ratelimit`]).
     fn log(&self, level: LogLevel, tag: &str, msg: &str, at: &std::panic::Location<'_>) {
-        let (admit, held) = match self.limiter.lock() {
-            Ok(mut l) => l.admit(),
-            Err(_) => (true, 0),
+        let msg = match self.limiter.lock() {
+            Ok(mut l) => l.admit(msg, std::time::Instant::now()),
+            Err(_) => Some(msg.to_string()),
         };
-        if !admit {
+        let Some(msg) = msg else {
             return;
-        }
-        let msg = if held > 0 {
-            format!("({held} earlier messages suppressed) {msg}")
-        } else {
-            msg.to_string()
         };
         if !self.quiet || matches!(level, LogLevel::Warn | LogLevel::Error | LogLevel::Fatal) {
             eprintln!("[{tag}] [{}]: {msg}", self.logger);
@@ -265,6 +319,7 @@ impl RosNode {
         // stopped, writers removed after the event loop) as errors: the
         // process is leaving, they say nothing about the run.
         log::set_max_level(log::LevelFilter::Off);
+        middleware_log::stop_forwarding();
         self.node.stop_spinner();
         if let Some(h) = self.spinner.take() {
             let _ = h.join();
@@ -310,16 +365,42 @@ mod tests {
     }
 
     #[test]
-    fn a_flood_is_cut_and_counted() {
-        let mut l = Limiter {
-            window: std::time::Instant::now(),
-            lines: 0,
-            suppressed: 0,
+    fn the_distribution_must_match_the_build() {
+        assert!(check_distro(None).is_ok());
+        assert!(check_distro(Some("")).is_ok());
+        let (ours, other) = if cfg!(feature = "jazzy") {
+            ("jazzy", "humble")
+        } else {
+            ("humble", "jazzy")
         };
-        let admitted = (0..25).filter(|_| l.admit().0).count();
-        assert_eq!(admitted, Limiter::PER_SECOND as usize);
-        l.window -= std::time::Duration::from_secs(2);
-        assert_eq!(l.admit(), (true, 5));
-        assert_eq!(l.admit(), (true, 0));
+        assert!(check_distro(Some(ours)).is_ok());
+        let e = check_distro(Some(other)).unwrap_err().to_string();
+        assert!(e.contains(&format!("ROS_DISTRO={other}")), "{e}");
+        assert!(!e.contains('\n'));
+    }
+
+    #[test]
+    fn discovery_range_follows_rcl() {
+        use DiscoveryRange::*;
+        assert_eq!(discovery_range(None, None), Subnet);
+        assert_eq!(discovery_range(None, Some("1")), Localhost);
+        assert_eq!(discovery_range(None, Some("0")), Subnet);
+        assert_eq!(discovery_range(Some("LOCALHOST"), None), Localhost);
+        assert_eq!(discovery_range(Some("OFF"), None), Localhost);
+        assert_eq!(discovery_range(Some("SUBNET"), Some("1")), Subnet);
+        assert_eq!(discovery_range(Some("SYSTEM_DEFAULT"), None), Subnet);
+    }
+
+    #[test]
+    fn parameter_services_speak_the_middlewares_mapping() {
+        assert_eq!(
+            service_mapping(Some("rmw_cyclonedds_cpp")),
+            ServiceMapping::Cyclone
+        );
+        assert_eq!(
+            service_mapping(Some("rmw_fastrtps_cpp")),
+            ServiceMapping::Enhanced
+        );
+        assert_eq!(service_mapping(None), ServiceMapping::Enhanced);
     }
 }

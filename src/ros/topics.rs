@@ -151,14 +151,15 @@ pub fn qos_reliable() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
-/// rclcpp's `SensorDataQoS`: best effort, volatile, keep-last 5, what
-/// autopilot bridges publish states with. A subscription with it matches
-/// reliable and best-effort publishers alike.
-pub fn qos_sensor_data() -> QosProfile {
+/// ground_control's state subscriptions: best effort, volatile, keep-last
+/// 10. A best-effort reader matches reliable writers (fleet_sim) and
+/// best-effort ones (rclcpp's `SensorDataQoS`, usual in autopilot bridges)
+/// alike; a reliable one would never match the latter.
+pub fn qos_states() -> QosProfile {
     QosProfile::subscription_default()
         .reliability_best_effort()
         .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: 5 })
+        .history(History::KeepLast { depth: 10 })
 }
 
 /// QoS of `/clock`: best effort, volatile, keep-last 1.

@@ -1,0 +1,163 @@
+//! Rate limits for log lines: per cause (the first line of a kind, then a
+//! count every few seconds) and overall (at most so many lines a second).
+//!
+//! A flood of bad messages (a stranger's commands, a broken clock) then
+//! costs a few lines, not megabytes, and nothing it says is lost: the
+//! counts tell how many were held back.
+
+use std::collections::HashMap;
+use std::time::{Duration, Instant};
+
+/// Lines of one cause after the first are held back for this long, then
+/// one goes out with the count.
+pub const PER_CAUSE: Duration = Duration::from_secs(5);
+
+/// At most this many lines a second, whatever their cause.
+pub const PER_SECOND: u32 = 20;
+
+/// Causes remembered at most (a flood of distinct ones is still cut by the
+/// per-second limit).
+const CAUSES: usize = 1024;
+
+/// The cause of a line: its words, with the numbers in it blanked
+/// (`epoch 12`, `epoch 13` are one cause; `uav1/cmd`, `uav2/cmd` two).
+pub fn cause(line: &str) -> String {
+    line.split_whitespace()
+        .map(|w| {
+            let bare = w.trim_matches(|c: char| !c.is_alphanumeric() && c != '-' && c != '.');
+            if !bare.is_empty() && bare.parse::<f64>().is_ok() {
+                "#"
+            } else {
+                w
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+#[derive(Debug)]
+struct Held {
+    /// When the last line of this cause went out.
+    sent: Instant,
+    /// Lines of it held back since.
+    held: u64,
+}
+
+/// The limiter's state.
+#[derive(Debug)]
+pub struct Limiter {
+    window: Instant,
+    lines: u32,
+    /// Lines held back by the per-second limit since the last one out.
+    over: u64,
+    causes: HashMap<String, Held>,
+}
+
+impl Default for Limiter {
+    fn default() -> Self {
+        Self::new(Instant::now())
+    }
+}
+
+impl Limiter {
+    /// A limiter whose first second starts at `now`.
+    pub fn new(now: Instant) -> Self {
+        Self {
+            window: now,
+            lines: 0,
+            over: 0,
+            causes: HashMap::new(),
+        }
+    }
+
+    /// Whether `line` may go out at `now`: `Some(text)` (the line, with what
+    /// was held back before it), or `None` (held back, and counted).
+    pub fn admit(&mut self, line: &str, now: Instant) -> Option<String> {
+        let key = cause(line);
+        let mut note = Vec::new();
+        match self.causes.get_mut(&key) {
+            Some(h) if now.duration_since(h.sent) < PER_CAUSE => {
+                h.held += 1;
+                return None;
+            }
+            Some(h) => {
+                if h.held > 0 {
+                    note.push(format!(
+                        "{} more like it in {:.0} s",
+                        h.held,
+                        now.duration_since(h.sent).as_secs_f64()
+                    ));
+                }
+                h.sent = now;
+                h.held = 0;
+            }
+            None => {
+                if self.causes.len() >= CAUSES {
+                    self.causes.clear();
+                }
+                self.causes.insert(key.clone(), Held { sent: now, held: 0 });
+            }
+        }
+        if now.duration_since(self.window) >= Duration::from_secs(1) {
+            self.window = now;
+            self.lines = 0;
+        }
+        if self.lines >= PER_SECOND {
+            self.over += 1;
+            // Not sent: the cause may go out again at once.
+            if let Some(h) = self.causes.get_mut(&key) {
+                h.sent = now - PER_CAUSE;
+            }
+            return None;
+        }
+        self.lines += 1;
+        let over = std::mem::take(&mut self.over);
+        if over > 0 {
+            note.push(format!("{over} other lines held back"));
+        }
+        Some(if note.is_empty() {
+            line.to_string()
+        } else {
+            format!("{line} ({})", note.join("; "))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_do_not_make_a_new_cause_but_names_do() {
+        assert_eq!(cause("epoch 12: late"), cause("epoch 13: late"));
+        assert_ne!(cause("uav1/cmd ignored"), cause("uav2/cmd ignored"));
+        assert_eq!(cause("got -1.5e3 m"), "got # m");
+    }
+
+    #[test]
+    fn a_flood_of_one_cause_is_the_first_line_then_a_count() {
+        let t0 = Instant::now();
+        let mut l = Limiter::new(t0);
+        assert!(l.admit("epoch 1: dropped", t0).is_some());
+        let later = |ms| t0 + Duration::from_millis(ms);
+        for i in 0..1000 {
+            assert!(l.admit(&format!("epoch {i}: dropped"), later(i)).is_none());
+        }
+        let out = l.admit("epoch 9: dropped", later(5_001)).unwrap();
+        assert!(out.contains("1000 more like it"), "{out}");
+        // Another cause is not held back by the first.
+        assert!(l.admit("uav2/cmd ignored", later(5_002)).is_some());
+    }
+
+    #[test]
+    fn distinct_causes_are_cut_to_the_rate_and_counted() {
+        let t0 = Instant::now();
+        let mut l = Limiter::new(t0);
+        let out = (0..50)
+            .filter(|i| l.admit(&format!("cause{i}"), t0).is_some())
+            .count();
+        assert_eq!(out, PER_SECOND as usize);
+        let next = l.admit("cause-next", t0 + Duration::from_secs(2)).unwrap();
+        assert!(next.contains("30 other lines held back"), "{next}");
+    }
+}
