@@ -10,7 +10,11 @@
 #   bringup/setup.sh --ros-py also the ROS interoperability tests' Python peers,
 #                             PyPI cyclonedds and rosbags, in a second virtual
 #                             environment there
-# Flags combine: bringup/setup.sh --torch --ros-py
+#   bringup/setup.sh --fastdds also the Fast DDS peer's build tools: Debian's
+#                             libfastrtps-dev (Fast DDS 2.9, the DDS under
+#                             rmw_fastrtps), fastddsgen (C++ types from IDL)
+#                             and g++, through apt (needs root)
+# Flags combine: bringup/setup.sh --torch --ros-py --fastdds
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 if ! command -v cargo >/dev/null 2>&1; then
@@ -31,11 +35,13 @@ for component in rustfmt clippy; do
 done
 want_torch=false
 want_ros_py=false
+want_fastdds=false
 for arg in "$@"; do
   case $arg in
     --torch) want_torch=true ;;
     --ros-py) want_ros_py=true ;;
-    *) echo "setup: unknown option $arg (expected --torch, --ros-py)" >&2; exit 2 ;;
+    --fastdds) want_fastdds=true ;;
+    *) echo "setup: unknown option $arg (expected --torch, --ros-py, --fastdds)" >&2; exit 2 ;;
   esac
 done
 if $want_torch; then
@@ -61,5 +67,17 @@ if $want_ros_py; then
     python3 -m venv "$venv"
     "$venv/bin/pip" install --quiet --disable-pip-version-check \
       "cyclonedds==$CYCLONEDDS_VERSION" "rosbags==$ROSBAGS_VERSION"
+  fi
+fi
+if $want_fastdds; then
+  if ! { [ -e /usr/include/fastdds/dds/domain/DomainParticipant.hpp ] &&
+    command -v fastddsgen >/dev/null 2>&1 && command -v g++ >/dev/null 2>&1; }; then
+    if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null 2>&1; then
+      echo "setup: the Fast DDS peer needs libfastrtps-dev, fastddsgen and g++ (apt-get install, as root)" >&2
+      exit 1
+    fi
+    echo "setup: installing Debian's libfastrtps-dev, fastddsgen and g++ (once per machine)" >&2
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
+      libfastrtps-dev fastddsgen g++ >/dev/null
   fi
 fi

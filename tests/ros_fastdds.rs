@@ -1,0 +1,130 @@
+//! The nodes against a Fast DDS peer (eProsima Fast DDS 2.9, the DDS under
+//! rmw_fastrtps, the default middleware of Humble and Jazzy):
+//! tests/fastdds/fastdds_peer.cpp, built by bringup/fastdds-peer.sh.
+//!
+//! It reads every command of the headless quit-n5 loop and sees one type on
+//! `/clock`, and it plays the fleet with reliable and with best-effort state
+//! writers and gets every command.
+
+mod common;
+
+use std::io::{BufRead, BufReader};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+/// The Fast DDS peer, built once.
+fn peer() -> std::path::PathBuf {
+    let out = Command::new("bash")
+        .arg(common::file("bringup/fastdds-peer.sh"))
+        .current_dir(common::root())
+        .output()
+        .expect("bash");
+    assert!(
+        out.status.success(),
+        "bringup/fastdds-peer.sh: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::path::PathBuf::from(String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+#[test]
+fn a_fastdds_reader_gets_every_command_and_sees_one_type_on_clock() {
+    let domain = common::unique_domain(0);
+    let mut listener = Command::new(peer())
+        .args(["listen", "5", "60", "101"])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            "policies/quit-n5.toml",
+            "--use-sim-time",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    // The run starts once the peer has matched every command writer:
+    // fleet_sim waits for ground_control only.
+    let mut lines = BufReader::new(listener.stderr.take().unwrap()).lines();
+    let t0 = Instant::now();
+    loop {
+        let line = lines
+            .next()
+            .expect("the peer says when it matched")
+            .unwrap();
+        if line.starts_with("matched") {
+            break;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(30), "no match: {line}");
+    }
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            "bringup/scenarios/quit-n5.toml",
+            "--quiet",
+        ],
+    )
+    .output()
+    .unwrap();
+    assert!(
+        fleet.status.success(),
+        "{}",
+        String::from_utf8_lossy(&fleet.stderr)
+    );
+    let out = listener.wait_with_output().unwrap();
+    common::signal(&gc, 2);
+    let _ = gc.wait_with_output();
+    let got: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // Epochs 0..=100: one command per UAV each.
+    assert_eq!(
+        got["commands"],
+        serde_json::json!([101, 101, 101, 101, 101])
+    );
+    assert_eq!(
+        got["clock_types"],
+        serde_json::json!(["rosgraph_msgs::msg::dds_::Clock_"])
+    );
+}
+
+#[test]
+fn a_fastdds_fleet_with_reliable_or_best_effort_writers_gets_every_command() {
+    for (i, mode) in ["reliable", "best_effort"].into_iter().enumerate() {
+        let domain = common::unique_domain(1 + i as u16);
+        let gc = common::uavreg(
+            domain,
+            &[
+                "ground-control",
+                "--policy",
+                "policies/quit-n5.toml",
+                "--quiet",
+            ],
+        )
+        .spawn()
+        .unwrap();
+        let out = Command::new(peer())
+            .args(["fleet", "5", "4", mode])
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .output()
+            .unwrap();
+        common::signal(&gc, 2);
+        let gc = gc.wait_with_output().unwrap();
+        assert!(out.status.success(), "{mode}");
+        let got: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(
+            got["commands"],
+            serde_json::json!(vec![vec![1; 5]; 4]),
+            "{mode}: {}",
+            String::from_utf8_lossy(&gc.stderr)
+        );
+    }
+}
