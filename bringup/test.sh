@@ -11,6 +11,9 @@ cargo fmt --all --check
 cargo clippy --release --locked --all-targets -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc --release --locked --no-deps
 cargo test --release --locked
+# The DDS-Security build (SROS2 enclaves): a valid enclave starts, and
+# Enforce refuses invalid credentials.
+cargo test --release --locked --features security --test ros_secure
 # The Humble build (24-byte GIDs): it builds and its unit tests pass.
 cargo test --release --locked --no-default-features --features humble --lib
 # shellcheck source=torch-env.sh

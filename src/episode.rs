@@ -23,6 +23,16 @@ pub struct Episode {
 
 /// Runs `controller` on `env` from reset to the end of the episode.
 pub fn run_episode(env: &mut Env, controller: &mut dyn Controller) -> Episode {
+    run_episode_observed(env, controller, &mut |_| {})
+}
+
+/// [`run_episode`], calling `on_epoch(t)` after each step (for a progress
+/// bar).
+pub fn run_episode_observed(
+    env: &mut Env,
+    controller: &mut dyn Controller,
+    on_epoch: &mut dyn FnMut(u32),
+) -> Episode {
     env.reset();
     controller.reset();
     let mut ep = Episode {
@@ -45,6 +55,7 @@ pub fn run_episode(env: &mut Env, controller: &mut dyn Controller) -> Episode {
         if step.terminated {
             ep.terminated_at = Some(env.epoch());
         }
+        on_epoch(env.epoch());
     }
     ep
 }

@@ -186,6 +186,13 @@ fn a_reader_whose_qos_cannot_match_is_warned_about() {
         "{}",
         String::from_utf8_lossy(&peer.stderr)
     );
-    assert_eq!(String::from_utf8_lossy(&peer.stdout).trim(), "0");
+    let got: serde_json::Value = serde_json::from_slice(&peer.stdout).unwrap();
+    assert_eq!(got["matched"], 0);
     assert!(err.contains("incompatible QoS"), "{err}");
+    let on_rosout = got["rosout"].as_array().unwrap().iter().any(|l| {
+        l["level"] == 30
+            && l["name"] == "ground_control"
+            && l["msg"].as_str().unwrap().contains("incompatible QoS")
+    });
+    assert!(on_rosout, "{got}");
 }

@@ -128,3 +128,33 @@ fn a_fastdds_fleet_with_reliable_or_best_effort_writers_gets_every_command() {
         );
     }
 }
+
+#[test]
+fn on_wall_time_ground_control_does_not_read_clock() {
+    // As rclcpp: /clock is read only with use_sim_time. The Fast DDS peer
+    // matches ground_control's command writers (so discovery is done) and
+    // sees nothing on /clock.
+    let domain = common::unique_domain(3);
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            "policies/quit-n5.toml",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let out = Command::new(peer())
+        .args(["listen", "5", "4", "1"])
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .output()
+        .unwrap();
+    common::signal(&gc, 2);
+    let _ = gc.wait_with_output();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("matched"), "{err}");
+    let got: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(got["clock_types"], serde_json::json!([]));
+}

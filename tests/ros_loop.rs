@@ -903,3 +903,75 @@ fn one_ground_control_serves_two_runs_in_a_row() {
         "{err}"
     );
 }
+
+#[test]
+fn on_wall_time_a_time_aware_policy_sees_t_from_the_runs_first_epoch() {
+    // dyn-quit-n5's policy reads t (its users move with time). On wall-clock
+    // stamps the epoch is about 3.5e9 with 0.5 s epochs; ground_control counts
+    // t from the run's first epoch, so the run over DDS in real time serves
+    // exactly what the in-process run of the same scenario serves.
+    let domain = common::unique_domain(14);
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(common::file("bringup/scenarios/dyn-quit-n5.toml")).unwrap();
+    let fast = dir.path().join("fast-dyn.toml");
+    std::fs::write(
+        &fast,
+        format!("{base}\n[params]\nslot_s = 0.5\nmax_move_time_s = 0.45\nspeed_kmh = 1000.0\nhorizon = 10\n"),
+    )
+    .unwrap();
+    let policy = "policies/dyn-quit-n5.toml";
+    let local = common::uavreg(
+        domain,
+        &[
+            "eval",
+            "--scenario",
+            common::s(&fast),
+            "--controller",
+            &format!("policy:{policy}"),
+            "--json",
+        ],
+    )
+    .output()
+    .unwrap();
+    assert!(
+        local.status.success(),
+        "{}",
+        String::from_utf8_lossy(&local.stderr)
+    );
+    let local: Value = serde_json::from_slice(&local.stdout).unwrap();
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            policy,
+            "--epoch-period",
+            "0.5",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            common::s(&fast),
+            "--use-sim-time",
+            "false",
+            "--json",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let (ok, out, err) = finish(fleet, Duration::from_secs(60));
+    common::signal(&gc, 2);
+    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    assert!(ok, "{err}");
+    assert!(gc_ok, "{gc_err}");
+    let run: Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(run["served"], local["served"], "{err}\n{gc_err}");
+}

@@ -14,7 +14,7 @@ use crate::control::passive::Passive;
 use crate::control::schedule::{ScheduleController, Switch};
 use crate::control::trained::PolicyController;
 use crate::env::{Env, default_names};
-use crate::episode::{Episode, run_episode};
+use crate::episode::{Episode, run_episode_observed};
 use crate::measure::{episode_score, transition_gain};
 use crate::policy::file::sha256_hex;
 use crate::policy::{Policy, Schedule};
@@ -143,13 +143,20 @@ pub fn run(a: Args) -> Result<()> {
     };
     let p = &s.config.params;
     let mut env = Env::new(s.config.clone());
-    let ep = run_episode(&mut env, ctrl);
+    let horizon = u64::from(p.horizon);
+    let bar = super::progress::bar(horizon, &format!("eval {}", a.controller));
+    let ep = run_episode_observed(&mut env, ctrl, &mut |t| bar.set_position(u64::from(t)));
+    bar.finish_and_clear();
     let switches: Option<Vec<Switch>> = scheduled.as_ref().map(|c| c.runner().switches().to_vec());
     let score = episode_score(&ep.served, p.beta, p.horizon);
     let gain = match base {
         None => None,
         Some(mut passive) => {
-            let pe = run_episode(&mut env, &mut passive);
+            let bar = super::progress::bar(horizon, "eval passive (for --compare)");
+            let pe = run_episode_observed(&mut env, &mut passive, &mut |t| {
+                bar.set_position(u64::from(t))
+            });
+            bar.finish_and_clear();
             Some(transition_gain(
                 &pe.served,
                 &pe.changes,

@@ -11,6 +11,7 @@ macro_rules! outln {
 mod bag;
 mod eval;
 mod optimize;
+mod progress;
 mod report;
 mod ros_nodes;
 mod served;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Result, bail};
 
 use super::SearchArgs;
-use crate::control::optimum::static_optimum;
+use crate::control::optimum::static_optimum_observed;
 use crate::model::AccessModel;
 use crate::model::access::MAX_UAVS;
 
@@ -41,7 +41,17 @@ pub fn run(a: Args) -> Result<()> {
     let access = AccessModel::new(&cfg.params);
     let search = a.search.config();
     let users = cfg.crowd.initial();
-    let p = static_optimum(&access, users, n, cfg.params.area_side, &search, None);
+    let bar = super::progress::bar(u64::from(search.restarts.max(1)), "optimize: runs");
+    let p = static_optimum_observed(
+        &access,
+        users,
+        n,
+        cfg.params.area_side,
+        &search,
+        None,
+        &mut |r| bar.set_position(u64::from(r)),
+    );
+    bar.finish_and_clear();
     if a.json {
         outln!(out, "{}", serde_json::to_string(&p)?);
     } else if a.toml {

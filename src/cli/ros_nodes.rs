@@ -246,6 +246,7 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
         o.node_name = n;
     }
     o.remaps = ros.remaps.clone();
+    o.enclave = ros.enclave.clone();
     o.quiet = quiet(a.quiet, &ros, ground_control::NODE_NAME);
     middleware_log::install();
     let report = ground_control::run(o, None)?;
@@ -289,6 +290,7 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
         o.node_name = n;
     }
     o.remaps = ros.remaps.clone();
+    o.enclave = ros.enclave.clone();
     o.quiet = quiet(a.quiet, &ros, fleet_sim::NODE_NAME);
     middleware_log::install();
     let compare = match a.compare.as_deref() {

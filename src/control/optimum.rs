@@ -154,6 +154,20 @@ pub fn static_optimum(
     cfg: &SearchConfig,
     warm: Option<&[Point]>,
 ) -> Placement {
+    static_optimum_observed(access, users, n, side, cfg, warm, &mut |_| {})
+}
+
+/// [`static_optimum`], calling `on_run(r)` after each of its runs (for a
+/// progress bar).
+pub fn static_optimum_observed(
+    access: &AccessModel,
+    users: &[Point],
+    n: usize,
+    side: f64,
+    cfg: &SearchConfig,
+    warm: Option<&[Point]>,
+    on_run: &mut dyn FnMut(u32),
+) -> Placement {
     let mut search = Search {
         access,
         users,
@@ -196,6 +210,7 @@ pub fn static_optimum(
         if best.as_ref().is_none_or(|b| found.served > b.served) {
             best = Some(found);
         }
+        on_run(r + 1);
     }
     best.expect("at least one run")
 }

@@ -23,6 +23,9 @@ pub struct RosArgs {
     /// `--log-level [name:=]level`: the level for this node's messages on
     /// stderr (the last one without a name, or with the node's name).
     pub log_levels: Vec<(Option<String>, LogLevel)>,
+    /// `--enclave NAME` (`-e`): the SROS2 enclave, used when
+    /// `ROS_SECURITY_ENABLE=true`.
+    pub enclave: Option<String>,
     /// Arguments rcl knows that these nodes do not use, to warn about.
     pub ignored: Vec<String>,
 }
@@ -67,7 +70,7 @@ impl LogLevel {
 }
 
 /// rcl's flags that take a value and mean nothing to these nodes.
-const IGNORED_WITH_VALUE: [&str; 4] = ["-e", "--enclave", "--log-config-file", "--log-file-name"];
+const IGNORED_WITH_VALUE: [&str; 2] = ["--log-config-file", "--log-file-name"];
 
 /// Splits a process's arguments at `--ros-args`: what comes before is ours;
 /// what follows, up to an optional `--`, is ROS's (anything after `--` is
@@ -96,7 +99,7 @@ fn value<'a>(
 }
 
 /// Parses the arguments that followed `--ros-args`; the error is one line.
-/// rcl flags these nodes have no use for (`--enclave`, `--disable-rosout-logs`,
+/// rcl flags these nodes have no use for (`--disable-rosout-logs`,
 /// an unknown `--flag`) are kept in [`RosArgs::ignored`], to warn about.
 pub fn parse_ros_args(args: &[String]) -> Result<RosArgs, ArgsError> {
     let mut out = RosArgs::default();
@@ -113,6 +116,9 @@ pub fn parse_ros_args(args: &[String]) -> Result<RosArgs, ArgsError> {
             }
             "--params-file" => {
                 out.params_files.push(value(&mut it, a, "FILE")?.into());
+            }
+            "-e" | "--enclave" => {
+                out.enclave = Some(value(&mut it, a, "an enclave name")?.to_string());
             }
             "--log-level" => {
                 let v = value(&mut it, a, "[name:=]level")?;
@@ -572,7 +578,8 @@ mod tests {
             "p.yaml",
         ]))
         .unwrap();
-        assert_eq!(r.ignored, ["--enclave /e", "--disable-rosout-logs"]);
+        assert_eq!(r.ignored, ["--disable-rosout-logs"]);
+        assert_eq!(r.enclave.as_deref(), Some("/e"));
         assert_eq!(r.params_files, [std::path::PathBuf::from("p.yaml")]);
         let gc = r.for_node("ground_control").unwrap();
         assert_eq!(gc.namespace.as_deref(), Some("/team"));

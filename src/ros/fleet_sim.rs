@@ -54,6 +54,8 @@ pub struct FleetSimOptions {
     pub quiet: bool,
     /// DDS domain; `None` = `ROS_DOMAIN_ID` (default 0).
     pub domain: Option<u16>,
+    /// `--enclave`: the SROS2 enclave (with `ROS_SECURITY_ENABLE=true`).
+    pub enclave: Option<String>,
 }
 
 impl FleetSimOptions {
@@ -72,6 +74,7 @@ impl FleetSimOptions {
             remaps: Vec::new(),
             quiet: false,
             domain: None,
+            enclave: None,
         }
     }
 
@@ -282,6 +285,8 @@ struct Sim<'a> {
     silent: u32,
     /// Holding the fleet for a lost controller (`on_controller_lost` hover).
     holding: bool,
+    /// Commands for this epoch from participants other than the controller.
+    others: Vec<(Writer, usize, MoveCommand)>,
 }
 
 impl Sim<'_> {
@@ -363,6 +368,21 @@ impl Sim<'_> {
         }
     }
 
+    /// With the controller gone: binds the run to the participant that
+    /// sent the newest other commands for this epoch and applies them;
+    /// false when there are none.
+    fn take_over(&mut self) -> Result<bool, RosError> {
+        let Some(&(next, _, _)) = self.others.last() else {
+            return Ok(false);
+        };
+        for (from, k, cmd) in std::mem::take(&mut self.others) {
+            if from == next {
+                self.on_command(k, cmd, from)?;
+            }
+        }
+        Ok(self.controller == Some(next))
+    }
+
     /// Takes one command for UAV `k`: applied and recorded, or warned about.
     fn on_command(
         &mut self,
@@ -375,6 +395,12 @@ impl Sim<'_> {
         if let Some(bound) = self.controller
             && bound != from
         {
+            // Kept for this epoch: if the bound controller turns out to be
+            // gone, a new one (a restarted ground_control) takes over with
+            // the commands it already sent.
+            if received.epoch == now && self.others.len() < 64 * self.fleet.names().len() {
+                self.others.push((from, k, received.clone()));
+            }
             self.strangers += 1;
             self.ros.warn(&format!(
                 "{uav}/cmd from participant {} ignored: this run is bound to the controller {} (a second ground_control or a stranger on the domain; {} ignored so far)",
@@ -540,16 +566,23 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
                     return Err(RosError::Stopped(format!("{why}; stopping")));
                 }
                 OnLost::Hover => {
-                    sim.ros.warn(&format!(
-                        "{why}; holding the fleet at epoch {now} (hover) until a controller commands it"
-                    ));
-                    if let Some(b) = sim.bag.as_mut() {
-                        b.checkpoint()?;
-                    }
                     sim.controller = None;
                     sim.silent = 0;
-                    sim.holding = true;
-                    continue;
+                    if sim.take_over()? {
+                        sim.ros.warn(&format!(
+                            "{why}; the controller {} takes over at epoch {now}",
+                            sim.controller.as_ref().map(hex).unwrap_or_default()
+                        ));
+                    } else {
+                        sim.ros.warn(&format!(
+                            "{why}; holding the fleet at epoch {now} (hover) until a controller commands it"
+                        ));
+                        if let Some(b) = sim.bag.as_mut() {
+                            b.checkpoint()?;
+                        }
+                        sim.holding = true;
+                        continue;
+                    }
                 }
             }
         }
@@ -557,6 +590,7 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
         if let Some(b) = sim.bag.as_mut() {
             b.checkpoint()?;
         }
+        sim.others.clear();
         for c in sim.fleet.step() {
             sim.ros.info(&format!(
                 "epoch {}: {} is now {}",
@@ -568,16 +602,30 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
     }
 }
 
-/// Wall-clock stamps (use_sim_time false) start at the next whole epoch.
-fn wall_offset(use_sim_time: bool, period: f64) -> u32 {
+/// Wall-clock stamps (use_sim_time false) start at the next whole epoch;
+/// refused when the run's last epoch would not fit `MoveCommand.epoch`
+/// (uint32): wall time in epochs of under about 0.42 s.
+fn wall_offset(use_sim_time: bool, period: f64, horizon: u32) -> Result<u32, RosError> {
     if use_sim_time {
-        return 0;
+        return Ok(0);
     }
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
         .unwrap_or(0.0);
-    (now / period).ceil() as u32
+    wall_epoch_offset(now, period, horizon)
+}
+
+/// See [`wall_offset`]: the first wall-clock epoch at `now` (s since 1970).
+pub fn wall_epoch_offset(now: f64, period: f64, horizon: u32) -> Result<u32, RosError> {
+    let first = (now / period).ceil();
+    if first + f64::from(horizon) > f64::from(u32::MAX) {
+        return Err(RosError::Setup(format!(
+            "on wall time with {period} s epochs the epoch number ({first:.0}) does not fit MoveCommand.epoch (uint32): use epochs of at least {:.2} s, or simulated time",
+            (now / f64::from(u32::MAX - horizon)).max(0.01) + 0.005
+        )));
+    }
+    Ok(first as u32)
 }
 
 /// Runs one episode of the scenario over DDS; returns its record (and
@@ -588,6 +636,7 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
     let fleet = Fleet::new(scenario.config.clone());
     let names = fleet.names().to_vec();
     let period = fleet.env().params().slot_s;
+    let offset_epochs = wall_offset(opts.use_sim_time, period, fleet.env().params().horizon)?;
     let bag = match &opts.record {
         Some(dir) => Some(BagWriter::create(dir)?),
         None => None,
@@ -598,6 +647,7 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         &opts.namespace,
         declared(&opts),
         params::FLEET_SIM,
+        opts.enclave.as_deref(),
         opts.quiet,
     )?;
     let naming = Naming {
@@ -628,12 +678,13 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         fleet,
         bag,
         opts: &opts,
-        offset_epochs: wall_offset(opts.use_sim_time, period),
+        offset_epochs,
         period,
         controller: None,
         strangers: 0,
         silent: 0,
         holding: false,
+        others: Vec::new(),
     };
     let outcome = runtime().and_then(|rt| rt.block_on(episode(&mut sim)));
     // The recording is finished whatever ended the run.
@@ -658,4 +709,18 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
     drop(io);
     ros.shutdown();
     outcome.map(|_| summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wall_epochs_must_fit_the_command_s_epoch_field() {
+        let now = 1.8e9; // 2027
+        assert_eq!(wall_epoch_offset(now, 10.0, 100).unwrap(), 180_000_000);
+        assert!(wall_epoch_offset(now, 0.5, 100).is_ok());
+        let e = wall_epoch_offset(now, 0.25, 100).unwrap_err().to_string();
+        assert!(e.contains("uint32") && e.contains("at least 0.42 s"), "{e}");
+    }
 }

@@ -62,6 +62,8 @@ pub struct GroundControlOptions {
     pub quiet: bool,
     /// DDS domain; `None` = `ROS_DOMAIN_ID` (default 0).
     pub domain: Option<u16>,
+    /// `--enclave`: the SROS2 enclave (with `ROS_SECURITY_ENABLE=true`).
+    pub enclave: Option<String>,
 }
 
 impl GroundControlOptions {
@@ -84,6 +86,7 @@ impl GroundControlOptions {
             remaps: Vec::new(),
             quiet: false,
             domain: None,
+            enclave: None,
         }
     }
 
@@ -471,6 +474,19 @@ impl Control<'_> {
 
     /// Stores a reading and decides its epoch once every state is in.
     fn on_reading(&mut self, k: usize, stamp: Option<Time>, reading: Reading) {
+        // An epoch number past uint32 (wall-clock stamps in epochs under
+        // about 0.42 s) cannot be commanded: MoveCommand.epoch is uint32.
+        if let Some(e) = stamp.and_then(|s| self.decider.epoch_of(s))
+            && e == u32::MAX
+        {
+            self.report.dropped += 1;
+            self.ros.warn(&format!(
+                "dropped a reading of {}: its epoch does not fit MoveCommand.epoch (uint32) with epoch_period {} s; use longer epochs or simulated time",
+                self.names[k],
+                self.decider.config().epoch_period
+            ));
+            return;
+        }
         // A stamp ahead of the clock is forged or from a broken clock: taken,
         // it would move the epoch there and stall the run.
         if let Some(e) = stamp.and_then(|s| self.decider.epoch_of(s))
@@ -609,6 +625,7 @@ pub fn run(
         &opts.namespace,
         declared(&opts, &names),
         params::GROUND_CONTROL,
+        opts.enclave.as_deref(),
         opts.quiet,
     )?;
     let _ = ros

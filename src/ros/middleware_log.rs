@@ -49,7 +49,7 @@ impl log::Log for Backend {
         // no locator for yet): one line per cause, then a count.
         let text = format!("{}", record.args());
         let admitted = match self.limiter.lock() {
-            Ok(mut l) => l.admit(&format!("{} {text}", record.target()), Instant::now()),
+            Ok(mut l) => l.admit(&format!("{} {text}", record.target()), Instant::now(), true),
             Err(_) => Some(text.clone()),
         };
         let Some(admitted) = admitted else {

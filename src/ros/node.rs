@@ -1,6 +1,6 @@
 //! What both nodes share: the DDS context on `ROS_DOMAIN_ID`, a node with
 //! `/rosout` and the parameter services, its spinner on a thread, logging to
-//! stderr and `/rosout`, and SIGINT/SIGTERM.
+//! stderr and `/rosout`, DDS-Security (SROS2 enclaves), and SIGINT/SIGTERM.
 
 use std::thread::JoinHandle;
 
@@ -58,6 +58,30 @@ pub enum DiscoveryRange {
     Subnet,
 }
 
+/// `builder` secured with the SROS2 enclave in `dir`.
+#[cfg(feature = "security")]
+fn with_security(
+    builder: DomainParticipantBuilder,
+    dir: &std::path::Path,
+) -> Result<DomainParticipantBuilder, RosError> {
+    use ros2_client::dds::rustdds::DomainParticipantSecurityConfigFiles;
+    Ok(builder.builtin_security(
+        DomainParticipantSecurityConfigFiles::with_ros_default_names(dir, String::new()),
+    ))
+}
+
+/// Without the `security` feature an enclave cannot be used.
+#[cfg(not(feature = "security"))]
+fn with_security(
+    _builder: DomainParticipantBuilder,
+    dir: &std::path::Path,
+) -> Result<DomainParticipantBuilder, RosError> {
+    Err(setup(format!(
+        "this build has no DDS-Security (cargo feature `security`), so the enclave in {} cannot be used",
+        dir.display()
+    )))
+}
+
 /// The discovery range from the two variables' values: a set
 /// `ROS_AUTOMATIC_DISCOVERY_RANGE` wins (`LOCALHOST` or `OFF`: this
 /// machine), else `ROS_LOCALHOST_ONLY=1`.
@@ -100,24 +124,83 @@ pub fn domain_id() -> Result<u16, RosError> {
     }
 }
 
-/// SROS2 is not supported: with `ROS_SECURITY_ENABLE=true` and
-/// `ROS_SECURITY_STRATEGY=Enforce` a node must not start unsecured (rcl
-/// refuses too), so it stops with one line; with security enabled but
-/// permissive it starts, saying it runs unsecured.
-pub fn check_security() -> Result<(), RosError> {
-    let var = |k: &str| std::env::var(k).unwrap_or_default();
-    if var("ROS_SECURITY_ENABLE").trim() != "true" {
-        return Ok(());
+/// How a node runs DDS-Security (SROS2), from rcl's variables and
+/// `--enclave`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Security {
+    /// Unsecured (`ROS_SECURITY_ENABLE` is not `true`).
+    Off,
+    /// Secured with the enclave in this folder (cert.pem, key.pem,
+    /// identity_ca.cert.pem, permissions_ca.cert.pem, governance.p7s,
+    /// permissions.p7s).
+    Enclave {
+        /// The enclave's folder in the keystore.
+        dir: std::path::PathBuf,
+        /// `ROS_SECURITY_STRATEGY=Enforce`: no unsecured fallback.
+        enforce: bool,
+    },
+}
+
+/// The files an SROS2 enclave holds.
+pub const ENCLAVE_FILES: [&str; 6] = [
+    "cert.pem",
+    "key.pem",
+    "identity_ca.cert.pem",
+    "permissions_ca.cert.pem",
+    "governance.p7s",
+    "permissions.p7s",
+];
+
+/// The security a node runs with, as rcl decides it: with
+/// `ROS_SECURITY_ENABLE=true`, the enclave `ROS_SECURITY_ENCLAVE_OVERRIDE`,
+/// else `enclave` (`--enclave`), else `/`, in `ROS_SECURITY_KEYSTORE`'s
+/// `enclaves/`. Under `ROS_SECURITY_STRATEGY=Enforce` a missing keystore or
+/// enclave stops the node with one line; otherwise (Permissive) it warns
+/// and runs unsecured.
+pub fn security(
+    var: &dyn Fn(&str) -> Option<String>,
+    enclave: Option<&str>,
+) -> Result<Security, RosError> {
+    let get = |k: &str| {
+        var(k)
+            .map(|v| v.trim().to_string())
+            .filter(|v| !v.is_empty())
+    };
+    if get("ROS_SECURITY_ENABLE").as_deref() != Some("true") {
+        return Ok(Security::Off);
     }
-    if var("ROS_SECURITY_STRATEGY").trim() == "Enforce" {
-        return Err(setup(
-            "ROS_SECURITY_ENABLE=true with ROS_SECURITY_STRATEGY=Enforce, but these nodes have no SROS2 support: refusing to start unsecured".into(),
+    let enforce = get("ROS_SECURITY_STRATEGY").as_deref() == Some("Enforce");
+    let fail = |why: String| -> Result<Security, RosError> {
+        if enforce {
+            Err(setup(format!(
+                "ROS_SECURITY_STRATEGY=Enforce: {why}; refusing to start unsecured"
+            )))
+        } else {
+            eprintln!("[WARN] uavreg: ROS_SECURITY_ENABLE=true: {why}; running unsecured");
+            Ok(Security::Off)
+        }
+    };
+    let Some(keystore) = get("ROS_SECURITY_KEYSTORE") else {
+        return fail("ROS_SECURITY_KEYSTORE is not set".into());
+    };
+    let name = get("ROS_SECURITY_ENCLAVE_OVERRIDE")
+        .or_else(|| enclave.map(str::to_string))
+        .unwrap_or_else(|| "/".into());
+    let dir = std::path::Path::new(&keystore)
+        .join("enclaves")
+        .join(name.trim_start_matches('/'));
+    let missing: Vec<&str> = ENCLAVE_FILES
+        .iter()
+        .copied()
+        .filter(|f| !dir.join(f).is_file())
+        .collect();
+    if !missing.is_empty() {
+        return fail(format!(
+            "enclave {name} in {keystore} lacks {}",
+            missing.join(", ")
         ));
     }
-    eprintln!(
-        "[WARN] uavreg: ROS_SECURITY_ENABLE=true, but these nodes have no SROS2 support: running unsecured"
-    );
-    Ok(())
+    Ok(Security::Enclave { dir, enforce })
 }
 
 /// A parameter check: `Err(reason)` refuses the value.
@@ -147,6 +230,7 @@ impl RosNode {
         namespace: &str,
         params: Vec<Parameter>,
         table: &'static [ParamSpec],
+        enclave: Option<&str>,
         quiet: bool,
     ) -> Result<Self, RosError> {
         use std::sync::Arc;
@@ -166,20 +250,43 @@ impl RosNode {
             Some(d) => d,
             None => domain_id()?,
         };
-        check_security()?;
-        let mut builder = DomainParticipantBuilder::new(domain);
+        let secured = security(&|k| std::env::var(k).ok(), enclave)?;
         let range = discovery_range(
             std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
                 .ok()
                 .as_deref(),
             std::env::var("ROS_LOCALHOST_ONLY").ok().as_deref(),
         );
-        if range == DiscoveryRange::Localhost {
-            builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
-        }
-        let participant = builder
-            .build()
-            .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))?;
+        let participant = |secure: Option<&std::path::Path>| {
+            let mut b = DomainParticipantBuilder::new(domain);
+            if range == DiscoveryRange::Localhost {
+                b = b.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
+            }
+            if let Some(dir) = secure {
+                b = with_security(b, dir)?;
+            }
+            b.build()
+                .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))
+        };
+        let participant = match &secured {
+            Security::Off => participant(None)?,
+            Security::Enclave { dir, enforce } => match participant(Some(dir)) {
+                Ok(p) => p,
+                Err(e) if *enforce => {
+                    return Err(setup(format!(
+                        "ROS_SECURITY_STRATEGY=Enforce: the enclave in {} is not valid ({e}); refusing to start unsecured",
+                        dir.display()
+                    )));
+                }
+                Err(e) => {
+                    eprintln!(
+                        "[WARN] uavreg: the enclave in {} is not valid ({e}); running unsecured",
+                        dir.display()
+                    );
+                    participant(None)?
+                }
+            },
+        };
         let context = Context::from_domain_participant(participant)
             .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))?;
         let node_name = NodeName::new(namespace, name)
@@ -235,7 +342,8 @@ impl RosNode {
     /// is cut per cause and overall ([`super::ratelimit`]).
     fn log(&self, level: LogLevel, tag: &str, msg: &str, at: &std::panic::Location<'_>) {
         let msg = match self.limiter.lock() {
-            Ok(mut l) => l.admit(msg, std::time::Instant::now()),
+            // Info lines are the node's own state changes: each one is shown.
+            Ok(mut l) => l.admit(msg, std::time::Instant::now(), level != LogLevel::Info),
             Err(_) => Some(msg.to_string()),
         };
         let Some(msg) = msg else {
@@ -377,6 +485,67 @@ mod tests {
         let e = check_distro(Some(other)).unwrap_err().to_string();
         assert!(e.contains(&format!("ROS_DISTRO={other}")), "{e}");
         assert!(!e.contains('\n'));
+    }
+
+    #[test]
+    fn security_follows_rcl() {
+        let dir = tempfile_dir();
+        let e = dir.join("enclaves/gc");
+        std::fs::create_dir_all(&e).unwrap();
+        for f in ENCLAVE_FILES {
+            std::fs::write(e.join(f), "x").unwrap();
+        }
+        let ks = dir.display().to_string();
+        let env = |pairs: Vec<(&'static str, String)>| {
+            move |k: &str| pairs.iter().find(|(n, _)| *n == k).map(|(_, v)| v.clone())
+        };
+        let off = env(vec![]);
+        assert_eq!(security(&off, Some("/gc")).unwrap(), Security::Off);
+        let on = env(vec![
+            ("ROS_SECURITY_ENABLE", "true".into()),
+            ("ROS_SECURITY_STRATEGY", "Enforce".into()),
+            ("ROS_SECURITY_KEYSTORE", ks.clone()),
+        ]);
+        assert_eq!(
+            security(&on, Some("/gc")).unwrap(),
+            Security::Enclave {
+                dir: e.clone(),
+                enforce: true
+            }
+        );
+        let missing = security(&on, Some("/other")).unwrap_err().to_string();
+        assert!(missing.contains("refusing to start unsecured"), "{missing}");
+        assert!(missing.contains("cert.pem"), "{missing}");
+        let permissive = env(vec![
+            ("ROS_SECURITY_ENABLE", "true".into()),
+            ("ROS_SECURITY_KEYSTORE", ks.clone()),
+        ]);
+        assert_eq!(
+            security(&permissive, Some("/other")).unwrap(),
+            Security::Off
+        );
+        let no_keystore = env(vec![
+            ("ROS_SECURITY_ENABLE", "true".into()),
+            ("ROS_SECURITY_STRATEGY", "Enforce".into()),
+        ]);
+        assert!(security(&no_keystore, None).is_err());
+        let overridden = env(vec![
+            ("ROS_SECURITY_ENABLE", "true".into()),
+            ("ROS_SECURITY_KEYSTORE", ks),
+            ("ROS_SECURITY_ENCLAVE_OVERRIDE", "/gc".into()),
+        ]);
+        assert!(matches!(
+            security(&overridden, Some("/other")).unwrap(),
+            Security::Enclave { enforce: false, .. }
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    fn tempfile_dir() -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("uavreg-sec-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
     }
 
     #[test]

@@ -72,10 +72,16 @@ impl Limiter {
 
     /// Whether `line` may go out at `now`: `Some(text)` (the line, with what
     /// was held back before it), or `None` (held back, and counted).
-    pub fn admit(&mut self, line: &str, now: Instant) -> Option<String> {
-        let key = cause(line);
+    /// `per_cause` false skips the per-cause limit (a state change the log
+    /// must show each time; the per-second limit still applies).
+    pub fn admit(&mut self, line: &str, now: Instant, per_cause: bool) -> Option<String> {
+        let key = if per_cause {
+            cause(line)
+        } else {
+            String::new()
+        };
         let mut note = Vec::new();
-        match self.causes.get_mut(&key) {
+        match self.causes.get_mut(&key).filter(|_| per_cause) {
             Some(h) if now.duration_since(h.sent) < PER_CAUSE => {
                 h.held += 1;
                 return None;
@@ -91,6 +97,7 @@ impl Limiter {
                 h.sent = now;
                 h.held = 0;
             }
+            None if !per_cause => {}
             None => {
                 if self.causes.len() >= CAUSES {
                     self.causes.clear();
@@ -105,7 +112,7 @@ impl Limiter {
         if self.lines >= PER_SECOND {
             self.over += 1;
             // Not sent: the cause may go out again at once.
-            if let Some(h) = self.causes.get_mut(&key) {
+            if let Some(h) = self.causes.get_mut(&key).filter(|_| per_cause) {
                 h.sent = now - PER_CAUSE;
             }
             return None;
@@ -138,15 +145,20 @@ mod tests {
     fn a_flood_of_one_cause_is_the_first_line_then_a_count() {
         let t0 = Instant::now();
         let mut l = Limiter::new(t0);
-        assert!(l.admit("epoch 1: dropped", t0).is_some());
+        assert!(l.admit("epoch 1: dropped", t0, true).is_some());
         let later = |ms| t0 + Duration::from_millis(ms);
         for i in 0..1000 {
-            assert!(l.admit(&format!("epoch {i}: dropped"), later(i)).is_none());
+            assert!(
+                l.admit(&format!("epoch {i}: dropped"), later(i), true)
+                    .is_none()
+            );
         }
-        let out = l.admit("epoch 9: dropped", later(5_001)).unwrap();
+        let out = l.admit("epoch 9: dropped", later(5_001), true).unwrap();
         assert!(out.contains("1000 more like it"), "{out}");
+        // A state change is not held back by its cause.
+        assert!(l.admit("epoch 10: dropped", later(5_003), false).is_some());
         // Another cause is not held back by the first.
-        assert!(l.admit("uav2/cmd ignored", later(5_002)).is_some());
+        assert!(l.admit("uav2/cmd ignored", later(5_002), true).is_some());
     }
 
     #[test]
@@ -154,10 +166,12 @@ mod tests {
         let t0 = Instant::now();
         let mut l = Limiter::new(t0);
         let out = (0..50)
-            .filter(|i| l.admit(&format!("cause{i}"), t0).is_some())
+            .filter(|i| l.admit(&format!("cause{i}"), t0, true).is_some())
             .count();
         assert_eq!(out, PER_SECOND as usize);
-        let next = l.admit("cause-next", t0 + Duration::from_secs(2)).unwrap();
+        let next = l
+            .admit("cause-next", t0 + Duration::from_secs(2), true)
+            .unwrap();
         assert!(next.contains("30 other lines held back"), "{next}");
     }
 }
