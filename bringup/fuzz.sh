@@ -9,4 +9,4 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash bringup/setup.sh
 UAVREG_FUZZ_SECONDS=${1:-600} cargo test --release --locked --test fuzz -- \
-  --nocapture --test-threads 2 2>&1 | grep -E '^fuzz |test result|panicked'
+  --nocapture --test-threads 2 2>&1 | grep --line-buffered -E '^fuzz |test result|panicked'

@@ -14,7 +14,9 @@
 #                             libfastrtps-dev (Fast DDS 2.9, the DDS under
 #                             rmw_fastrtps), fastddsgen (C++ types from IDL)
 #                             and g++, through apt (needs root)
-# Flags combine: bringup/setup.sh --torch --ros-py --fastdds
+#   bringup/setup.sh --security also what the `security` build needs: Debian's
+#                             libssl-dev, pkg-config and openssl (apt, as root)
+# Flags combine: bringup/setup.sh --torch --ros-py --fastdds --security
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 if ! command -v cargo >/dev/null 2>&1; then
@@ -36,12 +38,14 @@ done
 want_torch=false
 want_ros_py=false
 want_fastdds=false
+want_security=false
 for arg in "$@"; do
   case $arg in
     --torch) want_torch=true ;;
     --ros-py) want_ros_py=true ;;
     --fastdds) want_fastdds=true ;;
-    *) echo "setup: unknown option $arg (expected --torch, --ros-py, --fastdds)" >&2; exit 2 ;;
+    --security) want_security=true ;;
+    *) echo "setup: unknown option $arg (expected --torch, --ros-py, --fastdds, --security)" >&2; exit 2 ;;
   esac
 done
 if $want_torch; then
@@ -79,5 +83,17 @@ if $want_fastdds; then
     echo "setup: installing Debian's libfastrtps-dev, fastddsgen and g++ (once per machine)" >&2
     DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
       libfastrtps-dev fastddsgen g++ >/dev/null
+  fi
+fi
+if $want_security; then
+  if ! { [ -e /usr/include/openssl/ssl.h ] && command -v pkg-config >/dev/null 2>&1 &&
+    command -v openssl >/dev/null 2>&1; }; then
+    if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null 2>&1; then
+      echo "setup: the security build needs libssl-dev, pkg-config and openssl (apt-get install, as root)" >&2
+      exit 1
+    fi
+    echo "setup: installing Debian's libssl-dev, pkg-config and openssl (once per machine)" >&2
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends \
+      libssl-dev pkg-config openssl >/dev/null
   fi
 fi

@@ -4,7 +4,7 @@
 # profile, one target directory. .ci/run calls this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash bringup/setup.sh --torch --ros-py --fastdds
+bash bringup/setup.sh --torch --ros-py --fastdds --security
 # shellcheck source=ros-py-env.sh
 source bringup/ros-py-env.sh
 cargo fmt --all --check
