@@ -500,105 +500,158 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
             return Ok("end of episode".to_string());
         }
         let deadline = tokio::time::Instant::now() + sim.gather_time(start);
-        let now = sim.ros_epoch();
-        let mut lost = None;
-        loop {
-            if sim.opts.lockstep && sim.fleet.all_commanded() {
-                break;
-            }
-            tokio::select! {
-                got = inputs.next() => match got {
-                    None => break,
-                    Some((k, Err(e))) => {
-                        let uav = &sim.fleet.names()[k];
-                        sim.ros.warn(&format!("unreadable {uav}/cmd dropped: {e}"));
-                    }
-                    Some((k, Ok((cmd, from)))) => sim.on_command(k, cmd, from)?,
-                },
-                _ = tokio::time::sleep_until(deadline) => {
-                    if sim.opts.lockstep && !sim.holding {
-                        if sim.io.abandoned(&sim.ros.node) {
-                            lost = Some(format!(
-                                "epoch {now}: no controller publishes on any /uavK/cmd any more"
-                            ));
-                        } else {
-                            sim.ros.warn(&format!(
-                                "epoch {now}: no command from every UAV within the command timeout; the rest hover"
-                            ));
-                        }
-                    }
-                    break;
-                }
-                s = &mut signal => return Ok(signalled(s)),
-            }
+        let lost = match gather(sim, &mut inputs, deadline, &mut signal).await? {
+            Gathered::Lost(lost) => lost,
+            Gathered::Signalled(why) => return Ok(why),
+        };
+        match sim.settle(lost)? {
+            Next::Step => sim.step()?,
+            Next::Wait => {}
         }
-        if sim.holding {
-            if !sim.fleet.any_commanded() {
-                continue;
+    }
+}
+
+/// How an epoch's gathering of commands ended.
+enum Gathered {
+    /// Every command in, or the deadline passed (with why the controller is
+    /// lost, when no writer is left).
+    Lost(Option<String>),
+    /// A shutdown signal.
+    Signalled(String),
+}
+
+/// Takes this epoch's commands until every UAV has one (lockstep) or the
+/// deadline passes.
+async fn gather<S>(
+    sim: &mut Sim<'_>,
+    inputs: &mut SelectAll<BoxStream<'_, Command>>,
+    deadline: tokio::time::Instant,
+    signal: &mut S,
+) -> Result<Gathered, RosError>
+where
+    S: std::future::Future<Output = Result<&'static str, RosError>> + Unpin,
+{
+    let now = sim.ros_epoch();
+    loop {
+        if sim.opts.lockstep && sim.fleet.all_commanded() {
+            return Ok(Gathered::Lost(None));
+        }
+        tokio::select! {
+            got = inputs.next() => match got {
+                None => return Ok(Gathered::Lost(None)),
+                Some((k, Err(e))) => {
+                    let uav = &sim.fleet.names()[k];
+                    sim.ros.warn(&format!("unreadable {uav}/cmd dropped: {e}"));
+                }
+                Some((k, Ok((cmd, from)))) => sim.on_command(k, cmd, from)?,
+            },
+            _ = tokio::time::sleep_until(deadline) => {
+                if sim.opts.lockstep && !sim.holding {
+                    if sim.io.abandoned(&sim.ros.node) {
+                        return Ok(Gathered::Lost(Some(format!(
+                            "epoch {now}: no controller publishes on any /uavK/cmd any more"
+                        ))));
+                    }
+                    sim.ros.warn(&format!(
+                        "epoch {now}: no command from every UAV within the command timeout; the rest hover"
+                    ));
+                }
+                return Ok(Gathered::Lost(None));
             }
-            sim.holding = false;
-            sim.ros.info(&format!(
+            s = &mut *signal => return Ok(Gathered::Signalled(signalled(s))),
+        }
+    }
+}
+
+/// What follows an epoch's gathering.
+enum Next {
+    /// Step the fleet to the next epoch.
+    Step,
+    /// Hold it at this one (a lost controller, `hover`).
+    Wait,
+}
+
+impl Sim<'_> {
+    /// After an epoch's commands: whether the run steps or holds, given
+    /// why the controller is lost (if it is) — a controller that sent
+    /// nothing for two whole command timeouts is gone too (killed: DDS
+    /// still lists its writers until their lease ends), so the run stops
+    /// or holds rather than hovering on timeout after timeout.
+    fn settle(&mut self, mut lost: Option<String>) -> Result<Next, RosError> {
+        let now = self.ros_epoch();
+        if self.holding {
+            if !self.fleet.any_commanded() {
+                return Ok(Next::Wait);
+            }
+            self.holding = false;
+            self.ros.info(&format!(
                 "epoch {now}: a controller commands the fleet again; the run goes on"
             ));
         }
-        // A controller that sent nothing for two whole command timeouts is
-        // gone (killed: DDS still lists its writers until their lease ends);
-        // stop, or hold the fleet, rather than hover on timeout after timeout.
-        if sim.opts.lockstep && sim.controller.is_some() && lost.is_none() {
-            sim.silent = if sim.fleet.any_commanded() {
+        if self.opts.lockstep && self.controller.is_some() && lost.is_none() {
+            self.silent = if self.fleet.any_commanded() {
                 0
             } else {
-                sim.silent + 1
+                self.silent + 1
             };
-            if sim.silent >= 2 {
+            if self.silent >= 2 {
                 lost = Some(format!(
                     "epochs {}..{now}: not one command from the controller: it is gone",
                     now - 1
                 ));
             }
         }
-        if let Some(why) = lost {
-            match sim.opts.on_controller_lost {
-                OnLost::Stop => {
-                    if let Some(b) = sim.bag.as_mut() {
-                        b.checkpoint()?;
-                    }
-                    return Err(RosError::Stopped(format!("{why}; stopping")));
-                }
-                OnLost::Hover => {
-                    sim.controller = None;
-                    sim.silent = 0;
-                    if sim.take_over()? {
-                        sim.ros.warn(&format!(
-                            "{why}; the controller {} takes over at epoch {now}",
-                            sim.controller.as_ref().map(hex).unwrap_or_default()
-                        ));
-                    } else {
-                        sim.ros.warn(&format!(
-                            "{why}; holding the fleet at epoch {now} (hover) until a controller commands it"
-                        ));
-                        if let Some(b) = sim.bag.as_mut() {
-                            b.checkpoint()?;
-                        }
-                        sim.holding = true;
-                        continue;
-                    }
-                }
-            }
+        match lost {
+            Some(why) => self.on_lost(&why),
+            None => Ok(Next::Step),
         }
-        // The epoch is whole in the recording: it survives a crash from here.
-        if let Some(b) = sim.bag.as_mut() {
+    }
+
+    /// The controller is lost (`why`): stop, or (`hover`) let a new one
+    /// that already commanded this epoch take over, else hold the fleet.
+    fn on_lost(&mut self, why: &str) -> Result<Next, RosError> {
+        let now = self.ros_epoch();
+        if self.opts.on_controller_lost == OnLost::Stop {
+            if let Some(b) = self.bag.as_mut() {
+                b.checkpoint()?;
+            }
+            return Err(RosError::Stopped(format!("{why}; stopping")));
+        }
+        self.controller = None;
+        self.silent = 0;
+        if self.take_over()? {
+            self.ros.warn(&format!(
+                "{why}; the controller {} takes over at epoch {now}",
+                self.controller.as_ref().map(hex).unwrap_or_default()
+            ));
+            return Ok(Next::Step);
+        }
+        self.ros.warn(&format!(
+            "{why}; holding the fleet at epoch {now} (hover) until a controller commands it"
+        ));
+        if let Some(b) = self.bag.as_mut() {
             b.checkpoint()?;
         }
-        sim.others.clear();
-        for c in sim.fleet.step() {
-            sim.ros.info(&format!(
+        self.holding = true;
+        Ok(Next::Wait)
+    }
+
+    /// Closes the epoch in the recording (whole from here, whatever crash
+    /// follows) and steps the fleet.
+    fn step(&mut self) -> Result<(), RosError> {
+        if let Some(b) = self.bag.as_mut() {
+            b.checkpoint()?;
+        }
+        self.others.clear();
+        for c in self.fleet.step() {
+            self.ros.info(&format!(
                 "epoch {}: {} is now {}",
-                c.epoch + sim.offset_epochs,
+                c.epoch + self.offset_epochs,
                 c.uav,
                 c.status
             ));
         }
+        Ok(())
     }
 }
 

@@ -17,6 +17,80 @@ use super::params::{self, ParamSpec};
 use super::ratelimit::Limiter;
 use super::topics::type_name;
 
+/// The DDS participant on `domain`: on loopback alone when rcl's
+/// variables say so, secured with the node's enclave when
+/// `ROS_SECURITY_ENABLE=true` (see [`security`]).
+fn participant(
+    domain: u16,
+    enclave: Option<&str>,
+) -> Result<ros2_client::dds::rustdds::DomainParticipant, RosError> {
+    let secured = security(&|k| std::env::var(k).ok(), enclave)?;
+    let range = discovery_range(
+        std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            .ok()
+            .as_deref(),
+        std::env::var("ROS_LOCALHOST_ONLY").ok().as_deref(),
+    );
+    let build = |secure: Option<&std::path::Path>| {
+        let mut b = DomainParticipantBuilder::new(domain);
+        if range == DiscoveryRange::Localhost {
+            b = b.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
+        }
+        if let Some(dir) = secure {
+            b = with_security(b, dir)?;
+        }
+        b.build()
+            .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))
+    };
+    match &secured {
+        Security::Off => build(None),
+        Security::Enclave { dir, enforce } => match build(Some(dir)) {
+            Ok(p) => Ok(p),
+            Err(e) if *enforce => Err(setup(format!(
+                "ROS_SECURITY_STRATEGY=Enforce: the enclave in {} is not valid ({e}); refusing to start unsecured",
+                dir.display()
+            ))),
+            Err(e) => {
+                eprintln!(
+                    "[WARN] uavreg: the enclave in {} is not valid ({e}); running unsecured",
+                    dir.display()
+                );
+                build(None)
+            }
+        },
+    }
+}
+
+/// The node's options: `/rosout`, the parameter services in the system's
+/// mapping, and every parameter of `params` declared, described by `table`
+/// and checked by `validator`.
+fn node_options(table: &[ParamSpec], params: Vec<Parameter>, validator: Validator) -> NodeOptions {
+    let mapping = service_mapping(std::env::var("RMW_IMPLEMENTATION").ok().as_deref());
+    let mut options = NodeOptions::new()
+        .enable_rosout(true)
+        .start_parameter_services(true)
+        .parameter_service_mapping(mapping)
+        .parameter_validator(validator);
+    for s in table {
+        options = options.describe_parameter(s.descriptor());
+    }
+    for p in params {
+        options = options.declare_parameter(&p.name, p.value);
+    }
+    options
+}
+
+/// rclcpp's logger name of node `name` in `namespace`: `ns.sub.node`.
+fn logger_name(namespace: &str, name: &str) -> String {
+    namespace
+        .trim_matches('/')
+        .split('/')
+        .filter(|t| !t.is_empty())
+        .chain(std::iter::once(name))
+        .collect::<Vec<_>>()
+        .join(".")
+}
+
 /// The distributions whose graph this build speaks: Humble's 24-byte GIDs
 /// (feature `humble`) or the 16-byte GIDs of Iron and later (`jazzy`).
 pub const DISTROS: &[&str] = if cfg!(feature = "jazzy") {
@@ -250,59 +324,12 @@ impl RosNode {
             Some(d) => d,
             None => domain_id()?,
         };
-        let secured = security(&|k| std::env::var(k).ok(), enclave)?;
-        let range = discovery_range(
-            std::env::var("ROS_AUTOMATIC_DISCOVERY_RANGE")
-                .ok()
-                .as_deref(),
-            std::env::var("ROS_LOCALHOST_ONLY").ok().as_deref(),
-        );
-        let participant = |secure: Option<&std::path::Path>| {
-            let mut b = DomainParticipantBuilder::new(domain);
-            if range == DiscoveryRange::Localhost {
-                b = b.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
-            }
-            if let Some(dir) = secure {
-                b = with_security(b, dir)?;
-            }
-            b.build()
-                .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))
-        };
-        let participant = match &secured {
-            Security::Off => participant(None)?,
-            Security::Enclave { dir, enforce } => match participant(Some(dir)) {
-                Ok(p) => p,
-                Err(e) if *enforce => {
-                    return Err(setup(format!(
-                        "ROS_SECURITY_STRATEGY=Enforce: the enclave in {} is not valid ({e}); refusing to start unsecured",
-                        dir.display()
-                    )));
-                }
-                Err(e) => {
-                    eprintln!(
-                        "[WARN] uavreg: the enclave in {} is not valid ({e}); running unsecured",
-                        dir.display()
-                    );
-                    participant(None)?
-                }
-            },
-        };
+        let participant = participant(domain, enclave)?;
         let context = Context::from_domain_participant(participant)
             .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))?;
         let node_name = NodeName::new(namespace, name)
             .map_err(|e| setup(format!("bad node name {namespace}/{name}: {e:?}")))?;
-        let mapping = service_mapping(std::env::var("RMW_IMPLEMENTATION").ok().as_deref());
-        let mut options = NodeOptions::new()
-            .enable_rosout(true)
-            .start_parameter_services(true)
-            .parameter_service_mapping(mapping)
-            .parameter_validator(validator);
-        for s in table {
-            options = options.describe_parameter(s.descriptor());
-        }
-        for p in params {
-            options = options.declare_parameter(&p.name, p.value);
-        }
+        let options = node_options(table, params, validator);
         let mut node = context
             .new_node(node_name, options)
             .map_err(|e| setup(format!("cannot create node {name}: {e:?}")))?;
@@ -319,13 +346,7 @@ impl RosNode {
                 }
             })
             .map_err(|e| setup(format!("cannot start the spinner thread: {e}")))?;
-        let logger = namespace
-            .trim_matches('/')
-            .split('/')
-            .filter(|t| !t.is_empty())
-            .chain(std::iter::once(name))
-            .collect::<Vec<_>>()
-            .join(".");
+        let logger = logger_name(namespace, name);
         middleware_log::forward_to_rosout(node.logging_handle(), logger.clone());
         Ok(Self {
             node,
