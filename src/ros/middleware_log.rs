@@ -47,10 +47,14 @@ impl log::Log for Backend {
         }
         // RustDDS repeats some warnings for every message (a peer it has
         // no locator for yet): one line per cause, then a count.
+        // (Only warnings and errors: lower levels are asked for with
+        // RUST_LOG, to debug, and all of them go out.)
         let text = format!("{}", record.args());
         let admitted = match self.limiter.lock() {
-            Ok(mut l) => l.admit(&format!("{} {text}", record.target()), Instant::now(), true),
-            Err(_) => Some(text.clone()),
+            Ok(mut l) if record.level() <= log::Level::Warn => {
+                l.admit(&format!("{} {text}", record.target()), Instant::now(), true)
+            }
+            _ => Some(format!("{} {text}", record.target())),
         };
         let Some(admitted) = admitted else {
             return;
