@@ -669,7 +669,8 @@ fn wall_offset(use_sim_time: bool, period: f64, horizon: u32) -> Result<u32, Ros
     wall_epoch_offset(now, period, horizon)
 }
 
-/// See [`wall_offset`]: the first wall-clock epoch at `now` (s since 1970).
+/// The first wall-clock epoch at `now` (s since 1970) with `period`-s
+/// epochs, refused when the run's `horizon` epochs would pass uint32.
 pub fn wall_epoch_offset(now: f64, period: f64, horizon: u32) -> Result<u32, RosError> {
     let first = (now / period).ceil();
     if first + f64::from(horizon) > f64::from(u32::MAX) {
