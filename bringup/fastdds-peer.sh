@@ -10,6 +10,10 @@ bash bringup/setup.sh --fastdds
 src=tests/fastdds
 out=target/fastdds-peer
 bin=$out/fastdds_peer
+mkdir -p "$out"
+# One build at a time (parallel tests may ask together).
+exec 9>"$out/.lock"
+flock 9
 if [ -x "$bin" ] && [ "$bin" -nt "$src/fastdds_peer.cpp" ] && [ "$bin" -nt "$src/ros_msgs.idl" ]; then
   echo "$PWD/$bin"
   exit 0

@@ -14,19 +14,23 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-/// The Fast DDS peer, built once.
+/// The Fast DDS peer, built once (the tests run in parallel threads).
 fn peer() -> std::path::PathBuf {
-    let out = Command::new("bash")
-        .arg(common::file("bringup/fastdds-peer.sh"))
-        .current_dir(common::root())
-        .output()
-        .expect("bash");
-    assert!(
-        out.status.success(),
-        "bringup/fastdds-peer.sh: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    std::path::PathBuf::from(String::from_utf8_lossy(&out.stdout).trim().to_string())
+    static PEER: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    PEER.get_or_init(|| {
+        let out = Command::new("bash")
+            .arg(common::file("bringup/fastdds-peer.sh"))
+            .current_dir(common::root())
+            .output()
+            .expect("bash");
+        assert!(
+            out.status.success(),
+            "bringup/fastdds-peer.sh: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        std::path::PathBuf::from(String::from_utf8_lossy(&out.stdout).trim().to_string())
+    })
+    .clone()
 }
 
 #[test]
