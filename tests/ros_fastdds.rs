@@ -36,7 +36,8 @@ fn peer() -> std::path::PathBuf {
 #[test]
 fn a_fastdds_reader_gets_every_command_and_sees_one_type_on_clock() {
     let domain = common::unique_domain(0);
-    let mut listener = Command::new(peer())
+    let peer = peer();
+    let mut listener = Command::new(&peer)
         .args(["listen", "5", "60", "101"])
         .env("ROS_DOMAIN_ID", domain.to_string())
         .stdout(Stdio::piped())
@@ -102,6 +103,8 @@ fn a_fastdds_reader_gets_every_command_and_sees_one_type_on_clock() {
 
 #[test]
 fn a_fastdds_fleet_with_reliable_or_best_effort_writers_gets_every_command() {
+    // Built before any node starts: a failed build leaves no node behind.
+    let peer = peer();
     for (i, mode) in ["reliable", "best_effort"].into_iter().enumerate() {
         let domain = common::unique_domain(1 + i as u16);
         let gc = common::uavreg(
@@ -115,7 +118,7 @@ fn a_fastdds_fleet_with_reliable_or_best_effort_writers_gets_every_command() {
         )
         .spawn()
         .unwrap();
-        let out = Command::new(peer())
+        let out = Command::new(&peer)
             .args(["fleet", "5", "4", mode])
             .env("ROS_DOMAIN_ID", domain.to_string())
             .output()
@@ -139,6 +142,7 @@ fn on_wall_time_ground_control_does_not_read_clock() {
     // matches ground_control's command writers (so discovery is done) and
     // sees nothing on /clock.
     let domain = common::unique_domain(3);
+    let peer = peer();
     let gc = common::uavreg(
         domain,
         &[
@@ -150,7 +154,7 @@ fn on_wall_time_ground_control_does_not_read_clock() {
     )
     .spawn()
     .unwrap();
-    let out = Command::new(peer())
+    let out = Command::new(&peer)
         .args(["listen", "5", "4", "1"])
         .env("ROS_DOMAIN_ID", domain.to_string())
         .output()
