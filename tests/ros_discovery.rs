@@ -92,15 +92,7 @@ fn announced(domain: u16, env: &[(&str, &str)]) -> Vec<Ipv4Addr> {
     let sock = UdpSocket::bind(("0.0.0.0", spdp_port(domain, 0))).expect("the SPDP port is free");
     sock.set_read_timeout(Some(Duration::from_millis(200)))
         .unwrap();
-    let mut cmd = common::uavreg(
-        domain,
-        &[
-            "ground-control",
-            "--policy",
-            "policies/quit-n5.toml",
-            "--quiet",
-        ],
-    );
+    let mut cmd = common::quit_n5_control(domain, &[]);
     for (k, v) in env {
         cmd.env(k, v);
     }
@@ -161,21 +153,8 @@ fn a_reader_whose_qos_cannot_match_is_warned_about() {
     // writer: ground_control says so on stderr (RustDDS reports it, the
     // middleware log backend forwards it at WARN).
     let domain = common::unique_domain(2);
-    let gc = common::uavreg(
-        domain,
-        &[
-            "ground-control",
-            "--policy",
-            "policies/quit-n5.toml",
-            "--quiet",
-        ],
-    )
-    .spawn()
-    .unwrap();
-    let peer = std::process::Command::new(common::ros_python())
-        .arg(common::file("tests/py/qos_mismatch.py"))
-        .arg("4")
-        .env("ROS_DOMAIN_ID", domain.to_string())
+    let gc = common::quit_n5_control(domain, &[]).spawn().unwrap();
+    let peer = common::py_peer(domain, "qos_mismatch.py", &["4".as_ref()])
         .output()
         .unwrap();
     common::signal(&gc, 2);

@@ -44,18 +44,9 @@ fn a_fastdds_reader_gets_every_command_and_sees_one_type_on_clock() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let gc = common::uavreg(
-        domain,
-        &[
-            "ground-control",
-            "--policy",
-            "policies/quit-n5.toml",
-            "--use-sim-time",
-            "--quiet",
-        ],
-    )
-    .spawn()
-    .unwrap();
+    let gc = common::quit_n5_control(domain, &["--use-sim-time"])
+        .spawn()
+        .unwrap();
     // The run starts once the peer has matched every command writer:
     // fleet_sim waits for ground_control only.
     let mut lines = BufReader::new(listener.stderr.take().unwrap()).lines();
@@ -107,17 +98,7 @@ fn a_fastdds_fleet_with_reliable_or_best_effort_writers_gets_every_command() {
     let peer = peer();
     for (i, mode) in ["reliable", "best_effort"].into_iter().enumerate() {
         let domain = common::unique_domain(1 + i as u16);
-        let gc = common::uavreg(
-            domain,
-            &[
-                "ground-control",
-                "--policy",
-                "policies/quit-n5.toml",
-                "--quiet",
-            ],
-        )
-        .spawn()
-        .unwrap();
+        let gc = common::quit_n5_control(domain, &[]).spawn().unwrap();
         let out = Command::new(&peer)
             .args(["fleet", "5", "4", mode])
             .env("ROS_DOMAIN_ID", domain.to_string())
@@ -143,17 +124,7 @@ fn on_wall_time_ground_control_does_not_read_clock() {
     // sees nothing on /clock.
     let domain = common::unique_domain(3);
     let peer = peer();
-    let gc = common::uavreg(
-        domain,
-        &[
-            "ground-control",
-            "--policy",
-            "policies/quit-n5.toml",
-            "--quiet",
-        ],
-    )
-    .spawn()
-    .unwrap();
+    let gc = common::quit_n5_control(domain, &[]).spawn().unwrap();
     let out = Command::new(&peer)
         .args(["listen", "5", "4", "1"])
         .env("ROS_DOMAIN_ID", domain.to_string())

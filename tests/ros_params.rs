@@ -33,20 +33,9 @@ async fn call<Req: Message + 'static, Resp: Message + 'static>(
 #[test]
 fn parameters_are_served_and_settable() {
     let domain = common::unique_domain(0);
-    let mut gc = common::uavreg(
-        domain,
-        &[
-            "ground-control",
-            "--policy",
-            "policies/quit-n5.toml",
-            "--quiet",
-            "--ros-args",
-            "-p",
-            "decision_timeout:=1.5",
-        ],
-    )
-    .spawn()
-    .unwrap();
+    let mut gc = common::quit_n5_control(domain, &["--ros-args", "-p", "decision_timeout:=1.5"])
+        .spawn()
+        .unwrap();
     let ctx = Context::with_options(ContextOptions::new().domain_id(domain)).unwrap();
     let mut node = ctx
         .new_node(
@@ -159,26 +148,18 @@ fn parameter_services_answer_an_rmw_cyclonedds_client() {
     // the services use rmw_cyclonedds' mapping: the request header in the
     // payload. tests/py/param_client.py is such a client, on Cyclone DDS.
     let domain = common::unique_domain(1);
-    let gc = common::uavreg(
-        domain,
-        &[
-            "ground-control",
-            "--policy",
-            "policies/quit-n5.toml",
-            "--quiet",
-        ],
-    )
-    .env("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp")
-    .spawn()
-    .unwrap();
-    let out = std::env::temp_dir().join(format!("uavreg-params-{}.json", std::process::id()));
-    let client = std::process::Command::new(common::ros_python())
-        .arg(common::file("tests/py/param_client.py"))
-        .arg("/ground_control")
-        .arg(&out)
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .output()
+    let gc = common::quit_n5_control(domain, &[])
+        .env("RMW_IMPLEMENTATION", "rmw_cyclonedds_cpp")
+        .spawn()
         .unwrap();
+    let out = std::env::temp_dir().join(format!("uavreg-params-{}.json", std::process::id()));
+    let client = common::py_peer(
+        domain,
+        "param_client.py",
+        &["/ground_control".as_ref(), out.as_os_str()],
+    )
+    .output()
+    .unwrap();
     common::signal(&gc, 2);
     let _ = gc.wait_with_output();
     assert!(

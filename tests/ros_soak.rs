@@ -27,20 +27,11 @@ fn rss_kib(pid: u32) -> Option<u64> {
 }
 
 fn controller(domain: u16) -> Child {
-    common::uavreg(
-        domain,
-        &[
-            "ground-control",
-            "--policy",
-            "policies/quit-n5.toml",
-            "--use-sim-time",
-            "--quiet",
-        ],
-    )
-    .stdout(std::process::Stdio::null())
-    .stderr(std::process::Stdio::null())
-    .spawn()
-    .unwrap()
+    common::quit_n5_control(domain, &["--use-sim-time"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap()
 }
 
 #[test]
@@ -125,9 +116,7 @@ fn killed_and_restarted_controllers_lose_no_epoch() {
     assert_eq!(run["served"].as_array().unwrap().len() as u32, epochs + 1);
 
     // Every epoch in the recording exactly once.
-    let check = std::process::Command::new(common::ros_python())
-        .arg(common::file("tests/py/bag_check.py"))
-        .arg(&bag)
+    let check = common::py_peer(domain, "bag_check.py", &[bag.as_os_str()])
         .output()
         .unwrap();
     assert!(

@@ -474,64 +474,13 @@ impl Control<'_> {
 
     /// Stores a reading and decides its epoch once every state is in.
     fn on_reading(&mut self, k: usize, stamp: Option<Time>, reading: Reading) {
-        // An epoch number past uint32 (wall-clock stamps in epochs under
-        // about 0.42 s) cannot be commanded: MoveCommand.epoch is uint32.
         if let Some(e) = stamp.and_then(|s| self.decider.epoch_of(s))
-            && e == u32::MAX
+            && !self.stamp_taken(k, e, stamp, reading)
         {
-            self.report.dropped += 1;
-            self.ros.warn(&format!(
-                "dropped a reading of {}: its epoch does not fit MoveCommand.epoch (uint32) with epoch_period {} s; use longer epochs or simulated time",
-                self.names[k],
-                self.decider.config().epoch_period
-            ));
             return;
-        }
-        // A stamp ahead of the clock is forged or from a broken clock: taken,
-        // it would move the epoch there and stall the run.
-        if let Some(e) = stamp.and_then(|s| self.decider.epoch_of(s))
-            && e > self.latest_epoch()
-        {
-            self.report.dropped += 1;
-            self.ros.warn(&format!(
-                "dropped a reading of {} stamped in epoch {e}: ahead of the clock (at most epoch {} is taken)",
-                self.names[k],
-                self.latest_epoch()
-            ));
-            return;
-        }
-        if let Some(e) = stamp.and_then(|s| self.decider.epoch_of(s)) {
-            match self.decider.back_in_time(e) {
-                Back::No => self.held_back.clear(),
-                Back::Dropped => {
-                    // Kept (a few epochs' worth): if they turn out to be a
-                    // new run, they are its first states.
-                    if self.held_back.len() < 16 * self.names.len() {
-                        self.held_back.push((k, stamp, reading));
-                    }
-                    self.report.dropped += 1;
-                    self.ros.warn(&format!(
-                        "dropped a reading of {} stamped in epoch {e}: back in time (epoch {} decided); {} epochs in a row would mean a new run",
-                        self.names[k],
-                        self.decider.decided().unwrap_or(0),
-                        self.decider.config().stale_after
-                    ));
-                    return;
-                }
-                Back::Restart => {
-                    self.new_run(&format!(
-                        "time went back from epoch {} to {e} for {} epochs in a row",
-                        self.decider.decided().unwrap_or(0),
-                        self.decider.config().stale_after
-                    ));
-                }
-            }
         }
         match self.decider.ingest(k, stamp, reading) {
-            Err(w) => {
-                self.report.dropped += 1;
-                self.ros.warn(&w.message);
-            }
+            Err(w) => self.refuse(&w.message),
             Ok(Ingest::Old) => {}
             Ok(Ingest::Stored(e)) => {
                 if self.decider.decided().is_some_and(|d| e <= d) {
@@ -550,6 +499,59 @@ impl Control<'_> {
                 }
             }
         }
+    }
+
+    /// A reading refused: counted and warned about.
+    fn refuse(&mut self, why: &str) {
+        self.report.dropped += 1;
+        self.ros.warn(why);
+    }
+
+    /// Whether a reading of UAV `k` stamped in epoch `e` is taken. Refused:
+    /// an epoch past uint32 (wall-clock stamps in epochs under about 0.42 s:
+    /// MoveCommand.epoch cannot say it); a stamp ahead of the clock (forged,
+    /// or a broken clock: taken, it would move the epoch there and stall the
+    /// run); one back in time (held back: if such readings go on for
+    /// `stale_after` epochs, they start a new run).
+    fn stamp_taken(&mut self, k: usize, e: u32, stamp: Option<Time>, reading: Reading) -> bool {
+        let uav = &self.names[k];
+        if e == u32::MAX {
+            let why = format!(
+                "dropped a reading of {uav}: its epoch does not fit MoveCommand.epoch (uint32) with epoch_period {} s; use longer epochs or simulated time",
+                self.decider.config().epoch_period
+            );
+            self.refuse(&why);
+            return false;
+        }
+        let latest = self.latest_epoch();
+        if e > latest {
+            let why = format!(
+                "dropped a reading of {uav} stamped in epoch {e}: ahead of the clock (at most epoch {latest} is taken)"
+            );
+            self.refuse(&why);
+            return false;
+        }
+        let (decided, stale_after) = (
+            self.decider.decided().unwrap_or(0),
+            self.decider.config().stale_after,
+        );
+        match self.decider.back_in_time(e) {
+            Back::No => self.held_back.clear(),
+            Back::Dropped => {
+                let why = format!(
+                    "dropped a reading of {uav} stamped in epoch {e}: back in time (epoch {decided} decided); {stale_after} epochs in a row would mean a new run"
+                );
+                if self.held_back.len() < 16 * self.names.len() {
+                    self.held_back.push((k, stamp, reading));
+                }
+                self.refuse(&why);
+                return false;
+            }
+            Back::Restart => self.new_run(&format!(
+                "time went back from epoch {decided} to {e} for {stale_after} epochs in a row"
+            )),
+        }
+        true
     }
 
     /// Forgets the run (time went back: a restarted simulation) and says why.

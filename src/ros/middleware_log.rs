@@ -50,19 +50,15 @@ impl log::Log for Backend {
         // (Only warnings and errors: lower levels are asked for with
         // RUST_LOG, to debug, and all of them go out.)
         let text = format!("{}", record.args());
-        let admitted = match self.limiter.lock() {
+        let text = match self.limiter.lock() {
             Ok(mut l) if record.level() <= log::Level::Warn => {
-                l.admit(&format!("{} {text}", record.target()), Instant::now(), true)
+                match l.admit(&text, Instant::now(), true) {
+                    Some(t) => t,
+                    None => return,
+                }
             }
-            _ => Some(format!("{} {text}", record.target())),
+            _ => text,
         };
-        let Some(admitted) = admitted else {
-            return;
-        };
-        let text = admitted
-            .strip_prefix(record.target())
-            .map_or(admitted.as_str(), str::trim_start)
-            .to_string();
         if to_stderr {
             self.stderr.log(
                 &log::Record::builder()

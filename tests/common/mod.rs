@@ -54,6 +54,28 @@ pub fn uavreg(domain: u16, args: &[&str]) -> Command {
     c
 }
 
+/// ground_control serving the shipped quit-n5 policy on `domain`, logging
+/// only warnings, with `extra` flags (`--use-sim-time`, `--ros-args …`).
+pub fn quit_n5_control(domain: u16, extra: &[&str]) -> Command {
+    let mut args = vec![
+        "ground-control",
+        "--policy",
+        "policies/quit-n5.toml",
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    uavreg(domain, &args)
+}
+
+/// The Python peer `tests/py/SCRIPT` on `domain`, with `args`.
+pub fn py_peer(domain: u16, script: &str, args: &[&std::ffi::OsStr]) -> Command {
+    let mut c = Command::new(ros_python());
+    c.arg(file(&format!("tests/py/{script}")))
+        .args(args)
+        .env("ROS_DOMAIN_ID", domain.to_string());
+    c
+}
+
 /// Sends `sig` (e.g. libc SIGINT = 2) to a child.
 pub fn signal(child: &Child, sig: i32) {
     let _ = Command::new("kill")

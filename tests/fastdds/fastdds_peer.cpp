@@ -154,7 +154,6 @@ int listen(int n, double seconds, int expect) {
   return 0;
 }
 
-template <class T>
 DataWriter* writer(DomainParticipant* p, Publisher* pub, TypeSupport t, const std::string& name,
                    bool reliable) {
   t.register_type(p);
@@ -184,13 +183,13 @@ int fleet(int n, int epochs, bool reliable) {
   Commands cmds(p, sub, n);
   std::vector<DataWriter*> poses, batteries, altitudes;
   for (int k = 0; k < n; ++k) {
-    poses.push_back(writer<geometry_msgs::msg::dds_::PoseStamped_>(
+    poses.push_back(writer(
         p, pub, TypeSupport(new geometry_msgs::msg::dds_::PoseStamped_PubSubType()),
         "rt/" + uav(k) + "/pose", reliable));
-    batteries.push_back(writer<sensor_msgs::msg::dds_::BatteryState_>(
+    batteries.push_back(writer(
         p, pub, TypeSupport(new sensor_msgs::msg::dds_::BatteryState_PubSubType()),
         "rt/" + uav(k) + "/battery", reliable));
-    altitudes.push_back(writer<std_msgs::msg::dds_::Float64_>(
+    altitudes.push_back(writer(
         p, pub, TypeSupport(new std_msgs::msg::dds_::Float64_PubSubType()),
         "rt/" + uav(k) + "/altitude", reliable));
   }
