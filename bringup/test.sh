@@ -11,8 +11,9 @@ cargo fmt --all --check
 cargo clippy --release --locked --all-targets -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc --release --locked --no-deps
 cargo test --release --locked
-# The DDS-Security build (SROS2 enclaves): a valid enclave starts, and
-# Enforce refuses invalid credentials.
+# The DDS-Security build (SROS2 enclaves): a valid enclave starts, Enforce
+# refuses invalid credentials, and the secured loop scores as the unsecured
+# one while a stranger on the domain neither commands nor reads.
 cargo test --release --locked --features security --test ros_secure
 # The Humble build (24-byte GIDs): it builds and its unit tests pass.
 cargo test --release --locked --no-default-features --features humble --lib

@@ -6,8 +6,6 @@
 
 mod common;
 
-use std::io::Read;
-use std::process::Child;
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
@@ -21,30 +19,6 @@ use uavreg::scenario::Scenario;
 
 const SCENARIO: &str = "bringup/scenarios/quit-n5.toml";
 const POLICY: &str = "policies/quit-n5.toml";
-
-/// Waits for `child` (at most `limit`), then returns (success, stdout, stderr).
-fn finish(mut child: Child, limit: Duration) -> (bool, String, String) {
-    let t0 = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if t0.elapsed() > limit {
-            let _ = child.kill();
-            break child.wait().unwrap();
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let mut out = String::new();
-    let mut err = String::new();
-    if let Some(mut o) = child.stdout.take() {
-        o.read_to_string(&mut out).unwrap();
-    }
-    if let Some(mut e) = child.stderr.take() {
-        e.read_to_string(&mut err).unwrap();
-    }
-    (status.success(), out, err)
-}
 
 #[test]
 fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
@@ -84,9 +58,9 @@ fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
     )
     .spawn()
     .unwrap();
-    let (ok, out, err) = finish(fleet, Duration::from_secs(120));
+    let (ok, out, err) = common::finish(fleet, Duration::from_secs(120));
     common::signal(&gc, 2); // SIGINT: a clean shutdown
-    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
     assert!(ok, "fleet-sim failed:\n{err}");
     assert!(gc_ok, "ground-control did not exit cleanly:\n{gc_err}");
     assert!(gc_err.is_empty() || !gc_err.contains("ERROR"), "{gc_err}");
@@ -208,9 +182,9 @@ fn chain_scenario_replayed_over_dds_with_a_schedule_equals_the_in_process_run() 
     )
     .spawn()
     .unwrap();
-    let (ok, out, err) = finish(fleet, Duration::from_secs(120));
+    let (ok, out, err) = common::finish(fleet, Duration::from_secs(120));
     common::signal(&gc, 2);
-    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
     assert!(ok, "fleet-sim failed:\n{err}");
     assert!(gc_ok, "ground-control did not exit cleanly:\n{gc_err}");
     let run: Value = serde_json::from_str(out.trim()).unwrap();
@@ -274,9 +248,9 @@ fn remaps_and_a_params_file_are_applied_to_every_topic() {
     ];
     fs_args.extend(remaps);
     let fleet = common::uavreg(domain, &fs_args).spawn().unwrap();
-    let (ok, out, err) = finish(fleet, Duration::from_secs(120));
+    let (ok, out, err) = common::finish(fleet, Duration::from_secs(120));
     common::signal(&gc, 2);
-    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
     assert!(ok, "fleet-sim failed:\n{err}");
     assert!(gc_ok, "ground-control:\n{gc_err}");
     assert!(
@@ -326,7 +300,7 @@ fn a_recording_cut_by_kill_9_is_read_back_after_a_repair() {
     .unwrap();
     std::thread::sleep(Duration::from_millis(1500));
     common::signal(&fleet, 9);
-    let (ok, _, _) = finish(fleet, Duration::from_secs(10));
+    let (ok, _, _) = common::finish(fleet, Duration::from_secs(10));
     assert!(!ok, "fleet-sim was killed");
     // The metadata is there from the start; the MCAP file has no end.
     assert!(bag.join("metadata.yaml").exists());
@@ -447,7 +421,7 @@ fn an_independent_dds_sees_our_commands_and_its_states_drive_them() {
     });
     let (py, got) = run_peer(domain, &plan);
     common::signal(&gc, 15); // SIGTERM: a clean shutdown too
-    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
     assert!(
         py.status.success(),
         "{}",
@@ -571,7 +545,7 @@ fn a_bad_or_mismatched_policy_stops_ground_control_in_one_line() {
         let mut all = vec!["ground-control"];
         all.extend(args.iter());
         let child = common::uavreg(domain, &all).spawn().unwrap();
-        let (ok, _, err) = finish(child, Duration::from_secs(20));
+        let (ok, _, err) = common::finish(child, Duration::from_secs(20));
         assert!(!ok, "{args:?} was accepted");
         let lines: Vec<&str> = err.lines().collect();
         assert_eq!(lines.len(), 1, "{args:?}: {err}");
@@ -598,7 +572,7 @@ fn a_best_effort_bridge_drives_ground_control_and_future_stamps_are_dropped() {
     });
     let (py, got) = run_peer(domain, &plan);
     common::signal(&gc, 2);
-    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
     assert!(
         py.status.success(),
         "{}",
@@ -647,12 +621,12 @@ fn a_second_ground_control_is_ignored_and_reported() {
     )
     .spawn()
     .unwrap();
-    let (ok, out, err) = finish(fleet, Duration::from_secs(120));
+    let (ok, out, err) = common::finish(fleet, Duration::from_secs(120));
     common::signal(&a, 2);
     common::signal(&b, 2);
     let _ = (
-        finish(a, Duration::from_secs(20)),
-        finish(b, Duration::from_secs(20)),
+        common::finish(a, Duration::from_secs(20)),
+        common::finish(b, Duration::from_secs(20)),
     );
     assert!(ok, "fleet-sim failed:\n{err}");
     assert!(err.contains("this run is bound to the controller"), "{err}");
@@ -696,9 +670,9 @@ fn a_second_fleet_sim_on_the_domain_stops_in_one_line() {
     let first = fleet("0");
     std::thread::sleep(Duration::from_millis(1000));
     let second = fleet("2");
-    let (ok, _, err) = finish(second, Duration::from_secs(30));
+    let (ok, _, err) = common::finish(second, Duration::from_secs(30));
     common::signal(&first, 2);
-    let (first_ok, _, first_err) = finish(first, Duration::from_secs(20));
+    let (first_ok, _, first_err) = common::finish(first, Duration::from_secs(20));
     assert!(!ok, "the second fleet_sim ran: {err}");
     assert!(
         err.contains("another fleet_sim already publishes /fleet/status"),
@@ -743,8 +717,8 @@ fn fleet_sim_stops_soon_after_its_controller_is_killed() {
     std::thread::sleep(Duration::from_millis(1500));
     common::signal(&gc, 9);
     let t0 = Instant::now();
-    let (ok, _, err) = finish(fleet, Duration::from_secs(30));
-    let _ = finish(gc, Duration::from_secs(5));
+    let (ok, _, err) = common::finish(fleet, Duration::from_secs(30));
+    let _ = common::finish(gc, Duration::from_secs(5));
     assert!(!ok, "fleet_sim ran on: {err}");
     assert!(err.contains("it is gone; stopping"), "{err}");
     assert!(
@@ -794,9 +768,9 @@ fn ground_control_stops_when_the_fleet_is_not_the_policys() {
     )
     .spawn()
     .unwrap();
-    let (ok, _, err) = finish(gc, Duration::from_secs(30));
+    let (ok, _, err) = common::finish(gc, Duration::from_secs(30));
     // Its controller gone, lockstep fleet_sim stops with one line.
-    let (fleet_ok, _, fleet_err) = finish(fleet, Duration::from_secs(30));
+    let (fleet_ok, _, fleet_err) = common::finish(fleet, Duration::from_secs(30));
     assert!(!fleet_ok, "fleet_sim kept running without a controller");
     assert!(
         fleet_err
@@ -852,10 +826,10 @@ fn real_time_mode_steps_on_the_wall_clock() {
     )
     .spawn()
     .unwrap();
-    let (ok, out, err) = finish(fleet, Duration::from_secs(60));
+    let (ok, out, err) = common::finish(fleet, Duration::from_secs(60));
     let wall = t0.elapsed().as_secs_f64();
     common::signal(&gc, 2);
-    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
     assert!(ok, "{err}");
     assert!(gc_ok, "{gc_err}");
     let run: Value = serde_json::from_str(out.trim()).unwrap();
@@ -885,14 +859,14 @@ fn one_ground_control_serves_two_runs_in_a_row() {
         )
         .spawn()
         .unwrap();
-        let (ok, out, err) = finish(fleet, Duration::from_secs(120));
+        let (ok, out, err) = common::finish(fleet, Duration::from_secs(120));
         assert!(ok, "run {run}: {err}");
         let v: Value = serde_json::from_str(out.trim()).unwrap();
         let commands: Vec<usize> = serde_json::from_value(v["commands"].clone()).unwrap();
         assert_eq!(commands, vec![5; 100], "run {run}: {err}");
     }
     common::signal(&gc, 2);
-    let (ok, _, err) = finish(gc, Duration::from_secs(20));
+    let (ok, _, err) = common::finish(gc, Duration::from_secs(20));
     assert!(ok, "{err}");
     // The last decision is epoch 100's, or 99's when fleet_sim exits before
     // its final states (epoch 100, after which nothing steps) reach
@@ -967,9 +941,9 @@ fn on_wall_time_a_time_aware_policy_sees_t_from_the_runs_first_epoch() {
     )
     .spawn()
     .unwrap();
-    let (ok, out, err) = finish(fleet, Duration::from_secs(60));
+    let (ok, out, err) = common::finish(fleet, Duration::from_secs(60));
     common::signal(&gc, 2);
-    let (gc_ok, _, gc_err) = finish(gc, Duration::from_secs(20));
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
     assert!(ok, "{err}");
     assert!(gc_ok, "{gc_err}");
     let run: Value = serde_json::from_str(out.trim()).unwrap();

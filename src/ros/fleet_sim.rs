@@ -222,7 +222,6 @@ impl Endpoints {
         self.cmds.iter().all(|s| s.get_publisher_count(node) == 0)
     }
 
-    /// Every cmd subscription merged into one stream, tagged by UAV.
     /// Every cmd subscription merged into one stream, tagged by UAV, each
     /// command with the DDS participant that wrote it.
     fn commands(&self) -> SelectAll<BoxStream<'_, Command>> {
@@ -300,8 +299,8 @@ impl Sim<'_> {
     }
 
     /// Publishes `/clock`, every UAV's state and the status, and records
-    /// them unless `again` (the epoch held for a lost controller, already
-    /// recorded).
+    /// them unless `again` (the epoch published once already: held for a
+    /// lost controller, or resent while commands are missing).
     fn publish_epoch(&mut self, again: bool) -> Result<(), RosError> {
         let stamp_ns = self.stamp_ns();
         let stamp = Time::from_nanos(stamp_ns as i64);
@@ -520,8 +519,16 @@ enum Gathered {
     Signalled(String),
 }
 
+/// In lockstep, how long the epoch's states wait for every command before
+/// they are published again (not recorded again). ground_control reads them
+/// best effort, so one lost sample would otherwise cost the epoch a
+/// decision on its timeout (2 s by default) without that UAV. Secured, the
+/// first samples can also come before the reader holds the writer's keys.
+const RESEND_AFTER: Duration = Duration::from_millis(500);
+
 /// Takes this epoch's commands until every UAV has one (lockstep) or the
-/// deadline passes.
+/// deadline passes; in lockstep, publishes the epoch's states again every
+/// [`RESEND_AFTER`] while commands are missing.
 async fn gather<S>(
     sim: &mut Sim<'_>,
     inputs: &mut SelectAll<BoxStream<'_, Command>>,
@@ -532,11 +539,14 @@ where
     S: std::future::Future<Output = Result<&'static str, RosError>> + Unpin,
 {
     let now = sim.ros_epoch();
+    let mut resend =
+        tokio::time::interval_at(tokio::time::Instant::now() + RESEND_AFTER, RESEND_AFTER);
     loop {
         if sim.opts.lockstep && sim.fleet.all_commanded() {
             return Ok(Gathered::Lost(None));
         }
         tokio::select! {
+            _ = resend.tick(), if sim.opts.lockstep => sim.publish_epoch(true)?,
             got = inputs.next() => match got {
                 None => return Ok(Gathered::Lost(None)),
                 Some((k, Err(e))) => {

@@ -116,3 +116,27 @@ pub fn xorshift_weights(dims: &[usize], state: u32, scale: f32) -> uavreg::polic
             .collect(),
     }
 }
+
+/// Waits for `child` (at most `limit`), then returns (success, stdout, stderr).
+pub fn finish(mut child: Child, limit: std::time::Duration) -> (bool, String, String) {
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if t0.elapsed() > limit {
+            let _ = child.kill();
+            break child.wait().unwrap();
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let mut out = String::new();
+    let mut err = String::new();
+    if let Some(mut o) = child.stdout.take() {
+        std::io::Read::read_to_string(&mut o, &mut out).unwrap();
+    }
+    if let Some(mut e) = child.stderr.take() {
+        std::io::Read::read_to_string(&mut e, &mut err).unwrap();
+    }
+    (status.success(), out, err)
+}
