@@ -617,8 +617,9 @@ impl Sim<'_> {
         }
     }
 
-    /// The controller is lost (`why`): stop, or (`hover`) let a new one
-    /// that already commanded this epoch take over, else hold the fleet.
+    /// The controller is lost (`why`): stop, or (`hover`) forget its DDS
+    /// participant and let a new controller that already commanded this
+    /// epoch take over, else hold the fleet.
     fn on_lost(&mut self, why: &str) -> Result<Next, RosError> {
         let now = self.ros_epoch();
         if self.opts.on_controller_lost == OnLost::Stop {
@@ -627,7 +628,11 @@ impl Sim<'_> {
             }
             return Err(RosError::Stopped(format!("{why}; stopping")));
         }
-        self.controller = None;
+        // Gone: forget it now rather than keep it matched until its lease
+        // ends (it would cost memory per restart, and traffic to it).
+        if let Some(old) = self.controller.take() {
+            self.ros.forget_participant(old);
+        }
         self.silent = 0;
         if self.take_over()? {
             self.ros.warn(&format!(

@@ -287,6 +287,8 @@ pub struct RosNode {
     pub node: Node,
     /// The node's namespace ("/" = root).
     pub namespace: String,
+    /// The DDS participant under the node.
+    participant: ros2_client::dds::rustdds::DomainParticipant,
     spinner: Option<JoinHandle<()>>,
     quiet: bool,
     /// The rclcpp-style logger name: `ns.sub.node`.
@@ -325,7 +327,7 @@ impl RosNode {
             None => domain_id()?,
         };
         let participant = participant(domain, enclave)?;
-        let context = Context::from_domain_participant(participant)
+        let context = Context::from_domain_participant(participant.clone())
             .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))?;
         let node_name = NodeName::new(namespace, name)
             .map_err(|e| setup(format!("bad node name {namespace}/{name}: {e:?}")))?;
@@ -351,11 +353,26 @@ impl RosNode {
         Ok(Self {
             node,
             namespace: namespace.to_string(),
+            participant,
             spinner: Some(handle),
             quiet,
             logger,
             limiter: std::sync::Mutex::new(Limiter::default()),
         })
+    }
+
+    /// Forgets the DDS participant with GUID prefix `prefix` at once, as if
+    /// it had announced leaving: its endpoints are unmatched and their state
+    /// dropped. For one known to be gone: a killed process says no farewell,
+    /// and would stay in memory, matched, until its lease ends (50 s). If it
+    /// is alive after all, its next announcement discovers it again.
+    pub fn forget_participant(&self, prefix: [u8; 12]) {
+        let mut guid = [0u8; 16];
+        guid[..12].copy_from_slice(&prefix);
+        let prefix = ros2_client::dds::rustdds::GUID::from_bytes(guid).prefix;
+        if self.participant.forget_participant(prefix).is_err() {
+            self.warn("cannot forget a lost participant: the discovery queue is full");
+        }
     }
 
     /// Logs `msg` on stderr (unless quiet and below WARN) and `/rosout`,

@@ -19,13 +19,14 @@ pub const PER_SECOND: u32 = 20;
 /// per-second limit).
 const CAUSES: usize = 1024;
 
-/// The cause of a line: its words, with the numbers in it blanked
-/// (`epoch 12`, `epoch 13` are one cause; `uav1/cmd`, `uav2/cmd` two).
+/// The cause of a line: its words, with the numbers and the ids (DDS GUID
+/// prefixes, in hex) in it blanked (`epoch 12`, `epoch 13` are one cause;
+/// `uav1/cmd`, `uav2/cmd` two).
 pub fn cause(line: &str) -> String {
     line.split_whitespace()
         .map(|w| {
             let bare = w.trim_matches(|c: char| !c.is_alphanumeric() && c != '-' && c != '.');
-            if !bare.is_empty() && bare.parse::<f64>().is_ok() {
+            if !bare.is_empty() && (bare.parse::<f64>().is_ok() || is_id(bare)) {
                 "#"
             } else {
                 w
@@ -33,6 +34,12 @@ pub fn cause(line: &str) -> String {
         })
         .collect::<Vec<_>>()
         .join(" ")
+}
+
+/// A DDS id: 8 hex digits or more (a GUID prefix is 24). Each restarted
+/// peer brings a new one, and its lines are one cause.
+fn is_id(word: &str) -> bool {
+    word.len() >= 8 && word.bytes().all(|b| b.is_ascii_hexdigit())
 }
 
 #[derive(Debug)]
@@ -137,6 +144,11 @@ mod tests {
     #[test]
     fn numbers_do_not_make_a_new_cause_but_names_do() {
         assert_eq!(cause("epoch 12: late"), cause("epoch 13: late"));
+        assert_eq!(
+            cause("uav1/cmd from participant 0112e557dd68cf157078b666 ignored"),
+            cause("uav1/cmd from participant 01107ae839133dcb5e86dd40 ignored")
+        );
+        assert_ne!(cause("cannot read"), cause("cannot decode"));
         assert_ne!(cause("uav1/cmd ignored"), cause("uav2/cmd ignored"));
         assert_eq!(cause("got -1.5e3 m"), "got # m");
     }
