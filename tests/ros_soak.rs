@@ -156,9 +156,11 @@ fn killed_and_restarted_controllers_lose_no_epoch() {
     assert_eq!(held, resumed, "a hold that never ended:\n{err}");
 
     // Memory: the last quarter's peak within 8 MiB of the first quarter's.
-    // (Each killed controller leaves fleet_sim about 230 KiB bigger for the
-    // rest of the run, not traced yet: the CI soak's 200 epochs stay within
-    // the slack, a 1000-epoch soak with 50 kills does not; docs/ros.md.)
+    // A controller that fleet_sim declared lost is forgotten at once; one
+    // killed before it ever commanded stays in DDS's records until its lease
+    // (50 s) and the attic (60 s) end, so memory levels off after about two
+    // minutes (docs/ros.md has the figures). Before the RustDDS fixes in
+    // vendor/, a 1000-epoch soak grew by 15 MiB and failed here.
     let q = rss.len() / 4;
     assert!(q > 0, "no memory samples");
     let quarters: Vec<u64> = rss.chunks(q).map(|c| *c.iter().max().unwrap()).collect();
