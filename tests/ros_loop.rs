@@ -58,9 +58,13 @@ fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
     )
     .spawn()
     .unwrap();
-    let (ok, out, err) = common::finish(fleet, Duration::from_secs(120));
-    common::signal(&gc, 2); // SIGINT: a clean shutdown
-    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+    let common::LoopEnd {
+        ok,
+        out,
+        err,
+        gc_ok,
+        gc_err,
+    } = common::end_loop(fleet, gc, Duration::from_secs(120));
     assert!(ok, "fleet-sim failed:\n{err}");
     assert!(gc_ok, "ground-control did not exit cleanly:\n{gc_err}");
     assert!(gc_err.is_empty() || !gc_err.contains("ERROR"), "{gc_err}");
@@ -182,9 +186,13 @@ fn chain_scenario_replayed_over_dds_with_a_schedule_equals_the_in_process_run() 
     )
     .spawn()
     .unwrap();
-    let (ok, out, err) = common::finish(fleet, Duration::from_secs(120));
-    common::signal(&gc, 2);
-    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+    let common::LoopEnd {
+        ok,
+        out,
+        err,
+        gc_ok,
+        gc_err,
+    } = common::end_loop(fleet, gc, Duration::from_secs(120));
     assert!(ok, "fleet-sim failed:\n{err}");
     assert!(gc_ok, "ground-control did not exit cleanly:\n{gc_err}");
     let run: Value = serde_json::from_str(out.trim()).unwrap();
@@ -248,9 +256,13 @@ fn remaps_and_a_params_file_are_applied_to_every_topic() {
     ];
     fs_args.extend(remaps);
     let fleet = common::uavreg(domain, &fs_args).spawn().unwrap();
-    let (ok, out, err) = common::finish(fleet, Duration::from_secs(120));
-    common::signal(&gc, 2);
-    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+    let common::LoopEnd {
+        ok,
+        out,
+        err,
+        gc_ok,
+        gc_err,
+    } = common::end_loop(fleet, gc, Duration::from_secs(120));
     assert!(ok, "fleet-sim failed:\n{err}");
     assert!(gc_ok, "ground-control:\n{gc_err}");
     assert!(
@@ -941,9 +953,13 @@ fn on_wall_time_a_time_aware_policy_sees_t_from_the_runs_first_epoch() {
     )
     .spawn()
     .unwrap();
-    let (ok, out, err) = common::finish(fleet, Duration::from_secs(60));
-    common::signal(&gc, 2);
-    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+    let common::LoopEnd {
+        ok,
+        out,
+        err,
+        gc_ok,
+        gc_err,
+    } = common::end_loop(fleet, gc, Duration::from_secs(60));
     assert!(ok, "{err}");
     assert!(gc_ok, "{gc_err}");
     let run: Value = serde_json::from_str(out.trim()).unwrap();

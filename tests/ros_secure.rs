@@ -149,9 +149,13 @@ fn loop_with_a_stranger(domain: u16, ks: Option<&std::path::Path>, dir: &std::pa
         secured(&mut fleet, ks);
     }
     let gc = gc.spawn().unwrap();
-    let (ok, report, err) = common::finish(fleet.spawn().unwrap(), Duration::from_secs(120));
-    common::signal(&gc, 2);
-    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+    let common::LoopEnd {
+        ok,
+        out: report,
+        err,
+        gc_ok,
+        gc_err,
+    } = common::end_loop(fleet.spawn().unwrap(), gc, Duration::from_secs(120));
     common::signal(&stranger, 15);
     let (_, _, stranger_err) = common::finish(stranger, Duration::from_secs(20));
     assert!(ok, "fleet-sim failed:\n{err}");

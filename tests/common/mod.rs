@@ -140,3 +140,28 @@ pub fn finish(mut child: Child, limit: std::time::Duration) -> (bool, String, St
     }
     (status.success(), out, err)
 }
+
+/// How a headless run ended: fleet_sim's success, stdout and stderr, then
+/// ground_control's success and stderr.
+pub struct LoopEnd {
+    pub ok: bool,
+    pub out: String,
+    pub err: String,
+    pub gc_ok: bool,
+    pub gc_err: String,
+}
+
+/// Waits for fleet_sim (at most `limit`), then stops ground_control with
+/// SIGINT (a clean shutdown) and waits for it (at most 20 s).
+pub fn end_loop(fleet: Child, gc: Child, limit: std::time::Duration) -> LoopEnd {
+    let (ok, out, err) = finish(fleet, limit);
+    signal(&gc, 2);
+    let (gc_ok, _, gc_err) = finish(gc, std::time::Duration::from_secs(20));
+    LoopEnd {
+        ok,
+        out,
+        err,
+        gc_ok,
+        gc_err,
+    }
+}
