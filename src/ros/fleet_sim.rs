@@ -300,8 +300,11 @@ impl Sim<'_> {
 
     /// Publishes `/clock`, every UAV's state and the status, and records
     /// them unless `again` (the epoch published once already: held for a
-    /// lost controller, or resent while commands are missing).
-    fn publish_epoch(&mut self, again: bool) -> Result<(), RosError> {
+    /// lost controller, or resent while commands are missing). A resend
+    /// leaves the altitudes out: `std_msgs/Float64` has no stamp, and one
+    /// that came after ground_control's decision would count as the next
+    /// epoch's.
+    fn publish_epoch(&mut self, again: bool, resend: bool) -> Result<(), RosError> {
         let stamp_ns = self.stamp_ns();
         let stamp = Time::from_nanos(stamp_ns as i64);
         let mut m = self.fleet.messages();
@@ -333,7 +336,7 @@ impl Sim<'_> {
             if let Err(e) = io.batteries[k].publish(m.batteries[k].clone()) {
                 warn("battery", format!("{e:?}"));
             }
-            if let Err(e) = io.altitudes[k].publish(m.altitudes[k]) {
+            if !resend && let Err(e) = io.altitudes[k].publish(m.altitudes[k]) {
                 warn("altitude", format!("{e:?}"));
             }
             if let Some(b) = self.bag.as_mut().filter(|_| !again) {
@@ -494,7 +497,7 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
     let mut inputs = sim.io.commands();
     let start = Instant::now();
     loop {
-        sim.publish_epoch(sim.holding)?;
+        sim.publish_epoch(sim.holding, false)?;
         if sim.fleet.is_done() {
             return Ok("end of episode".to_string());
         }
@@ -520,7 +523,8 @@ enum Gathered {
 }
 
 /// In lockstep, how long the epoch's states wait for every command before
-/// they are published again (not recorded again). ground_control reads them
+/// they are published again (not recorded again; the altitudes, unstamped,
+/// not at all). ground_control reads them
 /// best effort, so one lost sample would otherwise cost the epoch a
 /// decision on its timeout (2 s by default) without that UAV. Secured, the
 /// first samples can also come before the reader holds the writer's keys.
@@ -546,7 +550,7 @@ where
             return Ok(Gathered::Lost(None));
         }
         tokio::select! {
-            _ = resend.tick(), if sim.opts.lockstep => sim.publish_epoch(true)?,
+            _ = resend.tick(), if sim.opts.lockstep => sim.publish_epoch(true, true)?,
             got = inputs.next() => match got {
                 None => return Ok(Gathered::Lost(None)),
                 Some((k, Err(e))) => {
