@@ -23,6 +23,7 @@
 //! - [`episode`]: one controller run over one episode.
 //! - [`learn`]: the trainer (feature `train`): DAgger warm start, DDPG/TD3
 //!   in the APC structure; its config and the direct search always.
+//! - [`heldout`]: held-out evaluation over a family of drawn days.
 //! - [`measure`]: the episode score, the transition gain over both runs'
 //!   window and its bound.
 //! - [`points`]: `x,y` CSV point lists.
@@ -38,6 +39,7 @@ pub mod control;
 pub mod env;
 pub mod episode;
 pub mod files;
+pub mod heldout;
 pub mod learn;
 pub mod measure;
 pub mod model;

@@ -1,5 +1,5 @@
-//! `uavreg eval --scenario FILE --controller hold|passive [--json] [--csv OUT]
-//! [--compare passive]`.
+//! `uavreg eval --scenario FILE --controller hold|passive|… [--json] [--csv OUT]
+//! [--compare passive] [--draw SEED | --draws N --seed S]`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -9,6 +9,7 @@ use serde_json::json;
 
 use super::SearchArgs;
 use crate::control::Controller;
+use crate::control::guard::{GuardConfig, Guarded};
 use crate::control::optimum::SearchConfig;
 use crate::control::passive::Passive;
 use crate::control::schedule::{ScheduleController, Switch};
@@ -42,8 +43,44 @@ pub struct Args {
     /// Write one row per epoch (epoch, served, score, x/y/E/H/status per UAV).
     #[arg(long, value_name = "OUT")]
     pub csv: Option<PathBuf>,
+    /// The day of the scenario's family to run (docs/model.md, "Families of
+    /// days"; 0: the file as written).
+    #[arg(long, default_value_t = 0, conflicts_with = "draws")]
+    pub draw: u64,
+    /// Score this many days of the family instead of one: the controller,
+    /// passive reaction and `planner:1` on each, summarised per controller.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub draws: Option<u64>,
+    /// First draw seed of `--draws` (days SEED, SEED+1, …; ≥ 1: seed 0 is
+    /// the file itself). The default is the first held-out seed, which no
+    /// training uses.
+    #[arg(long, default_value_t = crate::heldout::HELD_OUT_FIRST, requires = "draws",
+          value_parser = clap::value_parser!(u64).range(1..))]
+    pub seed: u64,
+    /// Run the controller under the runtime guard: passive reaction takes
+    /// over when the controller's commands predict fewer served users
+    /// (docs/model.md, "The runtime guard").
+    #[arg(long)]
+    pub guard: bool,
+    /// The guard's margin, users.
+    #[arg(long, default_value_t = GuardConfig::default().margin, requires = "guard")]
+    pub guard_margin: f64,
+    /// The guard's epochs in a row of falling short.
+    #[arg(long, default_value_t = GuardConfig::default().epochs, requires = "guard",
+          value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub guard_epochs: u32,
     #[command(flatten)]
     pub search: SearchArgs,
+}
+
+impl Args {
+    /// The guard's configuration, when `--guard` is given.
+    pub fn guard_config(&self) -> Option<GuardConfig> {
+        self.guard.then_some(GuardConfig {
+            margin: self.guard_margin,
+            epochs: self.guard_epochs,
+        })
+    }
 }
 
 /// Builds a controller from its command-line name; a policy is checked
@@ -120,16 +157,28 @@ fn write_csv(path: &PathBuf, ep: &Episode, beta: f64) -> Result<()> {
 pub fn run(a: Args) -> Result<()> {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
-    let s = super::load(&a.scenario)?;
+    if let Some(n) = a.draws {
+        return super::eval_draws::run(&a, n, out);
+    }
+    let s = super::load_draw(&a.scenario, a.draw)?;
     let search = a.search.config();
     // A schedule is kept by its type, to report its stage switches.
     let mut scheduled = match a.controller.strip_prefix("schedule:") {
         Some(file) => Some(schedule(Path::new(file), &s)?),
         None => None,
     };
+    if scheduled.is_some() && a.guard {
+        bail!("--guard: a schedule is not guarded (give one controller)");
+    }
     let mut other = match scheduled {
         Some(_) => None,
-        None => Some(controller(&a.controller, search, &s)?),
+        None => {
+            let c = controller(&a.controller, search, &s)?;
+            Some(match a.guard_config() {
+                Some(g) => Box::new(Guarded::new(c, g)) as Box<dyn Controller>,
+                None => c,
+            })
+        }
     };
     let ctrl: &mut dyn Controller = match (&mut scheduled, &mut other) {
         (Some(c), _) => c,
@@ -147,6 +196,7 @@ pub fn run(a: Args) -> Result<()> {
     let bar = super::progress::bar(horizon, &format!("eval {}", a.controller));
     let ep = run_episode_observed(&mut env, ctrl, &mut |t| bar.set_position(u64::from(t)));
     bar.finish_and_clear();
+    let guard = ctrl.guard_switches().to_vec();
     let switches: Option<Vec<Switch>> = scheduled.as_ref().map(|c| c.runner().switches().to_vec());
     let score = episode_score(&ep.served, p.beta, p.horizon);
     let gain = match base {
@@ -171,9 +221,32 @@ pub fn run(a: Args) -> Result<()> {
     }
     let switches = switches.as_deref().zip(scheduled.as_ref());
     if a.json {
-        let o = as_json(s.name(), &ep, score, gain, switches);
+        let mut o = as_json(s.name(), &ep, score, gain, switches);
+        o["draw"] = json!(s.draw);
+        if a.guard {
+            o["guard"] = json!(guard);
+        }
         outln!(out, "{o}");
         return Ok(());
+    }
+    if s.draw != 0 {
+        outln!(out, "draw {} of the {} family", s.draw, s.name());
+    }
+    for g in &guard {
+        match g.reason {
+            Some(r) => outln!(
+                out,
+                "epoch {}: passive reaction takes over ({r:?}; predicted {} vs passive's {})",
+                g.epoch,
+                g.predicted.0,
+                g.predicted.1
+            ),
+            None => outln!(
+                out,
+                "epoch {}: the lineup changed, the policy is back in charge",
+                g.epoch
+            ),
+        }
     }
     print_text(out, s.name(), &ep, score, gain, switches)
 }

@@ -10,6 +10,7 @@ macro_rules! outln {
 
 mod bag;
 mod eval;
+mod eval_draws;
 mod optimize;
 mod progress;
 mod report;
@@ -17,6 +18,7 @@ mod ros_nodes;
 mod served;
 #[cfg(feature = "train")]
 mod train;
+mod tune;
 mod users;
 
 use std::path::Path;
@@ -57,6 +59,8 @@ pub enum Command {
     GroundControl(ros_nodes::GroundControlArgs),
     /// The ROS 2 fleet_sim node: emulates a scenario's fleet and users.
     FleetSim(ros_nodes::FleetSimArgs),
+    /// Train a residual policy over a family's training days (no libtorch).
+    Tune(tune::Args),
     /// Recordings: `bag repair DIR` makes a cut one whole.
     Bag(bag::Args),
     /// Train a policy with DDPG in the APC structure (feature `train`).
@@ -93,6 +97,24 @@ impl SearchArgs {
 
 fn load(path: &Path) -> Result<Scenario> {
     Ok(Scenario::load(path)?)
+}
+
+/// The short hash of the checkout's HEAD, for a policy's provenance
+/// (`unknown` outside a git checkout).
+fn commit() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The day `draw` of the family of the scenario at `path` (0: the file).
+fn load_draw(path: &Path, draw: u64) -> Result<Scenario> {
+    let s = Scenario::load(path)?;
+    Ok(if draw == 0 { s } else { s.drawn(draw)? })
 }
 
 /// Writes `served` (epoch 0 first) as rows of ten, each headed by its
@@ -140,6 +162,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::GroundControl(a) => ros_nodes::run_ground_control(a, &cli.ros_args),
         Command::FleetSim(a) => ros_nodes::run_fleet_sim(a, &cli.ros_args),
         Command::Bag(a) => bag::run(a),
+        Command::Tune(a) => tune::run(a),
         #[cfg(feature = "train")]
         Command::Train(a) => train::run(a),
     }

@@ -47,16 +47,6 @@ pub struct Args {
 static STOP: AtomicBool = AtomicBool::new(false);
 static HANDLER: OnceLock<()> = OnceLock::new();
 
-fn commit() -> String {
-    std::process::Command::new("git")
-        .args(["rev-parse", "--short", "HEAD"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .unwrap_or_else(|| "unknown".into())
-}
-
 /// The configuration: defaults (or the paper's), then the scenario's `[train]`
 /// table, then the command line.
 pub fn config(a: &Args, scenario: &Scenario) -> Result<TrainConfig> {
@@ -172,7 +162,7 @@ pub fn run(a: Args) -> Result<()> {
         &result,
         &chosen,
         &command,
-        &commit(),
+        &super::commit(),
     )?;
     export::save(&sidecar, &meta, &chosen.weights)?;
     let e = &chosen.eval;

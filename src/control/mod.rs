@@ -7,10 +7,13 @@
 //! - [`matching`]: least-total-distance assignment of targets to UAVs.
 //! - [`planner`]: a proactive planner that moves before a known change.
 //! - [`handover`]: the placement pair a planner hands over to a joiner with.
-//! - [`trained`]: a trained actor.
+//! - [`trained`]: a trained actor (and a residual policy on the observed
+//!   planner).
+//! - [`guard`]: the runtime guard, passive reaction taking over a policy.
 //! - [`schedule`]: a policy schedule, one trained actor per lineup change.
 //! - [`targets`]: matched optimum targets and straight flight, shared.
 
+pub mod guard;
 pub mod handover;
 pub mod hold;
 pub mod matching;
@@ -66,6 +69,30 @@ pub trait Controller {
 
     /// The moves for epoch `view.epoch`, one per UAV of the scenario.
     fn act(&mut self, view: &View<'_>) -> Vec<Move>;
+
+    /// A guarded controller's switches between the policy and passive
+    /// reaction this episode ([`guard::Guarded`]); none for the others.
+    fn guard_switches(&self) -> &[guard::Switch] {
+        &[]
+    }
+}
+
+impl<C: Controller + ?Sized> Controller for Box<C> {
+    fn name(&self) -> String {
+        (**self).name()
+    }
+
+    fn reset(&mut self) {
+        (**self).reset();
+    }
+
+    fn act(&mut self, view: &View<'_>) -> Vec<Move> {
+        (**self).act(view)
+    }
+
+    fn guard_switches(&self) -> &[guard::Switch] {
+        (**self).guard_switches()
+    }
 }
 
 /// A controller name that is not one of [`model_based`]'s.
@@ -88,7 +115,8 @@ impl ControllerError {
 }
 
 /// The model-based controller named `spec`: `hold`, `passive`, or
-/// `planner[:LEAD[:sweep|:handover]]` (LEAD epochs ahead, default 2; `sweep`:
+/// `planner[:LEAD[:sweep|:handover|:observed]]` (LEAD epochs ahead, default 2;
+/// `observed`: only what a ground station sees, the users now; `sweep`:
 /// the next UAV to quit sweeps across its place; `handover`: before a join
 /// the serving UAVs wait where one slot reaches the best placement with the
 /// joiner). The error is one line.
@@ -115,9 +143,12 @@ pub fn model_based(
                 None => Ok(Box::new(planner)),
                 Some("sweep") => Ok(Box::new(planner.sweeping())),
                 Some("handover") => Ok(Box::new(planner.handing_over())),
+                Some("observed") => Ok(Box::new(planner.observed())),
                 Some(other) => Err(ControllerError::new(
                     s,
-                    format!("{s}: unknown planner option `{other}` (expected sweep or handover)"),
+                    format!(
+                        "{s}: unknown planner option `{other}` (expected sweep, handover or observed)"
+                    ),
                 )),
             }
         }

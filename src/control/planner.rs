@@ -11,6 +11,12 @@
 //! placement with the joiner ([`handover`](super::handover)), instead of
 //! any placement of their optimum.
 //!
+//! `observed` is the planner a ground station can run: it sees only the
+//! users now (no schedule of their motion) and a UAV's launch only once it
+//! climbs. It is the base of the residual policies
+//! ([`residual`](super::residual)); on days whose users stand still it makes
+//! the same moves as the planner with one epoch of lead.
+//!
 //! With `sweep`, the next UAV to quit does not hover at its place but sweeps
 //! back and forth across it, d_max each slot, along the axis that loses the
 //! fewest users: docs/model.md's level flight at v costs 0.72 of the hover power,
@@ -39,6 +45,7 @@ pub struct Planner {
     lead: u32,
     sweep: bool,
     handover: bool,
+    observed: bool,
     search: SearchConfig,
     /// Sweep axis (unit vector) per (set, snapshot, UAV).
     axes: HashMap<(PlanKey, usize), Point>,
@@ -55,6 +62,7 @@ impl Planner {
             lead,
             sweep: false,
             handover: false,
+            observed: false,
             search,
             axes: HashMap::new(),
             access: None,
@@ -67,6 +75,40 @@ impl Planner {
     pub fn sweeping(mut self) -> Self {
         self.sweep = true;
         self
+    }
+
+    /// The same planner, seeing only what a ground station sees (see the
+    /// module).
+    pub fn observed(mut self) -> Self {
+        self.observed = true;
+        self
+    }
+
+    /// The key of the users the planner places for at `epoch`: the crowd's
+    /// snapshot, or (observed) a hash of the users seen now.
+    fn users_key(&self, view: &View<'_>, epoch: u32) -> usize {
+        if self.observed {
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            for u in view.users {
+                u.x.to_bits().hash(&mut h);
+                u.y.to_bits().hash(&mut h);
+            }
+            h.finish() as usize
+        } else {
+            view.config.crowd.snapshot_at(epoch)
+        }
+    }
+
+    /// Fills `self.users` with the users placed for at `epoch` (observed:
+    /// the users now).
+    fn load_users(&mut self, view: &View<'_>, epoch: u32) {
+        if self.observed {
+            self.users.clear();
+            self.users.extend_from_slice(view.users);
+        } else {
+            view.config.crowd.positions_at(epoch, &mut self.users);
+        }
     }
 
     /// The same planner, handing over to a joiner (see the module).
@@ -87,15 +129,14 @@ impl Planner {
     ) {
         let Some((tc, after)) = change else { return };
         let joiners: Vec<usize> = (0..after.len()).filter(|&i| after[i] && !now[i]).collect();
-        let crowd = &view.config.crowd;
-        let pre = (now.to_vec(), crowd.snapshot_at(view.epoch));
-        let post = (after.clone(), crowd.snapshot_at(*tc));
+        let pre = (now.to_vec(), self.users_key(view, view.epoch));
+        let post = (after.clone(), self.users_key(view, *tc));
         if joiners.len() != 1 || self.cache.contains_key(&pre) || self.cache.contains_key(&post) {
             return;
         }
         let p = &view.config.params;
+        self.load_users(view, *tc);
         let access = self.access.get_or_insert_with(|| AccessModel::new(p));
-        crowd.positions_at(*tc, &mut self.users);
         let idx: Vec<usize> = (0..now.len()).filter(|&i| now[i] && after[i]).collect();
         if idx.len() + 1 != after.iter().filter(|a| **a).count() || idx.is_empty() {
             return;
@@ -144,14 +185,13 @@ impl Planner {
         targets: &Targets,
         i: usize,
     ) -> Point {
-        let crowd = &view.config.crowd;
-        let key = ((set.to_vec(), crowd.snapshot_at(users_epoch)), i);
+        let key = ((set.to_vec(), self.users_key(view, users_epoch)), i);
         if let Some(a) = self.axes.get(&key) {
             return *a;
         }
         let p = &view.config.params;
+        self.load_users(view, users_epoch);
         let access = self.access.get_or_insert_with(|| AccessModel::new(p));
-        crowd.positions_at(users_epoch, &mut self.users);
         let half = p.d_max / 2.0;
         let centre = targets.iter().find(|(j, _)| *j == i).map(|(_, q)| *q);
         let mut best = (i64::MIN, Point::new(1.0, 0.0));
@@ -191,13 +231,12 @@ impl Planner {
     /// computed once per (set, snapshot) from the UAVs' positions then.
     fn targets_for(&mut self, view: &View<'_>, set: &[bool], users_epoch: u32) -> Targets {
         let p = &view.config.params;
-        let crowd = &view.config.crowd;
-        let key = (set.to_vec(), crowd.snapshot_at(users_epoch));
+        let key = (set.to_vec(), self.users_key(view, users_epoch));
         if let Some(t) = self.cache.get(&key) {
             return t.clone();
         }
+        self.load_users(view, users_epoch);
         let access = self.access.get_or_insert_with(|| AccessModel::new(p));
-        crowd.positions_at(users_epoch, &mut self.users);
         let idx: Vec<usize> = (0..set.len()).filter(|&i| set[i]).collect();
         let here: Vec<Point> = idx.iter().map(|&i| view.uavs[i].pos).collect();
         let targets: Targets = idx
@@ -217,7 +256,7 @@ impl Planner {
 
 /// The serving set after the next lineup change and the epoch of that change,
 /// as predicted at `view` (quits at `costs[i]` unit·s per slot).
-fn next_change(view: &View<'_>, costs: &[f64]) -> Option<(u32, Vec<bool>)> {
+fn next_change(view: &View<'_>, costs: &[f64], observed: bool) -> Option<(u32, Vec<bool>)> {
     let p = &view.config.params;
     let t = view.epoch;
     let climb_slots = |alt: f64| {
@@ -234,6 +273,7 @@ fn next_change(view: &View<'_>, costs: &[f64]) -> Option<(u32, Vec<bool>)> {
                 Some(t + ((u.energy - p.e_thre) / cost - 1e-9).ceil().max(1.0) as u32)
             }
             Status::Ascending => Some(t + climb_slots(u.altitude)),
+            Status::Waiting if observed => None,
             Status::Waiting => u.launch.map(|l| l + climb_slots(p.h_min)),
             Status::Quit => None,
         })
@@ -257,7 +297,9 @@ fn next_change(view: &View<'_>, costs: &[f64]) -> Option<(u32, Vec<bool>)> {
 
 impl Controller for Planner {
     fn name(&self) -> String {
-        if self.handover {
+        if self.observed {
+            format!("planner(lead {}, observed)", self.lead)
+        } else if self.handover {
             format!("planner(lead {}, handover)", self.lead)
         } else {
             format!("planner(lead {})", self.lead)
@@ -308,7 +350,7 @@ impl Controller for Planner {
                 }
             })
             .collect();
-        let change = next_change(view, &costs);
+        let change = next_change(view, &costs, self.observed);
         if self.handover {
             self.prepare_handover(view, &now, &change);
         }
@@ -317,6 +359,7 @@ impl Controller for Planner {
         // user move, else now.
         let (set, users_epoch) = match &change {
             Some((tc, after)) if *tc <= t + self.lead => (after.clone(), *tc),
+            _ if self.observed => (now.clone(), t),
             _ => {
                 let soon =
                     (t + 1..=t + self.lead).find(|&e| crowd.snapshot_at(e) != crowd.snapshot_at(t));

@@ -12,7 +12,7 @@ use crate::model::users::Crowd;
 use crate::model::{Evaluator, Params, Point};
 
 pub use spaces::{
-    ActionDecoding, ActionSpace, Block, EdgeRule, Move, StateLayout, shorten_to_area,
+    ActionDecoding, ActionSpace, Block, EdgeRule, Move, Residual, StateLayout, shorten_to_area,
 };
 pub use uav::{Status, Uav, UavInit, default_names};
 

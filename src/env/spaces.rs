@@ -252,9 +252,153 @@ impl ActionSpace {
     }
 }
 
+/// A residual policy (docs/model.md, "Residual policies"): the actor
+/// corrects the moves of a base controller that a ground station can run,
+/// and reads, beside the scenario's state, a view of the users.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Residual {
+    /// The base controller, `planner:LEAD:observed` (sees the users now).
+    pub base: String,
+    /// Longest correction, as a fraction of d_max (in (0, 2]).
+    pub scale: f64,
+}
+
+impl Residual {
+    /// The base planner's lead: `planner:LEAD:observed` gives LEAD (1..=10);
+    /// anything else is not a base.
+    pub fn lead(&self) -> Option<u32> {
+        let rest = self.base.strip_prefix("planner:")?;
+        let lead = rest.strip_suffix(":observed")?.parse().ok()?;
+        (1..=10).contains(&lead).then_some(lead)
+    }
+
+    /// Inputs the user view appends to the state for `n` UAVs: per UAV the
+    /// base move's east and north components, then per UAV the users in its
+    /// coverage disk.
+    pub fn view_dim(n: usize) -> usize {
+        3 * n
+    }
+
+    /// Appends the user view to `out`: the base moves `base` as vectors
+    /// (units), then, for each UAV at `positions`, the users of `users`
+    /// within `radius` of it times N / N_u (1 when the users spread evenly
+    /// over the N disks).
+    pub fn encode_view(
+        base: &[Move],
+        positions: &[Point],
+        users: &[Point],
+        radius: f64,
+        out: &mut Vec<f64>,
+    ) {
+        out.extend(base.iter().map(|m| m.distance * m.direction.cos()));
+        out.extend(base.iter().map(|m| m.distance * m.direction.sin()));
+        let n = positions.len() as f64;
+        let total = users.len().max(1) as f64;
+        let r2 = radius * radius;
+        out.extend(positions.iter().map(|p| {
+            let near = users
+                .iter()
+                .filter(|u| (u.x - p.x).powi(2) + (u.y - p.y).powi(2) <= r2)
+                .count();
+            near as f64 * n / total
+        }));
+    }
+
+    /// The moves: each base move as a vector plus the actor's correction
+    /// `scale`·d_max·(a_i, a_{N+i}) (each a clamped to [−1, 1]; NaN: no
+    /// correction), at most d_max long.
+    pub fn correct(&self, base: &[Move], action: &[f64], d_max: f64) -> Vec<Move> {
+        let n = base.len();
+        let a = |k: usize| {
+            let v = action.get(k).copied().unwrap_or(0.0);
+            if v.is_finite() {
+                v.clamp(-1.0, 1.0)
+            } else {
+                0.0
+            }
+        };
+        let r = self.scale * d_max;
+        base.iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let x = m.distance * m.direction.cos() + r * a(i);
+                let y = m.distance * m.direction.sin() + r * a(n + i);
+                let d = x.hypot(y);
+                if d < 1e-12 {
+                    Move::HOVER
+                } else {
+                    Move {
+                        direction: y.atan2(x).rem_euclid(std::f64::consts::TAU),
+                        distance: d.min(d_max),
+                    }
+                    .sanitized(d_max)
+                }
+            })
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_zero_residual_is_the_base() {
+        let r = Residual {
+            base: "planner:1:observed".into(),
+            scale: 0.5,
+        };
+        let base = vec![
+            Move {
+                direction: 1.0,
+                distance: 0.7,
+            },
+            Move::HOVER,
+        ];
+        let m = r.correct(&base, &[0.0; 4], 1.0);
+        assert!((m[0].direction - 1.0).abs() < 1e-12 && (m[0].distance - 0.7).abs() < 1e-12);
+        assert_eq!(m[1], Move::HOVER);
+        // A full correction east on a hovering UAV: scale·d_max east; past
+        // d_max it is cut.
+        let m = r.correct(&base, &[0.0, 1.0, 0.0, 0.0], 1.0);
+        assert!((m[1].distance - 0.5).abs() < 1e-12 && m[1].direction.abs() < 1e-12);
+        let m = r.correct(
+            &[Move {
+                direction: 0.0,
+                distance: 1.0,
+            }],
+            &[1.0, 0.0],
+            1.0,
+        );
+        assert_eq!(m[0].distance, 1.0);
+        let m = r.correct(&base, &[f64::NAN, 0.0, 0.0, 0.0], 1.0);
+        assert!((m[0].distance - 0.7).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_user_view_counts_users_in_each_disk() {
+        let mut out = Vec::new();
+        let users = [
+            Point::new(0.0, 0.0),
+            Point::new(0.5, 0.0),
+            Point::new(5.0, 5.0),
+            Point::new(9.0, 9.0),
+        ];
+        let at = [Point::new(0.0, 0.0), Point::new(5.0, 5.0)];
+        let base = [
+            Move {
+                direction: std::f64::consts::FRAC_PI_2,
+                distance: 1.0,
+            },
+            Move::HOVER,
+        ];
+        Residual::encode_view(&base, &at, &users, 1.0, &mut out);
+        assert_eq!(out.len(), Residual::view_dim(2));
+        assert!(out[0].abs() < 1e-12 && (out[2] - 1.0).abs() < 1e-12);
+        // 2 and 1 of 4 users, times N / N_u = 2 / 4.
+        assert_eq!(&out[4..], &[1.0, 0.5]);
+    }
 
     #[test]
     fn action_round_trip() {

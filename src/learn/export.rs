@@ -212,6 +212,7 @@ pub fn policy_meta(
                 .map_err(|e| ConfigError::rule("", e.to_string()))?,
         },
         evaluation: chosen.eval.clone(),
+        residual: None,
     })
 }
 

@@ -8,6 +8,7 @@
 //! - `replay`, `rollout`: the replay buffer; a worker's environment + noise.
 //! - `host`: the APC host and workers (Algorithms 1 and 2), or plain DDPG.
 //! - `export`: choosing the best agent, evaluating it, writing the policy.
+//! - [`family`]: residual policies searched over a family's training days.
 //! - [`search`]: the direct search on the episode score (no libtorch).
 //! - [`error`]: [`ConfigError`] and [`TrainError`].
 
@@ -19,6 +20,7 @@ pub mod demo;
 pub mod error;
 #[cfg(feature = "train")]
 pub mod export;
+pub mod family;
 #[cfg(feature = "train")]
 pub mod host;
 #[cfg(feature = "train")]

@@ -165,13 +165,14 @@ fn direction(seed: u64, generation: u64, k: usize, len: usize, out: &mut Vec<f32
     }));
 }
 
+/// What a search maximises: the score of a candidate's weights (a failed
+/// candidate scores −∞). It is called from several threads at once.
+pub type Objective<'a> = dyn Fn(&ActorWeights) -> f64 + Sync + 'a;
+
 /// Scores the candidates θ + s_i·σ·δ_{k_i} for `jobs` = [(k_i, s_i)], spread
 /// over `threads` threads; results in the order of `jobs`.
-#[allow(clippy::too_many_arguments)]
 fn score_candidates(
-    config: &Arc<EnvConfig>,
-    norm: &Normalization,
-    space: &ActionSpace,
+    objective: &Objective<'_>,
     shape: &ActorWeights,
     theta: &[f32],
     s: &SearchSettings,
@@ -184,7 +185,6 @@ fn score_candidates(
     std::thread::scope(|scope| {
         for (job_chunk, out) in jobs.chunks(chunk).zip(scores.chunks_mut(chunk)) {
             scope.spawn(move || {
-                let mut env = Env::new(Arc::clone(config));
                 let mut delta = Vec::new();
                 let mut cand = vec![0.0f32; theta.len()];
                 for (&(k, sign), o) in job_chunk.iter().zip(out.iter_mut()) {
@@ -193,8 +193,7 @@ fn score_candidates(
                     for ((c, t), d) in cand.iter_mut().zip(theta).zip(&delta) {
                         *c = t + amp * d;
                     }
-                    let w = unflatten(shape, &cand);
-                    *o = greedy_score(&mut env, &w, norm, space).unwrap_or(f64::NEG_INFINITY);
+                    *o = objective(&unflatten(shape, &cand));
                 }
             });
         }
@@ -202,9 +201,10 @@ fn score_candidates(
     scores
 }
 
-/// Runs the search from `start` on `config`. Stops after `s.generations`
-/// generations, past `s.max_seconds`, or when `stop` is set; calls `progress` after each
-/// generation.
+/// Runs the search from `start` on `config`'s one deterministic episode
+/// (the objective is its greedy episode score). Stops after
+/// `s.generations` generations, past `s.max_seconds`, or when `stop` is
+/// set; calls `progress` after each generation.
 pub fn search(
     config: &Arc<EnvConfig>,
     norm: &Normalization,
@@ -214,14 +214,31 @@ pub fn search(
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&SearchLog),
 ) -> Result<SearchOutcome, WeightsError> {
+    Actor::new(start, norm)?;
+    let objective = |w: &ActorWeights| {
+        let mut env = Env::new(Arc::clone(config));
+        greedy_score(&mut env, w, norm, space).unwrap_or(f64::NEG_INFINITY)
+    };
+    Ok(search_objective(&objective, start, s, stop, progress))
+}
+
+/// The search of the module's description on any objective, from `start`.
+/// Stops after `s.generations` generations, past `s.max_seconds`, or when
+/// `stop` is set; calls `progress` after each generation.
+pub fn search_objective(
+    objective: &Objective<'_>,
+    start: &ActorWeights,
+    s: &SearchSettings,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(&SearchLog),
+) -> SearchOutcome {
     let began = Instant::now();
     let threads = if s.threads > 0 {
         s.threads
     } else {
         std::thread::available_parallelism().map_or(2, |n| n.get())
     };
-    let mut env = Env::new(Arc::clone(config));
-    let start_score = greedy_score(&mut env, start, norm, space)?;
+    let start_score = objective(start);
     let mut theta = flatten(start);
     let mut score = start_score;
     let mut episodes = 1u64;
@@ -239,7 +256,7 @@ pub fn search(
         let jobs: Vec<(usize, f32)> = (0..s.directions)
             .flat_map(|k| [(k, 1.0f32), (k, -1.0f32)])
             .collect();
-        let r = score_candidates(config, norm, space, start, &theta, s, g, &jobs, threads);
+        let r = score_candidates(objective, start, &theta, s, g, &jobs, threads);
         episodes += r.len() as u64;
         // Pairs (k, SC(θ+σδ_k), SC(θ−σδ_k)), the best `top` by their better side.
         let mut pairs: Vec<(usize, f64, f64)> = (0..s.directions)
@@ -268,8 +285,7 @@ pub fn search(
                     *t += c * d;
                 }
             }
-            let w = unflatten(start, &next);
-            let sc = greedy_score(&mut env, &w, norm, space).unwrap_or(f64::NEG_INFINITY);
+            let sc = objective(&unflatten(start, &next));
             episodes += 1;
             candidates.push((next, sc));
         }
@@ -296,14 +312,14 @@ pub fn search(
             generation_best: gen_best,
         });
     }
-    Ok(SearchOutcome {
+    SearchOutcome {
         weights: unflatten(start, &theta),
         score,
         start_score,
         episodes,
         generations,
         wall_s: began.elapsed().as_secs_f64(),
-    })
+    }
 }
 
 #[cfg(test)]

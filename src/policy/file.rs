@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::actor::{Actor, ActorWeights, LayerWeights, Normalization};
 use super::error::{PolicyError, WeightsError};
 pub use crate::env::EdgeRule;
-use crate::env::{ActionDecoding, ActionSpace, EnvConfig, StateLayout};
+use crate::env::{ActionDecoding, ActionSpace, EnvConfig, Residual, StateLayout};
 
 /// The sidecar's `format` value this version reads and writes.
 pub const FORMAT: &str = "uavreg-policy/1";
@@ -143,6 +143,23 @@ pub struct PolicyMeta {
     /// Evaluation.
     #[serde(default)]
     pub evaluation: EvalMeta,
+    /// A residual policy's base and correction (absent: the actor's
+    /// output is the moves).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub residual: Option<Residual>,
+}
+
+impl PolicyMeta {
+    /// The state dimension the actor reads: the layout's, plus the user
+    /// view for a residual policy.
+    pub fn state_dim(&self) -> usize {
+        let s = &self.scenario;
+        s.layout.dim(s.uavs)
+            + self
+                .residual
+                .as_ref()
+                .map_or(0, |_| Residual::view_dim(s.uavs))
+    }
 }
 
 /// A loaded policy: its sidecar and its runnable actor.
@@ -266,7 +283,21 @@ impl Policy {
                 s.action_dim
             )));
         }
-        if s.state_dim != s.layout.dim(s.uavs) || s.action_dim != 2 * s.uavs {
+        if let Some(r) = &meta.residual {
+            if !(r.scale.is_finite() && r.scale > 0.0 && r.scale <= 2.0) {
+                return Err(bad(format!(
+                    "residual.scale must be in (0, 2] (got {})",
+                    r.scale
+                )));
+            }
+            if r.lead().is_none() {
+                return Err(bad(format!(
+                    "residual.base `{}` is not planner:LEAD:observed",
+                    r.base
+                )));
+            }
+        }
+        if s.state_dim != meta.state_dim() || s.action_dim != 2 * s.uavs {
             return Err(bad(format!(
                 "dimensions do not fit {} UAVs in layout {}",
                 s.uavs,

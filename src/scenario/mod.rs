@@ -3,11 +3,13 @@
 //! the field and what is wrong.
 //!
 //! - [`file`](mod@file): the file as written, and its TOML parse;
+//! - [`family`]: the family of days a file stands for, one day per seed;
 //! - `build`: the checks and the environment it defines;
 //! - [`error`]: the error, [`ScenarioError`].
 
 mod build;
 pub mod error;
+pub mod family;
 pub mod file;
 
 use std::path::{Path, PathBuf};
@@ -107,10 +109,12 @@ pub const DEFAULT_USER_SEED: u64 = 1;
 pub struct Scenario {
     /// Where it was read from.
     pub path: PathBuf,
-    /// The file as parsed.
+    /// The file as parsed (for a drawn day, the drawn file).
     pub file: ScenarioFile,
     /// The environment it defines.
     pub config: Arc<EnvConfig>,
+    /// The day of the file's family (0: the file as written).
+    pub draw: u64,
 }
 
 impl Scenario {
@@ -136,6 +140,27 @@ impl Scenario {
             path: path.to_path_buf(),
             file,
             config: Arc::new(config),
+            draw: 0,
+        })
+    }
+
+    /// The day of this scenario's family drawn from `seed` (docs/model.md,
+    /// "Families of days"); seed 0 is the file as written. Draw from the
+    /// scenario as loaded: a drawn day's file is the drawn one.
+    pub fn drawn(&self, seed: u64) -> Result<Self, ScenarioError> {
+        let kind = entry_of(&self.file.name).map(|e| e.kind);
+        let file = family::draw(&self.file, kind, seed);
+        let name = self.path.display().to_string();
+        let config = build::build(&file, &self.path).map_err(|e| {
+            let mut e = e.in_file(&name);
+            e.reason = format!("{} (draw {seed})", e.reason);
+            e
+        })?;
+        Ok(Self {
+            path: self.path.clone(),
+            file,
+            config: Arc::new(config),
+            draw: seed,
         })
     }
 

@@ -1,0 +1,136 @@
+//! `uavreg eval --draws N --seed S`: held-out evaluation over N days of a
+//! scenario's family ([`crate::heldout`]), one line per controller, or every
+//! day's row with `--json`.
+
+use std::io::Write;
+
+use anyhow::Result;
+use serde_json::json;
+
+use super::eval::{Args, controller};
+use crate::control::Controller;
+use crate::control::guard::Guarded;
+use crate::heldout::{DrawRow, Summary, score_draws, summarise};
+
+/// Scores `n` days from `a.seed` and prints the summary.
+pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
+    let s = super::load(&a.scenario)?;
+    let search = a.search.config();
+    let seeds: Vec<u64> = (a.seed..a.seed.saturating_add(n)).collect();
+    let bar = super::progress::bar(n, &format!("eval {} over {n} days", a.controller));
+    let workers = std::thread::available_parallelism().map_or(1, |p| p.get());
+    let spec = a.controller.clone();
+    let guard = a.guard_config();
+    let rows = score_draws(
+        &s,
+        &seeds,
+        workers,
+        &|day| {
+            let c = controller(&spec, search, day)?;
+            Ok(vec![match guard {
+                Some(g) => Box::new(Guarded::new(c, g)) as Box<dyn Controller>,
+                None => c,
+            }])
+        },
+        &|| bar.inc(1),
+    )?;
+    let label = if a.guard {
+        format!("{} (guarded)", a.controller)
+    } else {
+        a.controller.clone()
+    };
+    bar.finish_and_clear();
+    // The references are summarised as controllers too.
+    let names = [label.as_str(), "passive", "planner:1"];
+    let with_refs: Vec<DrawRow> = rows
+        .iter()
+        .map(|r| DrawRow {
+            scores: vec![r.scores[0], r.passive, r.planner],
+            terminated: vec![r.terminated[0], false, false],
+            takeovers: vec![r.takeovers[0], 0, 0],
+            ..r.clone()
+        })
+        .collect();
+    let sums: Vec<(Summary, Summary)> =
+        (0..names.len()).map(|k| summarise(&with_refs, k)).collect();
+    if a.json {
+        let o = json!({
+            "scenario": s.name(),
+            "seed": a.seed,
+            "draws": n,
+            "controllers": names,
+            "summary": names.iter().zip(&sums).enumerate().map(|(k, (c, (p, q)))| json!({
+                "controller": c,
+                "mean_score": mean(with_refs.iter().map(|r| r.scores[k])),
+                "vs_passive": p,
+                "vs_planner": q,
+                "worst_draw": rows.get(p.worst_at).map(|r| r.draw),
+            })).collect::<Vec<_>>(),
+            "rows": rows.iter().map(|r| json!({
+                "draw": r.draw,
+                "score": r.scores[0],
+                "passive": r.passive,
+                "planner": r.planner,
+                "terminated": r.terminated[0],
+                "takeovers": r.takeovers[0],
+            })).collect::<Vec<_>>(),
+        });
+        outln!(out, "{o}");
+        return Ok(());
+    }
+    outln!(
+        out,
+        "{} family, {n} days (draws {}..{}): ratio of each day's SC to passive's and planner:1's",
+        s.name(),
+        a.seed,
+        a.seed + n - 1
+    );
+    outln!(
+        out,
+        "{:<34} {:>10} {:>18} {:>18} {:>9} {:>16}",
+        "controller",
+        "mean SC",
+        "/ passive (95%)",
+        "/ planner:1 (95%)",
+        "≥ passive",
+        "worst (draw)"
+    );
+    for (k, (c, (p, q))) in names.iter().zip(&sums).enumerate() {
+        let worst_draw = rows.get(p.worst_at).map_or(0, |r| r.draw);
+        outln!(
+            out,
+            "{:<34} {:>10.0} {:>9.2}% ±{:>5.2} {:>9.2}% ±{:>5.2} {:>8.0}% {:>8.2}% ({})",
+            c,
+            mean(with_refs.iter().map(|r| r.scores[k])),
+            100.0 * p.mean,
+            100.0 * p.half_width,
+            100.0 * q.mean,
+            100.0 * q.half_width,
+            100.0 * p.at_least_one,
+            100.0 * p.worst,
+            worst_draw
+        );
+    }
+    if a.guard {
+        let days = rows.iter().filter(|r| r.takeovers[0] > 0).count();
+        let total: usize = rows.iter().map(|r| r.takeovers[0]).sum();
+        outln!(
+            out,
+            "the guard handed {total} times to passive reaction, on {days} of {n} days"
+        );
+    }
+    let terminated = rows.iter().filter(|r| r.terminated[0]).count();
+    if terminated > 0 {
+        outln!(
+            out,
+            "{terminated} of {n} days of {} ended by a move out of the area",
+            a.controller
+        );
+    }
+    Ok(())
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 { 0.0 } else { s / n as f64 }
+}

@@ -1,0 +1,292 @@
+//! `uavreg tune --scenario FILE --out policies/NAME [--days K] [--seed S] …`:
+//! a residual policy on the observed planner, searched over K training
+//! days of the scenario's family ([`crate::learn::family`]). No libtorch.
+//! Writes NAME.toml, NAME.safetensors and NAME.search.csv.
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+use anyhow::{Context, Result, anyhow};
+
+use crate::control::optimum::{SearchConfig, static_optimum};
+use crate::control::passive::Passive;
+use crate::control::trained::PolicyController;
+use crate::env::{ActionDecoding, EdgeRule, Env, Residual, Status};
+use crate::episode::run_episode;
+use crate::learn::family::{
+    FamilySettings, initial_weights, policy_from, residual_normalization, train,
+};
+use crate::learn::search::SearchSettings;
+use crate::measure::{episode_score, settled_level, transition_gain};
+use crate::model::AccessModel;
+use crate::policy::file::{
+    ActionMeta, ActorMeta, EvalMeta, FORMAT, ScenarioRef, TrainingMeta, sha256_hex,
+};
+use crate::policy::{Policy, PolicyMeta};
+
+/// Options of `tune`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Scenario file (TOML): the family's file.
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// Output path without extension, e.g. `policies/quit-n5`.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Training days of the family.
+    #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+    pub days: u64,
+    /// First training day's draw seed (days FIRST .. FIRST + DAYS − 1, all
+    /// below the held-out seeds).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+    pub first_day: u64,
+    /// Seed of the initial weights and of the search's directions.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// The base planner's lead, epochs.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=10))]
+    pub lead: u32,
+    /// Longest correction, as a fraction of d_max.
+    #[arg(long, default_value_t = 0.5)]
+    pub scale: f64,
+    /// Hidden widths of the actor, comma-separated.
+    #[arg(long, default_value = "64,64", value_delimiter = ',')]
+    pub hidden: Vec<usize>,
+    /// Search generations.
+    #[arg(long, default_value_t = 300)]
+    pub generations: u64,
+    /// Mirrored direction pairs per generation.
+    #[arg(long, default_value_t = 8)]
+    pub directions: usize,
+    /// Perturbation σ per weight.
+    #[arg(long, default_value_t = 0.02)]
+    pub sigma: f64,
+    /// Wall-clock budget of the search, minutes (0: none; a budget makes
+    /// the outcome depend on the machine's speed).
+    #[arg(long, default_value_t = 0.0)]
+    pub max_minutes: f64,
+    /// Search threads (0: one per core). The outcome does not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+/// Trains, writes the policy and prints where it went.
+pub fn run(a: Args) -> Result<()> {
+    if !(a.scale.is_finite() && a.scale > 0.0 && a.scale <= 2.0) {
+        return Err(anyhow!("--scale must be in (0, 2] (got {})", a.scale));
+    }
+    if a.hidden.is_empty() || a.hidden.iter().any(|&h| h == 0 || h > 4096) {
+        return Err(anyhow!("--hidden: widths must be 1..=4096, at least one"));
+    }
+    let scenario = super::load(&a.scenario)?;
+    let name = a
+        .out
+        .file_name()
+        .and_then(|s| s.to_str())
+        .ok_or_else(|| anyhow!("--out {}: needs a file name", a.out.display()))?
+        .to_string();
+    let residual = Residual {
+        base: format!("planner:{}:observed", a.lead),
+        scale: a.scale,
+    };
+    let settings = FamilySettings {
+        days: a.days as usize,
+        first_day: a.first_day,
+        hidden: a.hidden.clone(),
+        residual: residual.clone(),
+        init_seed: a.seed,
+        search: SearchSettings {
+            generations: a.generations,
+            directions: a.directions.max(1),
+            sigma: a.sigma,
+            step: 0.5,
+            top: a.directions.clamp(1, 4),
+            threads: a.threads,
+            seed: a.seed,
+            max_seconds: a.max_minutes * 60.0,
+        },
+    };
+    let mut meta = sidecar(&a, &scenario, &name, residual)?;
+    let n = scenario.config.uavs.len();
+    let start = initial_weights(meta.state_dim(), &a.hidden, 2 * n, a.seed);
+    let log_path = a.out.with_extension("search.csv");
+    if let Some(dir) = log_path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
+    }
+    let mut log = std::io::BufWriter::new(
+        std::fs::File::create(&log_path)
+            .with_context(|| format!("{}: cannot create", log_path.display()))?,
+    );
+    writeln!(log, "generation,episodes,elapsed_s,score,generation_best")?;
+    let bar = super::progress::bar(a.generations, &format!("tune {name}"));
+    let stop = AtomicBool::new(false);
+    let mut io_error = None;
+    let outcome = train(&scenario, &meta, &start, &settings, &stop, &mut |g| {
+        bar.set_position(g.generation);
+        if let Err(e) = writeln!(
+            log,
+            "{},{},{:.3},{},{}",
+            g.generation, g.episodes, g.elapsed_s, g.score, g.generation_best
+        ) {
+            io_error.get_or_insert(e);
+        }
+    })?;
+    bar.finish_and_clear();
+    if let Some(e) = io_error {
+        return Err(anyhow!("{}: {e}", log_path.display()));
+    }
+    log.flush()?;
+    // Per candidate an episode per training day.
+    meta.training.episodes = outcome.episodes * a.days;
+    meta.training.search_generations = outcome.generations;
+    meta.training.search_episodes = outcome.episodes * a.days;
+    meta.training.search_wall_time_s = outcome.wall_s;
+    meta.training.wall_time_s = outcome.wall_s;
+    meta.evaluation = evaluate(&scenario, &meta, &outcome.weights)?;
+    let sidecar = a.out.with_extension("toml");
+    Policy::save(&sidecar, &meta, &outcome.weights)?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    outln!(
+        out,
+        "{name}: mean ratio to the base over {} training days {:.5} → {:.5} in {} generations ({:.0} s); on the file: SC {:.0} (passive {:.0})",
+        a.days,
+        outcome.start_score,
+        outcome.score,
+        outcome.generations,
+        outcome.wall_s,
+        meta.evaluation.score,
+        meta.evaluation.passive_score
+    );
+    outln!(
+        out,
+        "wrote {} and {}",
+        sidecar.display(),
+        log_path.display()
+    );
+    Ok(())
+}
+
+/// The sidecar before training: shape, normalisation, provenance.
+fn sidecar(
+    a: &Args,
+    scenario: &crate::scenario::Scenario,
+    name: &str,
+    residual: Residual,
+) -> Result<PolicyMeta> {
+    let c = &scenario.config;
+    let n = c.uavs.len();
+    let bytes = std::fs::read(&scenario.path)
+        .with_context(|| format!("{}: cannot read", scenario.path.display()))?;
+    let mut hyper = toml::Table::new();
+    hyper.insert("days".into(), (a.days as i64).into());
+    hyper.insert("first_day".into(), (a.first_day as i64).into());
+    hyper.insert("lead".into(), i64::from(a.lead).into());
+    hyper.insert("scale".into(), a.scale.into());
+    hyper.insert(
+        "hidden".into(),
+        toml::Value::Array(a.hidden.iter().map(|&h| (h as i64).into()).collect()),
+    );
+    hyper.insert("generations".into(), (a.generations as i64).into());
+    hyper.insert("directions".into(), (a.directions as i64).into());
+    hyper.insert("sigma".into(), a.sigma.into());
+    hyper.insert("max_minutes".into(), a.max_minutes.into());
+    let mut meta = PolicyMeta {
+        format: FORMAT.into(),
+        name: name.into(),
+        weights: format!("{name}.safetensors"),
+        scenario: ScenarioRef {
+            name: scenario.name().into(),
+            sha256: sha256_hex(&bytes),
+            uavs: n,
+            layout: c.layout,
+            state_dim: 0,
+            action_dim: 2 * n,
+        },
+        normalization: residual_normalization(scenario),
+        action: ActionMeta {
+            d_max: c.params.d_max,
+            edge: EdgeRule::Shorten,
+            decoding: ActionDecoding::Cartesian,
+        },
+        actor: ActorMeta {
+            hidden: a.hidden.clone(),
+        },
+        training: TrainingMeta {
+            command: command_line(a),
+            algorithm: "residual+family-search".into(),
+            seed: a.seed,
+            workers: 1,
+            commit: super::commit(),
+            hyperparameters: hyper,
+            ..Default::default()
+        },
+        evaluation: EvalMeta::default(),
+        residual: Some(residual),
+    };
+    meta.scenario.state_dim = meta.state_dim();
+    Ok(meta)
+}
+
+/// The policy's figures on the file as written (draw 0), beside passive's.
+fn evaluate(
+    scenario: &crate::scenario::Scenario,
+    meta: &PolicyMeta,
+    weights: &crate::policy::ActorWeights,
+) -> Result<EvalMeta> {
+    let policy =
+        policy_from(meta, weights).ok_or_else(|| anyhow!("the searched weights do not run"))?;
+    let mut env = Env::new(scenario.config.clone());
+    let p = &scenario.config.params;
+    let ep = run_episode(&mut env, &mut PolicyController::new(policy));
+    let passive = run_episode(&mut env, &mut Passive::default());
+    let serving_end = passive.frames.last().map_or(0, |f| {
+        f.iter().filter(|u| u.status == Status::Serving).count()
+    });
+    let optimum = static_optimum(
+        &AccessModel::new(p),
+        env.users(),
+        serving_end,
+        p.area_side,
+        &SearchConfig::default(),
+        None,
+    )
+    .served;
+    let gain = transition_gain(
+        &passive.served,
+        &passive.changes,
+        &ep.served,
+        &ep.changes,
+        p.beta,
+    );
+    Ok(EvalMeta {
+        score: episode_score(&ep.served, p.beta, p.horizon),
+        final_served: *ep.served.last().unwrap_or(&0),
+        settled_served: settled_level(&ep.served),
+        optimum,
+        passive_score: episode_score(&passive.served, p.beta, p.horizon),
+        gain: gain.map(|g| g.gain),
+        window: gain.map(|g| [g.from, g.to]),
+    })
+}
+
+/// The command that reproduces this run, every option written out.
+fn command_line(a: &Args) -> String {
+    let hidden: Vec<String> = a.hidden.iter().map(usize::to_string).collect();
+    format!(
+        "uavreg tune --scenario {} --out {} --days {} --first-day {} --seed {} --lead {} --scale {} --hidden {} --generations {} --directions {} --sigma {} --max-minutes {}",
+        a.scenario.display(),
+        a.out.display(),
+        a.days,
+        a.first_day,
+        a.seed,
+        a.lead,
+        a.scale,
+        hidden.join(","),
+        a.generations,
+        a.directions,
+        a.sigma,
+        a.max_minutes
+    )
+}

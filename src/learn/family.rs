@@ -1,0 +1,220 @@
+//! Training over a family of days (docs/training.md, "Residual policies
+//! over a family"): a residual policy on the observed planner, its weights
+//! searched (the direct search of [`search`](super::search)) on the mean
+//! score over many *training* days of the family, the same days for every
+//! candidate (common random numbers). No libtorch.
+//!
+//! Training days are drawn from seeds below [`HELD_OUT_FIRST`]; evaluation
+//! uses seeds from it on, so a training run never sees an evaluation day.
+//!
+//! The actor starts with a zero output layer: the untrained policy is its
+//! base, and the search never ends below its start on the training days.
+
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use super::search::{SearchLog, SearchOutcome, SearchSettings, search_objective};
+use crate::control::optimum::SearchConfig;
+use crate::control::planner::Planner;
+use crate::control::trained::PolicyController;
+use crate::env::{Env, Residual};
+use crate::episode::run_episode;
+use crate::heldout::HELD_OUT_FIRST;
+use crate::measure::episode_score;
+use crate::policy::{ActorWeights, LayerWeights, Normalization, Policy, PolicyMeta};
+use crate::scenario::{Scenario, ScenarioError};
+
+/// The settings of a family run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FamilySettings {
+    /// Training days.
+    pub days: usize,
+    /// First training draw seed (days `first_day .. first_day + days`).
+    pub first_day: u64,
+    /// Hidden widths of the actor.
+    pub hidden: Vec<usize>,
+    /// The residual: its base and its scale.
+    pub residual: Residual,
+    /// Seed of the hidden layers' initial weights.
+    pub init_seed: u64,
+    /// The direct search.
+    pub search: SearchSettings,
+}
+
+/// Why a family run cannot start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FamilyError {
+    /// The training days would reach the held-out seeds, or there are none.
+    #[error(
+        "training days {first}..{last} must be at least 1 day and end below the held-out seeds ({HELD_OUT_FIRST}..)"
+    )]
+    Seeds {
+        /// First seed.
+        first: u64,
+        /// Last seed.
+        last: u64,
+    },
+    /// The residual's base is not `planner:LEAD:observed`.
+    #[error("residual base `{0}` is not planner:LEAD:observed")]
+    Base(String),
+    /// A drawn day does not build.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+}
+
+/// One training day: its scenario, its base planner after one run (holding
+/// the day's targets) and the base's score.
+struct Day {
+    config: Arc<crate::env::EnvConfig>,
+    base: Planner,
+    base_score: f64,
+}
+
+/// The seeds of the training days of `s`.
+pub fn training_seeds(s: &FamilySettings) -> Result<Vec<u64>, FamilyError> {
+    let last = s.first_day.saturating_add(s.days as u64).saturating_sub(1);
+    if s.days == 0 || s.first_day == 0 || last >= HELD_OUT_FIRST {
+        return Err(FamilyError::Seeds {
+            first: s.first_day,
+            last,
+        });
+    }
+    Ok((s.first_day..=last).collect())
+}
+
+/// The normalisation of a residual policy on `scenario`: the layout's, then
+/// the user view's (base moves over d_max, user counts around 1).
+pub fn residual_normalization(scenario: &Scenario) -> Normalization {
+    let c = &scenario.config;
+    let n = c.uavs.len();
+    let mut norm = Normalization::for_scenario(c);
+    for _ in 0..2 * n {
+        norm.mean.push(0.0);
+        norm.scale.push(c.params.d_max);
+    }
+    for _ in 0..n {
+        norm.mean.push(1.0);
+        norm.scale.push(1.0);
+    }
+    norm
+}
+
+/// Initial actor weights: hidden layers drawn (He), the output layer zero,
+/// so the policy starts as its base.
+pub fn initial_weights(inp: usize, hidden: &[usize], out: usize, seed: u64) -> ActorWeights {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut layers = Vec::new();
+    let mut prev = inp;
+    for &h in hidden {
+        let sd = (2.0 / prev as f64).sqrt();
+        let normal = Normal::new(0.0, sd).unwrap_or_else(|_| Normal::new(0.0, 1.0).expect("sd 1"));
+        layers.push(LayerWeights {
+            out: h,
+            inp: prev,
+            weight: (0..h * prev)
+                .map(|_| normal.sample(&mut rng) as f32)
+                .collect(),
+            bias: vec![0.0; h],
+        });
+        prev = h;
+    }
+    layers.push(LayerWeights {
+        out,
+        inp: prev,
+        weight: vec![0.0; out * prev],
+        bias: vec![0.0; out],
+    });
+    ActorWeights { layers }
+}
+
+/// A policy in memory from `meta` (whose dimensions fit `weights`).
+pub fn policy_from(meta: &PolicyMeta, weights: &ActorWeights) -> Option<Policy> {
+    let actor = crate::policy::Actor::new(weights, &meta.normalization).ok()?;
+    Some(Policy {
+        path: std::path::PathBuf::from(format!("{}.toml", meta.name)),
+        meta: meta.clone(),
+        weights: weights.clone(),
+        actor,
+    })
+}
+
+/// Runs the family search for `scenario` from `meta` (the sidecar to be;
+/// its shape gives the actor's) and `start`. Returns the outcome; its
+/// `score` is the mean ratio to the base over the training days.
+pub fn train(
+    scenario: &Scenario,
+    meta: &PolicyMeta,
+    start: &ActorWeights,
+    s: &FamilySettings,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(&SearchLog),
+) -> Result<SearchOutcome, FamilyError> {
+    let lead = s
+        .residual
+        .lead()
+        .ok_or_else(|| FamilyError::Base(s.residual.base.clone()))?;
+    let seeds = training_seeds(s)?;
+    let days = warm_days(scenario, &seeds, lead)?;
+    let objective = |w: &ActorWeights| -> f64 {
+        let Some(policy) = policy_from(meta, w) else {
+            return f64::NEG_INFINITY;
+        };
+        let total: f64 = days
+            .iter()
+            .map(|d| {
+                let mut c = PolicyController::new(policy.clone()).with_warm_base(d.base.clone());
+                let mut env = Env::new(Arc::clone(&d.config));
+                let p = &d.config.params;
+                let ep = run_episode(&mut env, &mut c);
+                crate::heldout::ratio(episode_score(&ep.served, p.beta, p.horizon), d.base_score)
+            })
+            .sum();
+        total / days.len() as f64
+    };
+    Ok(search_objective(
+        &objective, start, &s.search, stop, progress,
+    ))
+}
+
+/// The training days, each with its base planner run once (on all cores).
+fn warm_days(scenario: &Scenario, seeds: &[u64], lead: u32) -> Result<Vec<Day>, FamilyError> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = seeds.len().div_ceil(threads).max(1);
+    let parts: Vec<Result<Vec<Day>, FamilyError>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = seeds
+            .chunks(chunk)
+            .map(|part| {
+                scope.spawn(move || part.iter().map(|&s| warm_day(scenario, s, lead)).collect())
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| h.join().unwrap_or_else(|_| Ok(Vec::new())))
+            .collect()
+    });
+    let mut days = Vec::with_capacity(seeds.len());
+    for p in parts {
+        days.extend(p?);
+    }
+    Ok(days)
+}
+
+/// One training day: drawn, and its base run once. `run_episode` resets the
+/// controller before the episode, not after: the planner keeps the day's
+/// targets.
+fn warm_day(scenario: &Scenario, seed: u64, lead: u32) -> Result<Day, FamilyError> {
+    let day = scenario.drawn(seed)?;
+    let mut base = Planner::new(lead, SearchConfig::default()).observed();
+    let mut env = Env::new(Arc::clone(&day.config));
+    let ep = run_episode(&mut env, &mut base);
+    let p = &day.config.params;
+    Ok(Day {
+        base_score: episode_score(&ep.served, p.beta, p.horizon),
+        config: day.config,
+        base,
+    })
+}
