@@ -270,6 +270,9 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
         .filter(|s| !s.is_empty())
         .ok_or_else(|| anyhow!("fleet-sim needs --scenario FILE (or -p scenario:=FILE)"))?;
     let mut o = FleetSimOptions::new(PathBuf::from(scenario));
+    if let Some(v) = get::<i64>(&ros, "draw")? {
+        o.draw = u64::try_from(v).map_err(|_| anyhow!("--draw must be >= 0 (got {v})"))?;
+    }
     if let Some(v) = get(&ros, "use_sim_time")? {
         o.use_sim_time = v;
     }

@@ -259,6 +259,10 @@ impl Planner {
 fn next_change(view: &View<'_>, costs: &[f64], observed: bool) -> Option<(u32, Vec<bool>)> {
     let p = &view.config.params;
     let t = view.epoch;
+    // Observed, the battery may come as a float32 fraction (ROS's
+    // BatteryState): a quit due exactly at a slot boundary must not move by
+    // its rounding (about 1e-5 slot at E_cap = 2000).
+    let tol = if observed { 1e-3 } else { 1e-9 };
     let climb_slots = |alt: f64| {
         ((p.altitude - alt) / p.climb_per_slot - 1e-9)
             .ceil()
@@ -270,7 +274,7 @@ fn next_change(view: &View<'_>, costs: &[f64], observed: bool) -> Option<(u32, V
         .zip(costs)
         .map(|(u, &cost)| match u.status {
             Status::Serving => {
-                Some(t + ((u.energy - p.e_thre) / cost - 1e-9).ceil().max(1.0) as u32)
+                Some(t + ((u.energy - p.e_thre) / cost - tol).ceil().max(1.0) as u32)
             }
             Status::Ascending => Some(t + climb_slots(u.altitude)),
             Status::Waiting if observed => None,

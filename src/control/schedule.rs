@@ -14,9 +14,11 @@
 //! eval side.
 
 use super::matching::assign;
+use super::trained::PolicyController;
 use super::{Controller, View};
-use crate::env::{Move, Status, Uav, shorten_to_area};
-use crate::model::Point;
+use crate::env::{EnvConfig, Move, Status, Uav, UavInit, shorten_to_area};
+use crate::model::users::Crowd;
+use crate::model::{Params, Point};
 use crate::policy::{Policy, Schedule, Stage, Until};
 
 /// One fleet UAV as the schedule sees it.
@@ -83,6 +85,13 @@ pub struct Runner {
     /// The last refusal warned about (each is warned once).
     refused: Option<String>,
     state: Vec<f64>,
+    /// Per stage, a residual policy's controller (its base planner holds
+    /// what it planned); `None` for a plain actor.
+    residual: Vec<Option<PolicyController>>,
+    /// The users seen now, for a residual stage ([`Runner::see`]).
+    users: Vec<Point>,
+    /// The model constants a residual stage's base plans with.
+    params: Params,
 }
 
 impl Runner {
@@ -107,7 +116,20 @@ impl Runner {
     }
 
     fn with(stages: Vec<Stage>, names: Vec<String>, rule: Rule) -> Self {
+        let residual = stages
+            .iter()
+            .map(|s| {
+                s.policy
+                    .meta
+                    .residual
+                    .as_ref()
+                    .map(|_| PolicyController::new(s.policy.clone()))
+            })
+            .collect();
         Self {
+            residual,
+            users: Vec::new(),
+            params: Params::default(),
             stages,
             names,
             rule,
@@ -119,8 +141,26 @@ impl Runner {
         }
     }
 
+    /// Whether a stage's policy needs the users (a residual policy).
+    pub fn needs_users(&self) -> bool {
+        self.residual.iter().any(Option::is_some)
+    }
+
+    /// What a residual stage sees besides the UAVs: the users now, and the
+    /// model constants its base plans with.
+    pub fn see(&mut self, users: &[Point], params: &Params) {
+        self.users.clear();
+        self.users.extend_from_slice(users);
+        if &self.params != params {
+            self.params = params.clone();
+        }
+    }
+
     /// Back to before the first stage (a new run).
     pub fn reset(&mut self) {
+        for r in self.residual.iter_mut().flatten() {
+            r.reset();
+        }
         self.current = None;
         self.switches.clear();
         self.warnings.clear();
@@ -255,7 +295,15 @@ impl Runner {
         let Some((k, slots, _)) = &self.current else {
             return out;
         };
-        let policy = &self.stages[*k].policy;
+        let (k, slots) = (*k, slots.clone());
+        if self.residual[k].is_some() {
+            let moves = self.residual_moves(k, epoch, &slots, members);
+            for (slot, m) in slots.iter().zip(moves) {
+                out[*slot] = m;
+            }
+            return out;
+        }
+        let policy = &self.stages[k].policy;
         let layout = policy.meta.scenario.layout;
         layout.encode_with(
             slots.len(),
@@ -276,6 +324,57 @@ impl Runner {
             out[*slot] = m;
         }
         out
+    }
+}
+
+impl Runner {
+    /// Stage `k`'s residual policy on the UAVs in `slots`, over the users
+    /// seen ([`Runner::see`]).
+    fn residual_moves(
+        &mut self,
+        k: usize,
+        epoch: u32,
+        slots: &[usize],
+        members: &[Member],
+    ) -> Vec<Move> {
+        let uavs: Vec<Uav> = slots
+            .iter()
+            .map(|&i| {
+                let m = &members[i];
+                Uav {
+                    pos: m.pos,
+                    energy: m.energy,
+                    altitude: m.altitude,
+                    status: m.status,
+                    launch: None,
+                    climbed: 0,
+                }
+            })
+            .collect();
+        let config = EnvConfig {
+            name: self.stages[k].policy.meta.scenario.name.clone(),
+            params: self.params.clone(),
+            crowd: Crowd::fixed(self.users.clone()),
+            uavs: uavs
+                .iter()
+                .map(|u| UavInit {
+                    pos: u.pos,
+                    energy: u.energy,
+                    launch: None,
+                })
+                .collect(),
+            layout: self.stages[k].policy.meta.scenario.layout,
+        };
+        let view = View {
+            epoch,
+            uavs: &uavs,
+            users: &self.users,
+            config: &config,
+        };
+        match self.residual[k].as_mut() {
+            Some(c) => c.act(&view),
+            None => vec![Move::HOVER; slots.len()],
+        }
     }
 }
 
@@ -354,6 +453,7 @@ impl Controller for ScheduleController {
     fn act(&mut self, view: &View<'_>) -> Vec<Move> {
         let members: Vec<Member> = view.uavs.iter().map(Member::from).collect();
         let p = &view.config.params;
+        self.runner.see(view.users, p);
         self.runner
             .moves(view.epoch, &members)
             .into_iter()

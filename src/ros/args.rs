@@ -443,6 +443,11 @@ impl ToParameter for u32 {
         ParameterValue::Integer(i64::from(*self))
     }
 }
+impl ToParameter for i64 {
+    fn to_parameter(&self) -> ParameterValue {
+        ParameterValue::Integer(*self)
+    }
+}
 impl ToParameter for String {
     fn to_parameter(&self) -> ParameterValue {
         ParameterValue::String(self.clone())

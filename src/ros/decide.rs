@@ -52,6 +52,22 @@ pub struct DeciderConfig {
 }
 
 impl DeciderConfig {
+    /// The model constants a residual policy's base plans with: the model's
+    /// defaults with this node's area, altitudes, battery and epoch.
+    pub fn params(&self, d_max: f64) -> crate::model::Params {
+        crate::model::Params {
+            unit_m: self.unit_m,
+            area_side: self.area_side,
+            altitude: self.altitude,
+            h_min: self.h_min,
+            e_thre: self.e_thre,
+            e_cap: self.battery_capacity,
+            slot_s: self.epoch_period,
+            d_max,
+            ..crate::model::Params::default()
+        }
+    }
+
     /// docs/ros.md's defaults for the UAVs `uavs` in docs/model.md's area: T = 10 s,
     /// E_cap = 2000 unit·s, stale after 3 epochs, altitudes up to 2H.
     pub fn defaults(uavs: Vec<String>) -> Self {
@@ -184,6 +200,10 @@ pub struct Decider {
     /// The epochs (first, last) of the readings in a row stamped back in
     /// time (see [`Decider::back_in_time`]).
     back: Option<(u32, u32)>,
+    /// The newest users heard on `/users` (epoch, units).
+    users: Option<(u32, Vec<Point>)>,
+    /// Whether "no users heard" was said this run.
+    said_no_users: bool,
 }
 
 /// What a reading's epoch means against the epochs decided.
@@ -267,6 +287,8 @@ impl Decider {
             start: None,
             decided: None,
             back: None,
+            users: None,
+            said_no_users: false,
         })
     }
 
@@ -336,6 +358,36 @@ impl Decider {
         self.start = None;
         self.decided = None;
         self.back = None;
+        self.users = None;
+        self.said_no_users = false;
+    }
+
+    /// Whether the policy reads the users (a residual policy): its epochs
+    /// wait for `/users` too.
+    pub fn needs_users(&self) -> bool {
+        self.runner.needs_users()
+    }
+
+    /// Takes the users of `epoch` from `/users` (metres, in the `map`
+    /// frame); older than those held: ignored. A non-finite position drops
+    /// the message (returns false).
+    pub fn set_users(&mut self, epoch: u32, metres: &[(f64, f64)]) -> bool {
+        if metres
+            .iter()
+            .any(|(x, y)| !(x.is_finite() && y.is_finite()))
+        {
+            return false;
+        }
+        if self.users.as_ref().is_some_and(|(e, _)| *e > epoch) {
+            return true;
+        }
+        let u = self.config.unit_m;
+        let pts = metres
+            .iter()
+            .map(|&(x, y)| Point::new(x / u, y / u))
+            .collect();
+        self.users = Some((epoch, pts));
+        true
     }
 
     /// Whether a reading stamped in `epoch` means time went backwards: more
@@ -503,6 +555,9 @@ impl Decider {
         if self.decided.is_some_and(|d| d >= epoch) {
             return false;
         }
+        if self.needs_users() && !self.users.as_ref().is_some_and(|(e, _)| *e == epoch) {
+            return false;
+        }
         let mut any = false;
         for (i, h) in self.held.iter().enumerate() {
             if self.is_stale(i, epoch) {
@@ -546,8 +601,25 @@ impl Decider {
         // was trained on.
         let origin = self.config.epoch_origin.or(self.start).unwrap_or(0);
         let t = epoch.saturating_sub(origin);
-        let moves = self.runner.moves(t, &members);
         let d_max = self.runner.policy().meta.action.d_max;
+        let mut no_users = None;
+        let moves = match &self.users {
+            None if self.needs_users() => {
+                if !self.said_no_users {
+                    self.said_no_users = true;
+                    no_users = Some(format!(
+                        "epoch {epoch}: no users heard on /users; the policy needs them: every UAV hovers until they come"
+                    ));
+                }
+                vec![Move::HOVER; members.len()]
+            }
+            users => {
+                if let Some((_, u)) = users {
+                    self.runner.see(u, &self.config.params(d_max));
+                }
+                self.runner.moves(t, &members)
+            }
+        };
         let switched = self.runner.switches()[before..].last().map(|w| {
             let stage = &self.runner.stages()[w.stage];
             let slots = w
@@ -557,7 +629,8 @@ impl Decider {
                 .collect();
             (w.stage + 1, stage.label(), slots)
         });
-        let warnings = self.runner.take_warnings();
+        let mut warnings = self.runner.take_warnings();
+        warnings.extend(no_users);
         let c = &self.config;
         let stamp = Time::from_secs(f64::from(epoch) * c.epoch_period);
         let mut out = Decision {

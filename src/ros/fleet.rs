@@ -10,8 +10,8 @@ use crate::env::{Env, EnvConfig, Move, Status};
 use crate::measure::episode_score;
 
 use super::msg::{
-    BatteryState, Clock, FleetStatus, Float64, Header, MoveCommand, Point, Pose, PoseStamped,
-    Quaternion, Time,
+    BatteryState, Clock, FleetStatus, Float64, Header, MoveCommand, Point, Pose, PoseArray,
+    PoseStamped, Quaternion, Time,
 };
 use super::topics::default_names;
 
@@ -30,6 +30,8 @@ pub struct EpochMessages {
     pub altitudes: Vec<Float64>,
     /// `/fleet/status`.
     pub status: FleetStatus,
+    /// `/users`: the users of the epoch, metres.
+    pub users: PoseArray,
 }
 
 /// What became of a received command.
@@ -165,7 +167,24 @@ impl Fleet {
             .collect();
         let total = self.env.users().len();
         let served = self.env.served();
+        let users = PoseArray {
+            header: header(),
+            poses: self
+                .env
+                .users()
+                .iter()
+                .map(|u| Pose {
+                    position: Point {
+                        x: u.x * p.unit_m,
+                        y: u.y * p.unit_m,
+                        z: 0.0,
+                    },
+                    orientation: Quaternion::IDENTITY,
+                })
+                .collect(),
+        };
         EpochMessages {
+            users,
             epoch: t,
             clock: Clock { clock: stamp },
             poses,

@@ -16,10 +16,12 @@ use super::args::{Remap, ToParameter};
 use super::bag::BagWriter;
 use super::error::RosError;
 use super::fleet::{CommandOutcome, Fleet, RunSummary};
-use super::msg::{BatteryState, Clock, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
+use super::msg::{
+    BatteryState, Clock, FleetStatus, Float64, MoveCommand, PoseArray, PoseStamped, Time,
+};
 use super::node::{RosNode, runtime, shutdown_signal};
 use super::params::{self, ParamSpec};
-use super::topics::{CLOCK, FLEET_STATUS, Naming, UavTopics, qos_clock, qos_reliable};
+use super::topics::{CLOCK, FLEET_STATUS, Naming, USERS, UavTopics, qos_clock, qos_reliable};
 
 /// The node's name.
 pub const NODE_NAME: &str = "fleet_sim";
@@ -29,6 +31,8 @@ pub const NODE_NAME: &str = "fleet_sim";
 pub struct FleetSimOptions {
     /// `scenario`: the scenario file.
     pub scenario: PathBuf,
+    /// `draw`: the day of the scenario's family (0: the file as written).
+    pub draw: u64,
     /// `use_sim_time`: publish `/clock` and stamp with simulated time (true).
     pub use_sim_time: bool,
     /// `lockstep`: step as soon as every command is in (default: as
@@ -63,6 +67,7 @@ impl FleetSimOptions {
     pub fn new(scenario: PathBuf) -> Self {
         Self {
             scenario,
+            draw: 0,
             use_sim_time: true,
             lockstep: true,
             command_timeout: 5.0,
@@ -129,6 +134,10 @@ fn declared(opts: &FleetSimOptions) -> Vec<Parameter> {
             "scenario",
             opts.scenario.display().to_string().to_parameter(),
         ),
+        p(
+            "draw",
+            (opts.draw.min(i64::MAX as u64) as i64).to_parameter(),
+        ),
         p("use_sim_time", opts.use_sim_time.to_parameter()),
         p("lockstep", opts.lockstep.to_parameter()),
         p("command_timeout", opts.command_timeout.to_parameter()),
@@ -147,12 +156,15 @@ struct Endpoints {
     altitudes: Vec<ros2_client::Publisher<Float64>>,
     cmds: Vec<ros2_client::Subscription<MoveCommand>>,
     status: ros2_client::Publisher<FleetStatus>,
+    /// `/users`, each epoch's users.
+    users: ros2_client::Publisher<PoseArray>,
     /// The status topic read back: a writer there besides ours is another
     /// fleet_sim.
     status_in: ros2_client::Subscription<FleetStatus>,
     clock: Option<ros2_client::Publisher<Clock>>,
     topics: Vec<UavTopics>,
     status_name: String,
+    users_name: String,
     clock_name: String,
 }
 
@@ -179,6 +191,8 @@ impl Endpoints {
         let status_name = naming.topic(FLEET_STATUS)?;
         let status = ros.publisher::<FleetStatus>(&status_name, &qos)?;
         let status_in = ros.subscription::<FleetStatus>(&status_name, &qos)?;
+        let users_name = naming.topic(USERS)?;
+        let users = ros.publisher::<PoseArray>(&users_name, &qos)?;
         let clock_name = naming.topic(CLOCK)?;
         let clock = if clock {
             Some(ros.publisher::<Clock>(&clock_name, &qos_clock())?)
@@ -191,10 +205,12 @@ impl Endpoints {
             altitudes,
             cmds,
             status,
+            users,
             status_in,
             clock,
             topics,
             status_name: status_name.to_string(),
+            users_name: users_name.to_string(),
             clock_name: clock_name.to_string(),
         })
     }
@@ -313,7 +329,7 @@ impl Sim<'_> {
             .iter_mut()
             .map(|p| &mut p.header)
             .chain(m.batteries.iter_mut().map(|b| &mut b.header))
-            .chain(std::iter::once(&mut m.status.header))
+            .chain([&mut m.status.header, &mut m.users.header])
         {
             h.stamp = stamp;
         }
@@ -344,6 +360,14 @@ impl Sim<'_> {
                 b.write(&names.battery.to_string(), &m.batteries[k], stamp_ns)?;
                 b.write(&names.altitude.to_string(), &m.altitudes[k], stamp_ns)?;
             }
+        }
+        // The users before the status: a controller that decides on the
+        // status has them.
+        if let Err(e) = io.users.publish(m.users.clone()) {
+            ros.warn(&format!("cannot publish {}: {e:?}", io.users_name));
+        }
+        if let Some(b) = self.bag.as_mut().filter(|_| !again) {
+            b.write(&io.users_name, &m.users, stamp_ns)?;
         }
         if let Err(e) = io.status.publish(m.status.clone()) {
             ros.warn(&format!("cannot publish {}: {e:?}", io.status_name));
@@ -706,6 +730,11 @@ pub fn wall_epoch_offset(now: f64, period: f64, horizon: u32) -> Result<u32, Ros
 /// keeping what was recorded.
 pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
     let scenario = Scenario::load(&opts.scenario)?;
+    let scenario = if opts.draw == 0 {
+        scenario
+    } else {
+        scenario.drawn(opts.draw)?
+    };
     let fleet = Fleet::new(scenario.config.clone());
     let names = fleet.names().to_vec();
     let period = fleet.env().params().slot_s;
@@ -730,8 +759,13 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
     };
     let io = Endpoints::open(&mut ros, &naming, &names, opts.use_sim_time)?;
     ros.info(&format!(
-        "scenario {} ({} UAVs, {} users), {}, {}",
+        "scenario {}{} ({} UAVs, {} users), {}, {}",
         scenario.name(),
+        if opts.draw == 0 {
+            String::new()
+        } else {
+            format!(", draw {}", opts.draw)
+        },
         names.len(),
         fleet.env().users().len(),
         if opts.lockstep {

@@ -19,10 +19,14 @@ use crate::scenario::Scenario;
 use super::args::{Remap, ToParameter};
 use super::decide::{Back, Decider, DeciderConfig, Decision, Ingest, Reading, epoch_of};
 use super::error::RosError;
-use super::msg::{BatteryState, FRAME_ID, FleetStatus, Float64, MoveCommand, PoseStamped, Time};
+use super::msg::{
+    BatteryState, FRAME_ID, FleetStatus, Float64, MoveCommand, PoseArray, PoseStamped, Time,
+};
 use super::node::{RosNode, runtime, shutdown_signal};
 use super::params::{self, ParamSpec};
-use super::topics::{FLEET_STATUS, Naming, UavTopics, default_names, qos_reliable, qos_states};
+use super::topics::{
+    FLEET_STATUS, Naming, USERS, UavTopics, default_names, qos_reliable, qos_states,
+};
 
 /// The node's name.
 pub const NODE_NAME: &str = "ground_control";
@@ -117,6 +121,8 @@ enum Input {
     Reading(usize, Result<(Option<Time>, Reading), String>),
     /// A `/fleet/status` and the GUID of the writer that sent it.
     Status(Result<(FleetStatus, ros2_client::gid::Gid), String>),
+    /// A `/users` message: its stamp and the users, metres.
+    Users(Result<(Time, Vec<(f64, f64)>), String>),
     /// A message read but refused, with the warning to log.
     Refused(String),
 }
@@ -258,6 +264,7 @@ struct Endpoints {
     altitudes: Vec<ros2_client::Subscription<Float64>>,
     cmds: Vec<ros2_client::Publisher<MoveCommand>>,
     status: ros2_client::Subscription<FleetStatus>,
+    users: ros2_client::Subscription<PoseArray>,
 }
 
 impl Endpoints {
@@ -274,12 +281,14 @@ impl Endpoints {
             cmds.push(ros.publisher(&t.cmd, &qos)?);
         }
         let status = ros.subscription::<FleetStatus>(&naming.topic(FLEET_STATUS)?, &qos)?;
+        let users = ros.subscription::<PoseArray>(&naming.topic(USERS)?, &states)?;
         Ok(Self {
             poses,
             batteries,
             altitudes,
             cmds,
             status,
+            users,
         })
     }
 
@@ -337,6 +346,24 @@ impl Endpoints {
             Input::Status(r.map(|(m, i)| (m, i.publisher_gid())).map_err(unreadable))
         });
         streams.push(status.boxed());
+        let users = self.users.async_stream().map(move |r| match r {
+            Ok((m, _)) if m.header.frame_id != frame_id => Input::Refused(format!(
+                "dropped /users: frame_id `{}` is not `{frame_id}`",
+                m.header.frame_id
+            )),
+            r => Input::Users(
+                r.map(|(m, _)| {
+                    let pts = m
+                        .poses
+                        .iter()
+                        .map(|p| (p.position.x, p.position.y))
+                        .collect();
+                    (m.header.stamp, pts)
+                })
+                .map_err(unreadable),
+            ),
+        });
+        streams.push(users.boxed());
         select_all(streams)
     }
 }
@@ -402,7 +429,7 @@ impl Control<'_> {
     /// Takes one input; an error stops the node (the fleet does not match).
     fn on_input(&mut self, input: Input) -> Result<(), RosError> {
         match input {
-            Input::Status(Err(e)) | Input::Reading(_, Err(e)) => {
+            Input::Status(Err(e)) | Input::Reading(_, Err(e)) | Input::Users(Err(e)) => {
                 self.report.dropped += 1;
                 self.ros.warn(&format!("unreadable message dropped: {e}"));
                 Ok(())
@@ -422,6 +449,50 @@ impl Control<'_> {
                 self.on_reading(k, stamp, reading);
                 Ok(())
             }
+            Input::Users(Ok((stamp, users))) => {
+                self.on_users(stamp, &users);
+                Ok(())
+            }
+        }
+    }
+
+    /// Stores an epoch's users and decides the epoch if it was waiting for
+    /// them. Refused like a reading: ahead of the clock, or a non-finite
+    /// position.
+    fn on_users(&mut self, stamp: Time, users: &[(f64, f64)]) {
+        let Some(e) = self.decider.epoch_of(stamp) else {
+            self.refuse("dropped /users: its stamp is not a time");
+            return;
+        };
+        let latest = self.latest_epoch();
+        if e > latest {
+            self.refuse(&format!(
+                "dropped /users stamped in epoch {e}: ahead of the clock (at most epoch {latest} is taken)"
+            ));
+            return;
+        }
+        if !self.decider.set_users(e, users) {
+            self.refuse(&format!(
+                "dropped /users of epoch {e}: a position is not finite"
+            ));
+            return;
+        }
+        if self.pending.contains_key(&e) {
+            self.try_decide(e);
+        }
+    }
+
+    /// Decides epoch `e` if every state it needs is in.
+    fn try_decide(&mut self, e: u32) {
+        if self.decider.ready(e) {
+            let t0 = Instant::now();
+            if let Some(d) = self.decider.decide(e) {
+                self.publish(d);
+                self.report
+                    .latency_us
+                    .push(t0.elapsed().as_secs_f64() * 1e6);
+            }
+            self.pending.retain(|&p, _| p > e);
         }
     }
 
@@ -487,16 +558,7 @@ impl Control<'_> {
                     return;
                 }
                 self.pending.entry(e).or_insert_with(Instant::now);
-                if self.decider.ready(e) {
-                    let t0 = Instant::now();
-                    if let Some(d) = self.decider.decide(e) {
-                        self.publish(d);
-                        self.report
-                            .latency_us
-                            .push(t0.elapsed().as_secs_f64() * 1e6);
-                    }
-                    self.pending.retain(|&p, _| p > e);
-                }
+                self.try_decide(e);
             }
         }
     }

@@ -132,6 +132,16 @@ pub struct PoseStamped {
     pub pose: Pose,
 }
 
+/// `geometry_msgs/msg/PoseArray`: the users of an epoch on `/users` (one
+/// pose per user, metres in the `map` frame, z = 0, identity orientation).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PoseArray {
+    /// Stamp and frame.
+    pub header: Header,
+    /// One pose per user.
+    pub poses: Vec<Pose>,
+}
+
 /// `sensor_msgs/msg/BatteryState`. docs/ros.md uses `percentage` = E / E_cap;
 /// unmeasured float fields are NaN and `present` is true.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -283,6 +293,7 @@ const POINT_MSG: &str = "float64 x\nfloat64 y\nfloat64 z\n";
 const QUATERNION_MSG: &str = "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n";
 const POSE_MSG: &str = "Point position\nQuaternion orientation\n";
 const POSE_STAMPED_MSG: &str = "std_msgs/Header header\nPose pose\n";
+const POSE_ARRAY_MSG: &str = "std_msgs/Header header\nPose[] poses\n";
 const BATTERY_STATE_MSG: &str = "\
 uint8 POWER_SUPPLY_STATUS_UNKNOWN = 0
 uint8 POWER_SUPPLY_STATUS_CHARGING = 1
@@ -358,6 +369,23 @@ impl RosMessage for PoseStamped {
     fn definition() -> String {
         concat(
             POSE_STAMPED_MSG,
+            &[
+                DEP_HEADER[0],
+                DEP_HEADER[1],
+                ("geometry_msgs/Pose", POSE_MSG),
+                ("geometry_msgs/Point", POINT_MSG),
+                ("geometry_msgs/Quaternion", QUATERNION_MSG),
+            ],
+        )
+    }
+}
+
+impl RosMessage for PoseArray {
+    const PACKAGE: &'static str = "geometry_msgs";
+    const NAME: &'static str = "PoseArray";
+    fn definition() -> String {
+        concat(
+            POSE_ARRAY_MSG,
             &[
                 DEP_HEADER[0],
                 DEP_HEADER[1],

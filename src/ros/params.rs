@@ -208,6 +208,15 @@ pub const FLEET_SIM: &[ParamSpec] = &[
         true,
     ),
     spec(
+        "draw",
+        Kind::Integer,
+        Default::Integer(0),
+        "seed",
+        "The day of the scenario's family to emulate (docs/model.md, \"Families of days\"); 0: the file as written.",
+        Range::Integer(0, i64::MAX),
+        true,
+    ),
+    spec(
         "use_sim_time",
         Kind::Bool,
         Default::Bool(true),

@@ -9,6 +9,9 @@ use super::msg::RosMessage;
 
 /// The fleet-status topic (relative to the node's namespace).
 pub const FLEET_STATUS: &str = "fleet/status";
+/// The users topic (relative to the node's namespace): each epoch's users,
+/// `geometry_msgs/PoseArray` in metres.
+pub const USERS: &str = "users";
 /// The simulated-clock topic (always absolute, as ROS 2 has it).
 pub const CLOCK: &str = "/clock";
 
