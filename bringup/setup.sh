@@ -65,12 +65,12 @@ if $want_ros_py; then
   # shellcheck source=ros-py-env.sh
   source "$here/ros-py-env.sh"
   venv=$UAVREG_ROS_VENV
-  if ! "$venv/bin/python" -c 'import cyclonedds.domain, rosbags.highlevel' 2>/dev/null; then
-    echo "setup: installing PyPI cyclonedds==$CYCLONEDDS_VERSION rosbags==$ROSBAGS_VERSION into $venv (once per machine)" >&2
+  if ! "$venv/bin/python" -c 'import cyclonedds.domain, rosbags.highlevel, catkin_pkg.package' 2>/dev/null; then
+    echo "setup: installing PyPI cyclonedds==$CYCLONEDDS_VERSION rosbags==$ROSBAGS_VERSION catkin_pkg==$CATKIN_PKG_VERSION into $venv (once per machine)" >&2
     mkdir -p "$(dirname "$venv")"
     python3 -m venv "$venv"
     "$venv/bin/pip" install --quiet --disable-pip-version-check \
-      "cyclonedds==$CYCLONEDDS_VERSION" "rosbags==$ROSBAGS_VERSION"
+      "cyclonedds==$CYCLONEDDS_VERSION" "rosbags==$ROSBAGS_VERSION" "catkin_pkg==$CATKIN_PKG_VERSION"
   fi
 fi
 if $want_fastdds; then

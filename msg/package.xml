@@ -4,7 +4,7 @@
   <name>uavreg_msgs</name>
   <version>0.1.0</version>
   <description>Messages of the uavreg ground-control stack: per-UAV move commands and the fleet status.</description>
-  <maintainer email="uavreg@localhost">uavreg developers</maintainer>
+  <maintainer email="maintainers@uavreg.invalid">uavreg developers</maintainer>
   <license>MIT</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>

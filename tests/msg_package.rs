@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+mod common;
+
 use uavreg::env::Status;
 
 fn fields(name: &str) -> Vec<(String, String)> {
@@ -63,4 +65,24 @@ fn fleet_status_fields_and_constants_match_the_model() {
         ("uint8[]", "uav_status"),
     ];
     assert_eq!(plain, expected.map(|(t, n)| (t.to_string(), n.to_string())));
+}
+
+#[test]
+fn catkin_pkg_parses_the_package_as_colcon_does() {
+    let py = common::ros_python();
+    let out = std::process::Command::new(py)
+        .arg("-c")
+        .arg("import sys; from catkin_pkg.package import parse_package; p = parse_package(sys.argv[1]); print(p.name, p.version)")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("msg"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).trim(),
+        "uavreg_msgs 0.1.0"
+    );
 }

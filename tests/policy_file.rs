@@ -52,6 +52,7 @@ fn meta(name: &str, uavs: usize) -> PolicyMeta {
         },
         training: TrainingMeta::default(),
         evaluation: EvalMeta::default(),
+        residual: None,
     }
 }
 

@@ -132,7 +132,7 @@ fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
     );
     let b: Value = serde_json::from_slice(&py.stdout).unwrap();
     let topics = b["topics"].as_object().unwrap();
-    assert_eq!(topics.len(), 1 + 5 * 4 + 1, "{topics:?}");
+    assert_eq!(topics.len(), 1 + 5 * 4 + 2, "{topics:?}");
     for k in 1..=5 {
         for (leaf, ty, n) in [
             ("pose", "geometry_msgs/msg/PoseStamped", 101),
@@ -147,6 +147,8 @@ fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
     }
     assert_eq!(topics["/clock"]["type"], "rosgraph_msgs/msg/Clock");
     assert_eq!(topics["/fleet/status"]["count"], 101);
+    assert_eq!(topics["/users"]["type"], "geometry_msgs/msg/PoseArray");
+    assert_eq!(topics["/users"]["count"], 101);
     assert_eq!(b["decoded"], b["message_count"]);
     let bag_served: Vec<usize> = b["status"]
         .as_array()
@@ -161,6 +163,79 @@ fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
         cmd1.iter()
             .enumerate()
             .all(|(t, c)| c[0].as_u64() == Some(t as u64))
+    );
+}
+
+/// A drawn day of `scenario`'s family over DDS, with the shipped residual
+/// policy reading `/users`: the same served users every epoch as the
+/// in-process run of that day (`uavreg eval --draw`).
+fn drawn_day_over_dds(domain: u16, scenario: &str, policy: &str, draw: u64) {
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            policy,
+            "--use-sim-time",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let d = draw.to_string();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            scenario,
+            "--draw",
+            &d,
+            "--json",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let end = common::end_loop(fleet, gc, Duration::from_secs(120));
+    assert!(end.ok, "fleet-sim failed:\n{}", end.err);
+    assert!(end.gc_ok, "ground-control:\n{}", end.gc_err);
+    assert!(!end.gc_err.contains("no users heard"), "{}", end.gc_err);
+    let run: Value = serde_json::from_str(end.out.trim()).unwrap();
+    let served: Vec<usize> = serde_json::from_value(run["served"].clone()).unwrap();
+    let commands: Vec<usize> = serde_json::from_value(run["commands"].clone()).unwrap();
+    let n = Policy::load(&common::file(policy))
+        .unwrap()
+        .meta
+        .scenario
+        .uavs;
+    assert_eq!(commands, vec![n; 100], "{}", end.err);
+    let day = Scenario::load(&common::file(scenario))
+        .unwrap()
+        .drawn(draw)
+        .unwrap();
+    let p = Policy::load(&common::file(policy)).unwrap();
+    assert!(
+        p.meta.residual.is_some(),
+        "the shipped policy reads the users"
+    );
+    let mut env = Env::new(day.config.clone());
+    let ep = run_episode(&mut env, &mut PolicyController::new(p));
+    assert_eq!(served, ep.served, "draw {draw} of {scenario}");
+}
+
+#[test]
+fn a_drawn_quit_day_over_dds_scores_as_eval_draw() {
+    drawn_day_over_dds(common::unique_domain(15), SCENARIO, POLICY, 1_000_003);
+}
+
+#[test]
+fn a_drawn_join_day_over_dds_scores_as_eval_draw() {
+    drawn_day_over_dds(
+        common::unique_domain(16),
+        "bringup/scenarios/join-n4.toml",
+        "policies/join-n4.toml",
+        1_000_001,
     );
 }
 

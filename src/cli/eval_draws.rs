@@ -1,6 +1,7 @@
-//! `uavreg eval --draws N --seed S`: held-out evaluation over N days of a
-//! scenario's family ([`crate::heldout`]), one line per controller, or every
-//! day's row with `--json`.
+//! `uavreg eval --draws N --seed S [--guard]`: held-out evaluation over N
+//! days of a scenario's family ([`crate::heldout`]): one line per
+//! controller (the one asked, with `--guard` the same under the guard too,
+//! then passive reaction and `planner:1`), or every day's row with `--json`.
 
 use std::io::Write;
 
@@ -26,29 +27,38 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
         &seeds,
         workers,
         &|day| {
-            let c = controller(&spec, search, day)?;
-            Ok(vec![match guard {
-                Some(g) => Box::new(Guarded::new(c, g)) as Box<dyn Controller>,
-                None => c,
-            }])
+            let mut v = vec![controller(&spec, search, day)?];
+            if let Some(g) = guard {
+                let c = controller(&spec, search, day)?;
+                v.push(Box::new(Guarded::new(c, g)) as Box<dyn Controller>);
+            }
+            Ok(v)
         },
         &|| bar.inc(1),
     )?;
-    let label = if a.guard {
-        format!("{} (guarded)", a.controller)
-    } else {
-        a.controller.clone()
-    };
     bar.finish_and_clear();
+    let mut names = vec![a.controller.clone()];
+    if a.guard {
+        names.push(format!("{} (guarded)", a.controller));
+    }
+    let tested = names.len();
+    names.extend(["passive".to_string(), "planner:1".to_string()]);
     // The references are summarised as controllers too.
-    let names = [label.as_str(), "passive", "planner:1"];
     let with_refs: Vec<DrawRow> = rows
         .iter()
-        .map(|r| DrawRow {
-            scores: vec![r.scores[0], r.passive, r.planner],
-            terminated: vec![r.terminated[0], false, false],
-            takeovers: vec![r.takeovers[0], 0, 0],
-            ..r.clone()
+        .map(|r| {
+            let mut scores = r.scores.clone();
+            scores.extend([r.passive, r.planner]);
+            let mut terminated = r.terminated.clone();
+            terminated.extend([false, false]);
+            let mut takeovers = r.takeovers.clone();
+            takeovers.extend([0, 0]);
+            DrawRow {
+                scores,
+                terminated,
+                takeovers,
+                ..r.clone()
+            }
         })
         .collect();
     let sums: Vec<(Summary, Summary)> =
@@ -66,14 +76,7 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
                 "vs_planner": q,
                 "worst_draw": rows.get(p.worst_at).map(|r| r.draw),
             })).collect::<Vec<_>>(),
-            "rows": rows.iter().map(|r| json!({
-                "draw": r.draw,
-                "score": r.scores[0],
-                "passive": r.passive,
-                "planner": r.planner,
-                "terminated": r.terminated[0],
-                "takeovers": r.takeovers[0],
-            })).collect::<Vec<_>>(),
+            "rows": rows,
         });
         outln!(out, "{o}");
         return Ok(());
@@ -87,7 +90,7 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
     );
     outln!(
         out,
-        "{:<34} {:>10} {:>18} {:>18} {:>9} {:>16}",
+        "{:<40} {:>10} {:>18} {:>18} {:>9} {:>18}",
         "controller",
         "mean SC",
         "/ passive (95%)",
@@ -99,7 +102,7 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
         let worst_draw = rows.get(p.worst_at).map_or(0, |r| r.draw);
         outln!(
             out,
-            "{:<34} {:>10.0} {:>9.2}% ±{:>5.2} {:>9.2}% ±{:>5.2} {:>8.0}% {:>8.2}% ({})",
+            "{:<40} {:>10.0} {:>9.2}% ±{:>5.2} {:>9.2}% ±{:>5.2} {:>8.0}% {:>8.2}% ({})",
             c,
             mean(with_refs.iter().map(|r| r.scores[k])),
             100.0 * p.mean,
@@ -112,20 +115,21 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
         );
     }
     if a.guard {
-        let days = rows.iter().filter(|r| r.takeovers[0] > 0).count();
-        let total: usize = rows.iter().map(|r| r.takeovers[0]).sum();
+        let days = rows.iter().filter(|r| r.takeovers[1] > 0).count();
+        let total: usize = rows.iter().map(|r| r.takeovers[1]).sum();
         outln!(
             out,
             "the guard handed {total} times to passive reaction, on {days} of {n} days"
         );
     }
-    let terminated = rows.iter().filter(|r| r.terminated[0]).count();
-    if terminated > 0 {
-        outln!(
-            out,
-            "{terminated} of {n} days of {} ended by a move out of the area",
-            a.controller
-        );
+    for (k, c) in names.iter().enumerate().take(tested) {
+        let terminated = rows.iter().filter(|r| r.terminated[k]).count();
+        if terminated > 0 {
+            outln!(
+                out,
+                "{terminated} of {n} days of {c} ended by a move out of the area"
+            );
+        }
     }
     Ok(())
 }

@@ -154,7 +154,62 @@ pub fn static_optimum(
     cfg: &SearchConfig,
     warm: Option<&[Point]>,
 ) -> Placement {
-    static_optimum_observed(access, users, n, side, cfg, warm, &mut |_| {})
+    let key = memo_key(access, users, n, side, cfg, warm);
+    if let Some(p) = memo().lock().ok().and_then(|m| m.get(&key).cloned()) {
+        return p;
+    }
+    let p = static_optimum_observed(access, users, n, side, cfg, warm, &mut |_| {});
+    if let Ok(mut m) = memo().lock() {
+        if m.len() >= MEMO_ENTRIES {
+            m.clear();
+        }
+        m.insert(key, p.clone());
+    }
+    p
+}
+
+/// Searches remembered by [`static_optimum`]: the search is a pure function
+/// of its inputs (seeded), and the controllers run on one day (passive, the
+/// planners, a residual policy's base, the guard's passive) ask for the same
+/// searches again and again. Keyed by every input, bit for bit, so a hit
+/// returns exactly what the search would.
+type MemoKey = (String, Vec<u64>);
+
+/// At most this many remembered searches (then all are forgotten).
+const MEMO_ENTRIES: usize = 8192;
+
+fn memo() -> &'static std::sync::Mutex<std::collections::HashMap<MemoKey, Placement>> {
+    static MEMO: std::sync::OnceLock<
+        std::sync::Mutex<std::collections::HashMap<MemoKey, Placement>>,
+    > = std::sync::OnceLock::new();
+    MEMO.get_or_init(Default::default)
+}
+
+fn memo_key(
+    access: &AccessModel,
+    users: &[Point],
+    n: usize,
+    side: f64,
+    cfg: &SearchConfig,
+    warm: Option<&[Point]>,
+) -> MemoKey {
+    let mut k = vec![
+        n as u64,
+        side.to_bits(),
+        cfg.seed,
+        u64::from(cfg.restarts),
+        u64::from(cfg.iterations),
+        users.len() as u64,
+    ];
+    k.extend(users.iter().flat_map(|u| [u.x.to_bits(), u.y.to_bits()]));
+    match warm {
+        None => k.push(u64::MAX),
+        Some(w) => {
+            k.push(w.len() as u64);
+            k.extend(w.iter().flat_map(|p| [p.x.to_bits(), p.y.to_bits()]));
+        }
+    }
+    (format!("{access:?}"), k)
 }
 
 /// [`static_optimum`], calling `on_run(r)` after each of its runs (for a

@@ -555,7 +555,7 @@ impl Decider {
         if self.decided.is_some_and(|d| d >= epoch) {
             return false;
         }
-        if self.needs_users() && !self.users.as_ref().is_some_and(|(e, _)| *e == epoch) {
+        if self.needs_users() && self.users.as_ref().is_none_or(|(e, _)| *e != epoch) {
             return false;
         }
         let mut any = false;

@@ -1,0 +1,312 @@
+//! Families of days and held-out evaluation from the command line and the
+//! library: drawn days, `eval --draws`, `uavreg tune` and its sidecar, the
+//! observed planner and the residual policies on it, the runtime guard.
+
+use std::path::Path;
+use std::process::{Command, Output};
+use std::sync::Arc;
+
+use serde_json::Value;
+use uavreg::control::guard::{GuardConfig, Guarded};
+use uavreg::control::trained::PolicyController;
+use uavreg::control::{Controller, model_based};
+use uavreg::env::Env;
+use uavreg::episode::run_episode;
+use uavreg::heldout::{HELD_OUT_FIRST, summarise};
+use uavreg::measure::episode_score;
+use uavreg::policy::Policy;
+use uavreg::scenario::Scenario;
+
+fn uavreg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_uavreg"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run uavreg")
+}
+
+fn ok(o: &Output) -> String {
+    assert!(
+        o.status.success(),
+        "failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+fn load(name: &str) -> Scenario {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("bringup/scenarios/{name}.toml"));
+    Scenario::load(&p).unwrap()
+}
+
+fn score(s: &Scenario, c: &mut dyn Controller) -> f64 {
+    let mut env = Env::new(Arc::clone(&s.config));
+    let ep = run_episode(&mut env, c);
+    let p = &s.config.params;
+    episode_score(&ep.served, p.beta, p.horizon)
+}
+
+#[test]
+fn users_of_a_draw_differ_from_the_file_and_repeat() {
+    let file = ok(&uavreg(&[
+        "users",
+        "--scenario",
+        "bringup/scenarios/quit-n5.toml",
+    ]));
+    let zero = ok(&uavreg(&[
+        "users",
+        "--scenario",
+        "bringup/scenarios/quit-n5.toml",
+        "--draw",
+        "0",
+    ]));
+    let a = ok(&uavreg(&[
+        "users",
+        "--scenario",
+        "bringup/scenarios/quit-n5.toml",
+        "--draw",
+        "7",
+    ]));
+    let b = ok(&uavreg(&[
+        "users",
+        "--scenario",
+        "bringup/scenarios/quit-n5.toml",
+        "--draw",
+        "7",
+    ]));
+    assert_eq!(file, zero);
+    assert_eq!(a, b);
+    assert_ne!(a, file);
+    assert_eq!(a.lines().count(), file.lines().count());
+}
+
+#[test]
+fn eval_names_its_draw_and_a_drawn_quit_moves_the_low_battery() {
+    let out = ok(&uavreg(&[
+        "eval",
+        "--scenario",
+        "bringup/scenarios/quit-n5.toml",
+        "--controller",
+        "passive",
+        "--draw",
+        "1000003",
+        "--json",
+    ]));
+    let v: Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["draw"], 1_000_003);
+    let day = load("quit-n5").drawn(1_000_003).unwrap();
+    let low: Vec<usize> = (0..5)
+        .filter(|&i| day.config.uavs[i].energy < day.config.params.e_cap)
+        .collect();
+    assert_eq!(low.len(), 1);
+    let e = day.config.uavs[low[0]].energy;
+    assert!((250.0..=600.0).contains(&e), "{e}");
+}
+
+#[test]
+fn eval_over_draws_summarises_every_day_and_refuses_a_bad_seed() {
+    let out = ok(&uavreg(&[
+        "eval",
+        "--scenario",
+        "bringup/scenarios/static-n3.toml",
+        "--controller",
+        "passive",
+        "--draws",
+        "3",
+        "--json",
+    ]));
+    let v: Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["seed"], HELD_OUT_FIRST);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for (k, r) in rows.iter().enumerate() {
+        assert_eq!(r["draw"], HELD_OUT_FIRST + k as u64);
+        // Passive tested against itself: the same score.
+        assert_eq!(r["scores"][0], r["passive"]);
+    }
+    let s = &v["summary"][0];
+    assert_eq!(s["vs_passive"]["mean"], 1.0);
+    assert_eq!(s["vs_passive"]["at_least_one"], 1.0);
+    // Each day matches a single `eval --draw`.
+    let one = ok(&uavreg(&[
+        "eval",
+        "--scenario",
+        "bringup/scenarios/static-n3.toml",
+        "--controller",
+        "planner:1",
+        "--draw",
+        &(HELD_OUT_FIRST + 1).to_string(),
+        "--json",
+    ]));
+    let one: Value = serde_json::from_str(one.trim()).unwrap();
+    assert_eq!(one["score"], rows[1]["planner"]);
+    let text = ok(&uavreg(&[
+        "eval",
+        "--scenario",
+        "bringup/scenarios/static-n3.toml",
+        "--controller",
+        "passive",
+        "--draws",
+        "2",
+    ]));
+    assert!(text.contains("≥ passive"), "{text}");
+    assert!(text.lines().any(|l| l.starts_with("planner:1")), "{text}");
+    let bad = uavreg(&[
+        "eval",
+        "--scenario",
+        "bringup/scenarios/static-n3.toml",
+        "--controller",
+        "passive",
+        "--draws",
+        "2",
+        "--seed",
+        "0",
+    ]);
+    assert!(!bad.status.success());
+}
+
+#[test]
+fn the_observed_planner_is_planner_1_on_a_drawn_quit_and_join_day() {
+    for (name, draw) in [("quit-n5", 1_000_002), ("join-n4", 1_000_004)] {
+        let day = load(name).drawn(draw).unwrap();
+        let search = Default::default();
+        let mut a = model_based("planner:1", search).unwrap();
+        let mut b = model_based("planner:1:observed", search).unwrap();
+        assert_eq!(score(&day, a.as_mut()), score(&day, b.as_mut()), "{name}");
+    }
+}
+
+#[test]
+fn a_residual_policy_with_a_zero_actor_is_its_base() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("q");
+    ok(&uavreg(&[
+        "tune",
+        "--scenario",
+        "bringup/scenarios/quit-n4.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--days",
+        "2",
+        "--generations",
+        "0",
+    ]));
+    let p = Policy::load(&out.with_extension("toml")).unwrap();
+    assert!(
+        p.weights
+            .layers
+            .last()
+            .unwrap()
+            .weight
+            .iter()
+            .all(|w| *w == 0.0)
+    );
+    let s = load("quit-n4");
+    let mut base = model_based("planner:1:observed", Default::default()).unwrap();
+    let mut pol = PolicyController::new(p);
+    assert_eq!(score(&s, &mut pol), score(&s, base.as_mut()));
+}
+
+#[test]
+fn tune_writes_a_policy_its_sidecar_command_reproduces() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a");
+    let args = |o: &Path| {
+        vec![
+            "tune".to_string(),
+            "--scenario".into(),
+            "bringup/scenarios/quit-n4.toml".into(),
+            "--out".into(),
+            o.display().to_string(),
+            "--days".into(),
+            "3".into(),
+            "--generations".into(),
+            "4".into(),
+            "--sigma".into(),
+            "0.001".into(),
+        ]
+    };
+    let a: Vec<String> = args(&out);
+    let a: Vec<&str> = a.iter().map(String::as_str).collect();
+    ok(&uavreg(&a));
+    let p = Policy::load(&out.with_extension("toml")).unwrap();
+    let cmd = p.meta.training.command.clone();
+    assert!(cmd.starts_with("uavreg tune "), "{cmd}");
+    assert_eq!(p.meta.training.algorithm, "residual+family-search");
+    assert!(p.meta.residual.is_some());
+    // The sidecar's command, run again into another place, gives the same
+    // weights.
+    let words: Vec<String> = cmd
+        .split_whitespace()
+        .skip(1)
+        .map(|w| {
+            if w == out.display().to_string() {
+                dir.path().join("b").display().to_string()
+            } else {
+                w.to_string()
+            }
+        })
+        .collect();
+    let words: Vec<&str> = words.iter().map(String::as_str).collect();
+    ok(&uavreg(&words));
+    let q = Policy::load(&dir.path().join("b.toml")).unwrap();
+    assert_eq!(p.weights, q.weights);
+    // The search log has one row per generation.
+    let log = std::fs::read_to_string(out.with_extension("search.csv")).unwrap();
+    assert_eq!(log.lines().count(), 1 + 4);
+    // Training days that reach the held-out seeds are refused.
+    let bad = uavreg(&[
+        "tune",
+        "--scenario",
+        "bringup/scenarios/quit-n4.toml",
+        "--out",
+        dir.path().join("c").to_str().unwrap(),
+        "--first-day",
+        &(HELD_OUT_FIRST - 1).to_string(),
+        "--days",
+        "2",
+    ]);
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("held-out"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn the_guard_lifts_a_blind_policy_on_a_day_it_was_not_trained_for() {
+    // A blind actor of the quit-n5 file, run on a day whose low battery is
+    // on another UAV, under the guard: passive takes over, and the guarded
+    // run scores far above the unguarded one.
+    let blind = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/blind-quit-n5.toml");
+    let p = Policy::load(&blind).unwrap();
+    assert!(p.meta.residual.is_none());
+    let day = load("quit-n5").drawn(1_000_003).unwrap();
+    let plain = score(&day, &mut PolicyController::new(p.clone()));
+    let mut g = Guarded::new(PolicyController::new(p), GuardConfig::default());
+    let guarded = score(&day, &mut g);
+    let passive = score(
+        &day,
+        model_based("passive", Default::default()).unwrap().as_mut(),
+    );
+    assert!(!g.guard_switches().is_empty());
+    assert!(guarded > plain, "{guarded} vs {plain}");
+    assert!(guarded > 0.9 * passive, "{guarded} vs passive {passive}");
+}
+
+#[test]
+fn summaries_of_rows_count_days_at_or_above_passive() {
+    use uavreg::heldout::DrawRow;
+    let row = |s: f64, p: f64| DrawRow {
+        draw: 0,
+        scores: vec![s],
+        passive: p,
+        planner: p,
+        terminated: vec![false],
+        takeovers: vec![0],
+    };
+    let rows = [row(10.0, 10.0), row(9.0, 10.0), row(12.0, 10.0)];
+    let (p, _) = summarise(&rows, 0);
+    assert!((p.at_least_one - 2.0 / 3.0).abs() < 1e-12);
+    assert_eq!(p.worst_at, 1);
+    assert!((p.mean - (1.0 + 0.9 + 1.2) / 3.0).abs() < 1e-12);
+}
