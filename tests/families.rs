@@ -188,6 +188,8 @@ fn a_residual_policy_with_a_zero_actor_is_its_base() {
         out.to_str().unwrap(),
         "--days",
         "2",
+        "--validation-days",
+        "2",
         "--generations",
         "0",
     ]));
@@ -224,6 +226,8 @@ fn tune_writes_a_policy_its_sidecar_command_reproduces() {
             "4".into(),
             "--sigma".into(),
             "0.001".into(),
+            "--validation-days".into(),
+            "0".into(),
         ]
     };
     let a: Vec<String> = args(&out);

@@ -239,6 +239,13 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
     if let Some(v) = get::<i64>(&ros, "epoch_origin")? {
         o.epoch_origin = u32::try_from(v).ok();
     }
+    if get::<bool>(&ros, "guard")?.unwrap_or(false) {
+        let d = crate::control::guard::GuardConfig::default();
+        o.guard = Some(crate::control::guard::GuardConfig {
+            margin: get(&ros, "guard_margin")?.unwrap_or(d.margin),
+            epochs: get(&ros, "guard_epochs")?.unwrap_or(d.epochs),
+        });
+    }
     if let Some(ns) = ros.namespace.clone() {
         o.namespace = ns;
     }

@@ -41,6 +41,10 @@ pub struct Args {
     /// below the held-out seeds).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     pub first_day: u64,
+    /// Validation days, drawn after the training days: the search's result
+    /// is kept only if it also beats the untrained policy (its base) there.
+    #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u64).range(0..=10_000))]
+    pub validation_days: u64,
     /// Seed of the initial weights and of the search's directions.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -93,6 +97,7 @@ pub fn run(a: Args) -> Result<()> {
     let settings = FamilySettings {
         days: a.days as usize,
         first_day: a.first_day,
+        validation_days: a.validation_days as usize,
         hidden: a.hidden.clone(),
         residual: residual.clone(),
         init_seed: a.seed,
@@ -122,7 +127,7 @@ pub fn run(a: Args) -> Result<()> {
     let bar = super::progress::bar(a.generations, &format!("tune {name}"));
     let stop = AtomicBool::new(false);
     let mut io_error = None;
-    let outcome = train(&scenario, &meta, &start, &settings, &stop, &mut |g| {
+    let run = train(&scenario, &meta, &start, &settings, &stop, &mut |g| {
         bar.set_position(g.generation);
         if let Err(e) = writeln!(
             log,
@@ -137,15 +142,22 @@ pub fn run(a: Args) -> Result<()> {
         return Err(anyhow!("{}: {e}", log_path.display()));
     }
     log.flush()?;
+    let outcome = &run.search;
     // Per candidate an episode per training day.
     meta.training.episodes = outcome.episodes * a.days;
     meta.training.search_generations = outcome.generations;
     meta.training.search_episodes = outcome.episodes * a.days;
     meta.training.search_wall_time_s = outcome.wall_s;
     meta.training.wall_time_s = outcome.wall_s;
-    meta.evaluation = evaluate(&scenario, &meta, &outcome.weights)?;
+    let kept = run.weights != start;
+    meta.training.algorithm = if kept {
+        "residual+family-search".into()
+    } else {
+        "residual (search not kept)".into()
+    };
+    meta.evaluation = evaluate(&scenario, &meta, &run.weights)?;
     let sidecar = a.out.with_extension("toml");
-    Policy::save(&sidecar, &meta, &outcome.weights)?;
+    Policy::save(&sidecar, &meta, &run.weights)?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     outln!(
@@ -182,6 +194,7 @@ fn sidecar(
     let mut hyper = toml::Table::new();
     hyper.insert("days".into(), (a.days as i64).into());
     hyper.insert("first_day".into(), (a.first_day as i64).into());
+    hyper.insert("validation_days".into(), (a.validation_days as i64).into());
     hyper.insert("lead".into(), i64::from(a.lead).into());
     hyper.insert("scale".into(), a.scale.into());
     hyper.insert(
@@ -275,11 +288,12 @@ fn evaluate(
 fn command_line(a: &Args) -> String {
     let hidden: Vec<String> = a.hidden.iter().map(usize::to_string).collect();
     format!(
-        "uavreg tune --scenario {} --out {} --days {} --first-day {} --seed {} --lead {} --scale {} --hidden {} --generations {} --directions {} --sigma {} --max-minutes {}",
+        "uavreg tune --scenario {} --out {} --days {} --first-day {} --validation-days {} --seed {} --lead {} --scale {} --hidden {} --generations {} --directions {} --sigma {} --max-minutes {}",
         a.scenario.display(),
         a.out.display(),
         a.days,
         a.first_day,
+        a.validation_days,
         a.seed,
         a.lead,
         a.scale,

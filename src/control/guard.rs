@@ -59,9 +59,11 @@ pub struct Switch {
     pub predicted: (usize, usize),
 }
 
-/// A policy under the guard.
-pub struct Guarded<C> {
-    policy: C,
+/// The guard's state over an episode: passive reaction beside the policy,
+/// who is in charge, the switches. [`Guarded`] wraps a [`Controller`] with
+/// it; ground_control runs it on its own decisions.
+#[derive(Debug, Clone)]
+pub struct GuardCore {
     passive: Passive,
     config: GuardConfig,
     access: Option<AccessModel>,
@@ -72,11 +74,10 @@ pub struct Guarded<C> {
     switches: Vec<Switch>,
 }
 
-impl<C: Controller> Guarded<C> {
-    /// `policy` under the guard `config`, with passive reaction as fallback.
-    pub fn new(policy: C, config: GuardConfig) -> Self {
+impl GuardCore {
+    /// A guard with `config`, passive reaction as the fallback.
+    pub fn new(config: GuardConfig) -> Self {
         Self {
-            policy,
             passive: Passive::default(),
             config,
             access: None,
@@ -88,9 +89,23 @@ impl<C: Controller> Guarded<C> {
         }
     }
 
-    /// The switches of this episode, in order.
+    /// The switches since the last reset, in order.
     pub fn switches(&self) -> &[Switch] {
         &self.switches
+    }
+
+    /// Whether passive reaction is in charge now.
+    pub fn passive_in_charge(&self) -> bool {
+        self.in_charge_passive
+    }
+
+    /// Forgets the episode.
+    pub fn reset(&mut self) {
+        self.passive.reset();
+        self.short = 0;
+        self.in_charge_passive = false;
+        self.serving.clear();
+        self.switches.clear();
     }
 
     /// The served count predicted for `moves` at `view`: the UAVs serving
@@ -108,28 +123,11 @@ impl<C: Controller> Guarded<C> {
             .collect();
         self.eval.served(access, &at, view.users)
     }
-}
 
-impl<C: Controller> Controller for Guarded<C> {
-    fn name(&self) -> String {
-        format!("{} (guarded)", self.policy.name())
-    }
-
-    fn guard_switches(&self) -> &[Switch] {
-        &self.switches
-    }
-
-    fn reset(&mut self) {
-        self.policy.reset();
-        self.passive.reset();
-        self.short = 0;
-        self.in_charge_passive = false;
-        self.serving.clear();
-        self.switches.clear();
-    }
-
-    fn act(&mut self, view: &View<'_>) -> Vec<Move> {
-        let mine = self.policy.act(view);
+    /// The moves to send at `view` given the policy's `mine`: the policy's,
+    /// or passive reaction's once it has taken over (see the module).
+    /// Passive reaction runs every epoch, so that it is ready to take over.
+    pub fn choose(&mut self, view: &View<'_>, mine: Vec<Move>) -> Vec<Move> {
         let theirs = self.passive.act(view);
         let serving: Vec<bool> = view
             .uavs
@@ -187,6 +185,47 @@ impl<C: Controller> Controller for Guarded<C> {
             }
             None => mine,
         }
+    }
+}
+
+/// A policy under the guard.
+pub struct Guarded<C> {
+    policy: C,
+    core: GuardCore,
+}
+
+impl<C: Controller> Guarded<C> {
+    /// `policy` under the guard `config`, with passive reaction as fallback.
+    pub fn new(policy: C, config: GuardConfig) -> Self {
+        Self {
+            policy,
+            core: GuardCore::new(config),
+        }
+    }
+
+    /// The switches of this episode, in order.
+    pub fn switches(&self) -> &[Switch] {
+        self.core.switches()
+    }
+}
+
+impl<C: Controller> Controller for Guarded<C> {
+    fn name(&self) -> String {
+        format!("{} (guarded)", self.policy.name())
+    }
+
+    fn guard_switches(&self) -> &[Switch] {
+        self.core.switches()
+    }
+
+    fn reset(&mut self) {
+        self.policy.reset();
+        self.core.reset();
+    }
+
+    fn act(&mut self, view: &View<'_>) -> Vec<Move> {
+        let mine = self.policy.act(view);
+        self.core.choose(view, mine)
     }
 }
 

@@ -337,24 +337,59 @@ impl Runner {
         slots: &[usize],
         members: &[Member],
     ) -> Vec<Move> {
-        let uavs: Vec<Uav> = slots
+        let meta = &self.stages[k].policy.meta.scenario;
+        let picked: Vec<Member> = slots.iter().map(|&i| members[i]).collect();
+        let seen = Seen::of(
+            &picked,
+            &self.users,
+            self.params.clone(),
+            meta.layout,
+            &meta.name,
+        );
+        match self.residual[k].as_mut() {
+            Some(c) => c.act(&seen.view(epoch)),
+            None => vec![Move::HOVER; slots.len()],
+        }
+    }
+}
+
+/// What a controller sees of UAVs known only by their readings (ground
+/// control): the UAVs, the users and a configuration made of the model's
+/// constants, from which a [`View`] is lent. The configuration's crowd is
+/// the users seen now; a controller that reads the future of the users
+/// (the planner without `observed`) must not be run on it.
+#[derive(Debug, Clone)]
+pub struct Seen {
+    uavs: Vec<Uav>,
+    users: Vec<Point>,
+    config: EnvConfig,
+}
+
+impl Seen {
+    /// `members` (in the controller's order) and `users` under `params`,
+    /// the state in `layout`; `name` names the configuration.
+    pub fn of(
+        members: &[Member],
+        users: &[Point],
+        params: Params,
+        layout: crate::env::StateLayout,
+        name: &str,
+    ) -> Self {
+        let uavs: Vec<Uav> = members
             .iter()
-            .map(|&i| {
-                let m = &members[i];
-                Uav {
-                    pos: m.pos,
-                    energy: m.energy,
-                    altitude: m.altitude,
-                    status: m.status,
-                    launch: None,
-                    climbed: 0,
-                }
+            .map(|m| Uav {
+                pos: m.pos,
+                energy: m.energy,
+                altitude: m.altitude,
+                status: m.status,
+                launch: None,
+                climbed: 0,
             })
             .collect();
         let config = EnvConfig {
-            name: self.stages[k].policy.meta.scenario.name.clone(),
-            params: self.params.clone(),
-            crowd: Crowd::fixed(self.users.clone()),
+            name: name.to_string(),
+            params,
+            crowd: Crowd::fixed(users.to_vec()),
             uavs: uavs
                 .iter()
                 .map(|u| UavInit {
@@ -363,17 +398,22 @@ impl Runner {
                     launch: None,
                 })
                 .collect(),
-            layout: self.stages[k].policy.meta.scenario.layout,
+            layout,
         };
-        let view = View {
+        Self {
+            uavs,
+            users: users.to_vec(),
+            config,
+        }
+    }
+
+    /// The view at `epoch`.
+    pub fn view(&self, epoch: u32) -> View<'_> {
+        View {
             epoch,
-            uavs: &uavs,
+            uavs: &self.uavs,
             users: &self.users,
-            config: &config,
-        };
-        match self.residual[k].as_mut() {
-            Some(c) => c.act(&view),
-            None => vec![Move::HOVER; slots.len()],
+            config: &self.config,
         }
     }
 }

@@ -39,6 +39,9 @@ pub struct FamilySettings {
     pub hidden: Vec<usize>,
     /// The residual: its base and its scale.
     pub residual: Residual,
+    /// Validation days, drawn after the training days: the search's result
+    /// is kept only if it beats the start on them too (0: always kept).
+    pub validation_days: usize,
     /// Seed of the hidden layers' initial weights.
     pub init_seed: u64,
     /// The direct search.
@@ -74,9 +77,23 @@ struct Day {
     base_score: f64,
 }
 
-/// The seeds of the training days of `s`.
+/// What a family run leaves.
+#[derive(Debug, Clone)]
+pub struct FamilyOutcome {
+    /// The search on the training days.
+    pub search: SearchOutcome,
+    /// The mean ratio to the base over the validation days, of the search's
+    /// result and of the start (`None` without validation days).
+    pub validation: Option<(f64, f64)>,
+    /// The weights kept: the search's, or the start's when they did not
+    /// beat it on the validation days.
+    pub weights: ActorWeights,
+}
+
+/// The seeds of the training days of `s`, then of its validation days.
 pub fn training_seeds(s: &FamilySettings) -> Result<Vec<u64>, FamilyError> {
-    let last = s.first_day.saturating_add(s.days as u64).saturating_sub(1);
+    let all = s.days + s.validation_days;
+    let last = s.first_day.saturating_add(all as u64).saturating_sub(1);
     if s.days == 0 || s.first_day == 0 || last >= HELD_OUT_FIRST {
         return Err(FamilyError::Seeds {
             first: s.first_day,
@@ -84,6 +101,25 @@ pub fn training_seeds(s: &FamilySettings) -> Result<Vec<u64>, FamilyError> {
         });
     }
     Ok((s.first_day..=last).collect())
+}
+
+/// The mean over `days` of the SC of the policy `meta` + `w` divided by the
+/// base's SC on that day (−∞ for weights that do not run).
+fn mean_ratio(days: &[Day], meta: &PolicyMeta, w: &ActorWeights) -> f64 {
+    let Some(policy) = policy_from(meta, w) else {
+        return f64::NEG_INFINITY;
+    };
+    let total: f64 = days
+        .iter()
+        .map(|d| {
+            let mut c = PolicyController::new(policy.clone()).with_warm_base(d.base.clone());
+            let mut env = Env::new(Arc::clone(&d.config));
+            let p = &d.config.params;
+            let ep = run_episode(&mut env, &mut c);
+            crate::heldout::ratio(episode_score(&ep.served, p.beta, p.horizon), d.base_score)
+        })
+        .sum();
+    total / days.len().max(1) as f64
 }
 
 /// The normalisation of a residual policy on `scenario`: the layout's, then
@@ -143,8 +179,9 @@ pub fn policy_from(meta: &PolicyMeta, weights: &ActorWeights) -> Option<Policy> 
 }
 
 /// Runs the family search for `scenario` from `meta` (the sidecar to be;
-/// its shape gives the actor's) and `start`. Returns the outcome; its
-/// `score` is the mean ratio to the base over the training days.
+/// its shape gives the actor's) and `start`, then checks its result on the
+/// validation days. The search's `score` is the mean ratio to the base over
+/// the training days.
 pub fn train(
     scenario: &Scenario,
     meta: &PolicyMeta,
@@ -152,32 +189,35 @@ pub fn train(
     s: &FamilySettings,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&SearchLog),
-) -> Result<SearchOutcome, FamilyError> {
+) -> Result<FamilyOutcome, FamilyError> {
     let lead = s
         .residual
         .lead()
         .ok_or_else(|| FamilyError::Base(s.residual.base.clone()))?;
     let seeds = training_seeds(s)?;
-    let days = warm_days(scenario, &seeds, lead)?;
-    let objective = |w: &ActorWeights| -> f64 {
-        let Some(policy) = policy_from(meta, w) else {
-            return f64::NEG_INFINITY;
-        };
-        let total: f64 = days
-            .iter()
-            .map(|d| {
-                let mut c = PolicyController::new(policy.clone()).with_warm_base(d.base.clone());
-                let mut env = Env::new(Arc::clone(&d.config));
-                let p = &d.config.params;
-                let ep = run_episode(&mut env, &mut c);
-                crate::heldout::ratio(episode_score(&ep.served, p.beta, p.horizon), d.base_score)
-            })
-            .sum();
-        total / days.len() as f64
+    let mut days = warm_days(scenario, &seeds, lead)?;
+    let validation = days.split_off(s.days);
+    let objective = |w: &ActorWeights| mean_ratio(&days, meta, w);
+    let search = search_objective(&objective, start, &s.search, stop, progress);
+    if validation.is_empty() {
+        return Ok(FamilyOutcome {
+            weights: search.weights.clone(),
+            search,
+            validation: None,
+        });
+    }
+    let searched = mean_ratio(&validation, meta, &search.weights);
+    let base = mean_ratio(&validation, meta, start);
+    let weights = if searched > base {
+        search.weights.clone()
+    } else {
+        start.clone()
     };
-    Ok(search_objective(
-        &objective, start, &s.search, stop, progress,
-    ))
+    Ok(FamilyOutcome {
+        search,
+        validation: Some((searched, base)),
+        weights,
+    })
 }
 
 /// The training days, each with its base planner run once (on all cores).

@@ -3,7 +3,8 @@
 //! and turns the policy's moves into one command per UAV. The node
 //! (`ground_control.rs`) only feeds it messages and publishes what it returns.
 
-use crate::control::schedule::{Member, Runner};
+use crate::control::guard::{GuardConfig, GuardCore};
+use crate::control::schedule::{Member, Runner, Seen};
 use crate::control::trained::PolicyController;
 use crate::env::{Move, Status, shorten_to_area};
 use crate::model::Point;
@@ -49,6 +50,9 @@ pub struct DeciderConfig {
     /// The epoch counted as the policy's t = 0; `None`: the run's first
     /// epoch heard.
     pub epoch_origin: Option<u32>,
+    /// The runtime guard (docs/model.md): passive reaction takes over when
+    /// the policy's moves predict fewer served users; `None`: no guard.
+    pub guard: Option<GuardConfig>,
 }
 
 impl DeciderConfig {
@@ -84,6 +88,7 @@ impl DeciderConfig {
             h_min: p.h_min,
             e_thre: p.e_thre,
             epoch_origin: None,
+            guard: None,
         }
     }
 }
@@ -204,6 +209,8 @@ pub struct Decider {
     users: Option<(u32, Vec<Point>)>,
     /// Whether "no users heard" was said this run.
     said_no_users: bool,
+    /// The runtime guard, when configured.
+    guard: Option<GuardCore>,
 }
 
 /// What a reading's epoch means against the epochs decided.
@@ -278,7 +285,9 @@ impl Decider {
         check_epoch_period(config.epoch_period)?;
         check_battery_capacity(config.battery_capacity)?;
         let n = config.uavs.len();
+        let guard = config.guard.map(GuardCore::new);
         Ok(Self {
+            guard,
             held: vec![Held::default(); n],
             quit: vec![false; n],
             lineup: None,
@@ -360,12 +369,15 @@ impl Decider {
         self.back = None;
         self.users = None;
         self.said_no_users = false;
+        if let Some(g) = self.guard.as_mut() {
+            g.reset();
+        }
     }
 
     /// Whether the policy reads the users (a residual policy): its epochs
     /// wait for `/users` too.
     pub fn needs_users(&self) -> bool {
-        self.runner.needs_users()
+        self.runner.needs_users() || self.guard.is_some()
     }
 
     /// Takes the users of `epoch` from `/users` (metres, in the `map`
@@ -603,8 +615,9 @@ impl Decider {
         let t = epoch.saturating_sub(origin);
         let d_max = self.runner.policy().meta.action.d_max;
         let mut no_users = None;
+        let mut guard_notes = Vec::new();
         let moves = match &self.users {
-            None if self.needs_users() => {
+            None if self.runner.needs_users() => {
                 if !self.said_no_users {
                     self.said_no_users = true;
                     no_users = Some(format!(
@@ -614,10 +627,41 @@ impl Decider {
                 vec![Move::HOVER; members.len()]
             }
             users => {
+                let params = self.config.params(d_max);
                 if let Some((_, u)) = users {
-                    self.runner.see(u, &self.config.params(d_max));
+                    self.runner.see(u, &params);
                 }
-                self.runner.moves(t, &members)
+                let mine = self.runner.moves(t, &members);
+                match (self.guard.as_mut(), users) {
+                    (Some(g), Some((_, u))) => {
+                        let before = g.switches().len();
+                        let layout = self.runner.policy().meta.scenario.layout;
+                        let seen = Seen::of(&members, u, params, layout, "ground_control");
+                        let moves = g.choose(&seen.view(t), mine);
+                        for w in &g.switches()[before..] {
+                            guard_notes.push(match w.reason {
+                                Some(r) => format!(
+                                    "epoch {epoch}: the guard hands the fleet to passive reaction ({r:?}: the policy's moves predict {} served, passive's {})",
+                                    w.predicted.0, w.predicted.1
+                                ),
+                                None => format!(
+                                    "epoch {epoch}: the lineup changed; the guard hands the fleet back to the policy"
+                                ),
+                            });
+                        }
+                        moves
+                    }
+                    (Some(_), None) => {
+                        if !self.said_no_users {
+                            self.said_no_users = true;
+                            no_users = Some(format!(
+                                "epoch {epoch}: no users heard on /users; the guard needs them: the policy runs unguarded until they come"
+                            ));
+                        }
+                        mine
+                    }
+                    _ => mine,
+                }
             }
         };
         let switched = self.runner.switches()[before..].last().map(|w| {
@@ -631,6 +675,7 @@ impl Decider {
         });
         let mut warnings = self.runner.take_warnings();
         warnings.extend(no_users);
+        warnings.extend(guard_notes);
         let c = &self.config;
         let stamp = Time::from_secs(f64::from(epoch) * c.epoch_period);
         let mut out = Decision {

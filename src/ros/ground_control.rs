@@ -11,6 +11,7 @@ use futures::stream::{BoxStream, select_all};
 use ros2_client::{Parameter, ParameterValue};
 use serde::Serialize;
 
+use crate::control::guard::GuardConfig;
 use crate::control::trained::PolicyController;
 use crate::model::Params;
 use crate::policy::{Policy, Schedule};
@@ -56,6 +57,9 @@ pub struct GroundControlOptions {
     /// `epoch_origin`: the epoch counted as the policy's t = 0; `None`: the
     /// first epoch heard in each run.
     pub epoch_origin: Option<u32>,
+    /// `guard`, `guard_margin`, `guard_epochs`: the runtime guard; `None`:
+    /// none (the default).
+    pub guard: Option<GuardConfig>,
     /// Namespace ("/" = root).
     pub namespace: String,
     /// Node name.
@@ -85,6 +89,7 @@ impl GroundControlOptions {
             stale_after: 3,
             frame_id: FRAME_ID.into(),
             epoch_origin: None,
+            guard: None,
             namespace: "/".into(),
             node_name: NODE_NAME.into(),
             remaps: Vec::new(),
@@ -158,6 +163,7 @@ pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider, RosError> {
         battery_capacity: opts.battery_capacity,
         stale_after: opts.stale_after.max(1),
         epoch_origin: opts.epoch_origin,
+        guard: opts.guard,
         ..DeciderConfig::defaults(names)
     };
     if policy.meta.action.d_max > p.d_max + 1e-12 {
@@ -209,6 +215,7 @@ fn load_schedule(opts: &GroundControlOptions, file: &Path) -> Result<Decider, Ro
         battery_capacity: opts.battery_capacity,
         stale_after: opts.stale_after.max(1),
         epoch_origin: opts.epoch_origin,
+        guard: opts.guard,
         ..DeciderConfig::defaults(names)
     };
     Decider::scheduled(config, &schedule)
@@ -249,6 +256,15 @@ fn declared(opts: &GroundControlOptions, names: &[String]) -> Vec<Parameter> {
         p(
             "epoch_origin",
             ParameterValue::Integer(opts.epoch_origin.map_or(-1, i64::from)),
+        ),
+        p("guard", opts.guard.is_some().to_parameter()),
+        p(
+            "guard_margin",
+            opts.guard.unwrap_or_default().margin.to_parameter(),
+        ),
+        p(
+            "guard_epochs",
+            opts.guard.unwrap_or_default().epochs.to_parameter(),
         ),
     ]
 }

@@ -194,6 +194,33 @@ pub const GROUND_CONTROL: &[ParamSpec] = &[
         Range::Integer(-1, i64::MAX),
         true,
     ),
+    spec(
+        "guard",
+        Kind::Bool,
+        Default::Bool(false),
+        "",
+        "Run the policy under the runtime guard: passive reaction takes over when its moves predict fewer served users (docs/model.md); needs `/users`.",
+        Range::Any,
+        true,
+    ),
+    spec(
+        "guard_margin",
+        Kind::Double,
+        Default::Double(2.0),
+        "users",
+        "Users by which the policy's predicted served count may fall short of passive's.",
+        Range::Double(0.0, 1.0e6),
+        true,
+    ),
+    spec(
+        "guard_epochs",
+        Kind::Integer,
+        Default::Integer(2),
+        "epochs",
+        "Epochs in a row of falling short before passive reaction takes over.",
+        Range::Integer(1, 1000),
+        true,
+    ),
 ];
 
 /// fleet_sim's parameters, in the documented order.
