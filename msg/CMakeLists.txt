@@ -8,6 +8,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/MoveCommand.msg"
   "msg/FleetStatus.msg"
+  "msg/FleetConstants.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -225,6 +225,102 @@ fn drawn_day_over_dds(domain: u16, scenario: &str, policy: &str, draw: u64) {
 }
 
 #[test]
+fn the_guard_over_dds_takes_over_as_in_process() {
+    // The blind quit-n5 policy of before the families, on a day whose low
+    // battery is on another UAV: ground_control's guard hands the fleet to
+    // passive reaction, epoch for epoch as `eval --guard` does.
+    let domain = common::unique_domain(17);
+    let blind = "tests/data/blind-quit-n5.toml";
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            blind,
+            "--use-sim-time",
+            "--guard",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            SCENARIO,
+            "--draw",
+            "1000003",
+            "--json",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let end = common::end_loop(fleet, gc, Duration::from_secs(120));
+    assert!(end.ok, "fleet-sim failed:\n{}", end.err);
+    let run: Value = serde_json::from_str(end.out.trim()).unwrap();
+    let served: Vec<usize> = serde_json::from_value(run["served"].clone()).unwrap();
+    let day = Scenario::load(&common::file(SCENARIO))
+        .unwrap()
+        .drawn(1_000_003)
+        .unwrap();
+    let p = Policy::load(&common::file(blind)).unwrap();
+    let mut g = uavreg::control::guard::Guarded::new(
+        PolicyController::new(p),
+        uavreg::control::guard::GuardConfig::default(),
+    );
+    let mut env = Env::new(day.config.clone());
+    let ep = run_episode(&mut env, &mut g);
+    assert_eq!(served, ep.served);
+    let first = g.switches()[0].epoch;
+    assert!(
+        end.gc_err.contains(&format!(
+            "epoch {first}: the guard hands the fleet to passive reaction"
+        )),
+        "{}",
+        end.gc_err
+    );
+}
+
+#[test]
+fn nodes_stopped_and_continued_hear_again() {
+    // SIGSTOP then SIGCONT (Ctrl-Z then `fg`) of ground_control as it
+    // waits, then of fleet_sim as it starts: each DDS event loop's poll
+    // returns EINTR, which must not end it; the run then ends normally with
+    // the in-process score.
+    let domain = common::unique_domain(18);
+    let stop_and_continue = |child: &std::process::Child| {
+        std::thread::sleep(Duration::from_millis(300));
+        common::signal(child, 19); // SIGSTOP
+        std::thread::sleep(Duration::from_millis(700));
+        common::signal(child, 18); // SIGCONT
+    };
+    let gc = common::quit_n5_control(domain, &["--use-sim-time"])
+        .spawn()
+        .unwrap();
+    stop_and_continue(&gc);
+    let fleet = common::uavreg(
+        domain,
+        &["fleet-sim", "--scenario", SCENARIO, "--json", "--quiet"],
+    )
+    .spawn()
+    .unwrap();
+    stop_and_continue(&fleet);
+    let end = common::end_loop(fleet, gc, Duration::from_secs(120));
+    assert!(end.ok, "fleet-sim failed:\n{}", end.err);
+    assert!(!end.err.contains("poll failed"), "{}", end.err);
+    assert!(!end.gc_err.contains("poll failed"), "{}", end.gc_err);
+    let run: Value = serde_json::from_str(end.out.trim()).unwrap();
+    let served: Vec<usize> = serde_json::from_value(run["served"].clone()).unwrap();
+    let s = Scenario::load(&common::file(SCENARIO)).unwrap();
+    let policy = Policy::load(&common::file(POLICY)).unwrap();
+    let mut env = Env::new(s.config.clone());
+    let ep = run_episode(&mut env, &mut PolicyController::new(policy));
+    assert_eq!(served, ep.served);
+}
+
+#[test]
 fn a_drawn_quit_day_over_dds_scores_as_eval_draw() {
     drawn_day_over_dds(common::unique_domain(15), SCENARIO, POLICY, 1_000_003);
 }
@@ -831,6 +927,55 @@ fn an_enforced_security_strategy_is_refused_not_ignored() {
         assert!(e.contains("refusing to start unsecured"), "{e}");
         assert_eq!(e.trim().lines().count(), 1, "{e}");
     }
+}
+
+#[test]
+fn ground_control_refuses_a_fleet_whose_constants_do_not_fit() {
+    // quit-n5 with a shorter d_max and another slot: /fleet/constants tells
+    // ground_control before any epoch is decided.
+    let domain = common::unique_domain(19);
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
+    let scenario = dir.path().join("short.toml");
+    std::fs::write(
+        &scenario,
+        text.replacen(
+            "[[uavs]]",
+            "[params]\nd_max = 0.5\nslot_s = 12.0\n\n[[uavs]]",
+            1,
+        ),
+    )
+    .unwrap();
+    let gc = common::uavreg(domain, &["ground-control", "--policy", POLICY, "--quiet"])
+        .spawn()
+        .unwrap();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            common::s(&scenario),
+            "--command-timeout",
+            "0.05",
+            "--wait-for-control",
+            "10",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let (ok, _, err) = common::finish(gc, Duration::from_secs(30));
+    let _ = common::finish(fleet, Duration::from_secs(30));
+    assert!(
+        !ok,
+        "ground_control kept running on a fleet that does not fit"
+    );
+    let last = err.lines().last().unwrap_or_default();
+    assert!(
+        last.contains("the fleet's constants do not fit: epoch period T (s) 12 (ours 10)")
+            && last.contains("d_max 0.5 (the policy moves up to 1)"),
+        "{err}"
+    );
 }
 
 #[test]

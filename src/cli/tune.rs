@@ -171,6 +171,18 @@ pub fn run(a: Args) -> Result<()> {
         meta.evaluation.score,
         meta.evaluation.passive_score
     );
+    if let Some((searched, base)) = run.validation {
+        outln!(
+            out,
+            "validation over {} days: searched {searched:.6}, untrained {base:.6}: {}",
+            a.validation_days,
+            if kept {
+                "the search is kept"
+            } else {
+                "the search is not kept; the actor stays zero (the policy is its base)"
+            }
+        );
+    }
     outln!(
         out,
         "wrote {} and {}",

@@ -178,6 +178,13 @@ type MemoKey = (String, Vec<u64>);
 /// At most this many remembered searches (then all are forgotten).
 const MEMO_ENTRIES: usize = 8192;
 
+/// Forgets every remembered search (for a benchmark of the search itself).
+pub fn forget_searches() {
+    if let Ok(mut m) = memo().lock() {
+        m.clear();
+    }
+}
+
 fn memo() -> &'static std::sync::Mutex<std::collections::HashMap<MemoKey, Placement>> {
     static MEMO: std::sync::OnceLock<
         std::sync::Mutex<std::collections::HashMap<MemoKey, Placement>>,

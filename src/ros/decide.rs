@@ -374,6 +374,15 @@ impl Decider {
         }
     }
 
+    /// The longest move the policy (any stage's) commands, units.
+    pub fn policy_d_max(&self) -> f64 {
+        self.runner
+            .stages()
+            .iter()
+            .map(|s| s.policy.meta.action.d_max)
+            .fold(0.0, f64::max)
+    }
+
     /// Whether the policy reads the users (a residual policy): its epochs
     /// wait for `/users` too.
     pub fn needs_users(&self) -> bool {
@@ -567,7 +576,13 @@ impl Decider {
         if self.decided.is_some_and(|d| d >= epoch) {
             return false;
         }
-        if self.needs_users() && self.users.as_ref().is_none_or(|(e, _)| *e != epoch) {
+        // A policy that reads the users reads the statuses too (a UAV that
+        // launched this epoch is still at the ground altitude, and only
+        // /fleet/status says it climbs): it waits for both of the epoch.
+        if self.needs_users()
+            && (self.users.as_ref().is_none_or(|(e, _)| *e != epoch)
+                || self.lineup.as_ref().is_none_or(|(e, _)| *e != epoch))
+        {
             return false;
         }
         let mut any = false;
@@ -637,6 +652,14 @@ impl Decider {
                         let before = g.switches().len();
                         let layout = self.runner.policy().meta.scenario.layout;
                         let seen = Seen::of(&members, u, params, layout, "ground_control");
+                        // Shortened first, as every controller's moves are
+                        // in-process, so that the guard judges what is sent.
+                        let side = self.config.area_side;
+                        let mine = mine
+                            .iter()
+                            .zip(&members)
+                            .map(|(m, u)| shorten_to_area(u.pos, m.sanitized(d_max), side))
+                            .collect();
                         let moves = g.choose(&seen.view(t), mine);
                         for w in &g.switches()[before..] {
                             guard_notes.push(match w.reason {

@@ -17,11 +17,15 @@ use super::bag::BagWriter;
 use super::error::RosError;
 use super::fleet::{CommandOutcome, Fleet, RunSummary};
 use super::msg::{
-    BatteryState, Clock, FleetStatus, Float64, MoveCommand, PoseArray, PoseStamped, Time,
+    BatteryState, Clock, FleetConstants, FleetStatus, Float64, Header, MoveCommand, PoseArray,
+    PoseStamped, Time,
 };
 use super::node::{RosNode, runtime, shutdown_signal};
 use super::params::{self, ParamSpec};
-use super::topics::{CLOCK, FLEET_STATUS, Naming, USERS, UavTopics, qos_clock, qos_reliable};
+use super::topics::{
+    CLOCK, FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, qos_clock, qos_latched,
+    qos_reliable,
+};
 
 /// The node's name.
 pub const NODE_NAME: &str = "fleet_sim";
@@ -158,6 +162,8 @@ struct Endpoints {
     status: ros2_client::Publisher<FleetStatus>,
     /// `/users`, each epoch's users.
     users: ros2_client::Publisher<PoseArray>,
+    /// `/fleet/constants`, once per run, latched.
+    constants: ros2_client::Publisher<FleetConstants>,
     /// The status topic read back: a writer there besides ours is another
     /// fleet_sim.
     status_in: ros2_client::Subscription<FleetStatus>,
@@ -193,6 +199,8 @@ impl Endpoints {
         let status_in = ros.subscription::<FleetStatus>(&status_name, &qos)?;
         let users_name = naming.topic(USERS)?;
         let users = ros.publisher::<PoseArray>(&users_name, &qos)?;
+        let constants =
+            ros.publisher::<FleetConstants>(&naming.topic(FLEET_CONSTANTS)?, &qos_latched())?;
         let clock_name = naming.topic(CLOCK)?;
         let clock = if clock {
             Some(ros.publisher::<Clock>(&clock_name, &qos_clock())?)
@@ -206,6 +214,7 @@ impl Endpoints {
             cmds,
             status,
             users,
+            constants,
             status_in,
             clock,
             topics,
@@ -758,6 +767,13 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         remaps: &opts.remaps,
     };
     let io = Endpoints::open(&mut ros, &naming, &names, opts.use_sim_time)?;
+    let constants = FleetConstants::of(
+        fleet.env().params(),
+        Header::map(Time::from_secs(f64::from(offset_epochs) * period)),
+    );
+    if let Err(e) = io.constants.publish(constants) {
+        ros.warn(&format!("cannot publish the fleet's constants: {e:?}"));
+    }
     ros.info(&format!(
         "scenario {}{} ({} UAVs, {} users), {}, {}",
         scenario.name(),

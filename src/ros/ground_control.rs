@@ -21,12 +21,14 @@ use super::args::{Remap, ToParameter};
 use super::decide::{Back, Decider, DeciderConfig, Decision, Ingest, Reading, epoch_of};
 use super::error::RosError;
 use super::msg::{
-    BatteryState, FRAME_ID, FleetStatus, Float64, MoveCommand, PoseArray, PoseStamped, Time,
+    BatteryState, FRAME_ID, FleetConstants, FleetStatus, Float64, MoveCommand, PoseArray,
+    PoseStamped, Time,
 };
 use super::node::{RosNode, runtime, shutdown_signal};
 use super::params::{self, ParamSpec};
 use super::topics::{
-    FLEET_STATUS, Naming, USERS, UavTopics, default_names, qos_reliable, qos_states,
+    FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, default_names, qos_latched,
+    qos_reliable, qos_states,
 };
 
 /// The node's name.
@@ -126,6 +128,8 @@ enum Input {
     Reading(usize, Result<(Option<Time>, Reading), String>),
     /// A `/fleet/status` and the GUID of the writer that sent it.
     Status(Result<(FleetStatus, ros2_client::gid::Gid), String>),
+    /// The fleet's constants (`/fleet/constants`).
+    Constants(Result<FleetConstants, String>),
     /// A `/users` message: its stamp and the users, metres.
     Users(Result<(Time, Vec<(f64, f64)>), String>),
     /// A message read but refused, with the warning to log.
@@ -281,6 +285,7 @@ struct Endpoints {
     cmds: Vec<ros2_client::Publisher<MoveCommand>>,
     status: ros2_client::Subscription<FleetStatus>,
     users: ros2_client::Subscription<PoseArray>,
+    constants: ros2_client::Subscription<FleetConstants>,
 }
 
 impl Endpoints {
@@ -298,7 +303,10 @@ impl Endpoints {
         }
         let status = ros.subscription::<FleetStatus>(&naming.topic(FLEET_STATUS)?, &qos)?;
         let users = ros.subscription::<PoseArray>(&naming.topic(USERS)?, &states)?;
+        let constants =
+            ros.subscription::<FleetConstants>(&naming.topic(FLEET_CONSTANTS)?, &qos_latched())?;
         Ok(Self {
+            constants,
             poses,
             batteries,
             altitudes,
@@ -380,6 +388,11 @@ impl Endpoints {
             ),
         });
         streams.push(users.boxed());
+        let constants = self
+            .constants
+            .async_stream()
+            .map(|r| Input::Constants(r.map(|(m, _)| m).map_err(unreadable)));
+        streams.push(constants.boxed());
         select_all(streams)
     }
 }
@@ -445,7 +458,10 @@ impl Control<'_> {
     /// Takes one input; an error stops the node (the fleet does not match).
     fn on_input(&mut self, input: Input) -> Result<(), RosError> {
         match input {
-            Input::Status(Err(e)) | Input::Reading(_, Err(e)) | Input::Users(Err(e)) => {
+            Input::Status(Err(e))
+            | Input::Reading(_, Err(e))
+            | Input::Users(Err(e))
+            | Input::Constants(Err(e)) => {
                 self.report.dropped += 1;
                 self.ros.warn(&format!("unreadable message dropped: {e}"));
                 Ok(())
@@ -459,6 +475,9 @@ impl Control<'_> {
                 self.on_fleet(&st, writer);
                 self.check_fleet(&st)?;
                 self.decider.set_lineup(st.epoch, &st.uav_status);
+                if self.pending.contains_key(&st.epoch) {
+                    self.try_decide(st.epoch);
+                }
                 Ok(())
             }
             Input::Reading(k, Ok((stamp, reading))) => {
@@ -469,7 +488,48 @@ impl Control<'_> {
                 self.on_users(stamp, &users);
                 Ok(())
             }
+            Input::Constants(Ok(c)) => self.check_constants(&c),
         }
+    }
+
+    /// The fleet's constants must be the ones the policy and this node work
+    /// with: the same epoch, area, altitudes and battery, and a d_max at
+    /// least the policy's. Otherwise ground_control stops with one line.
+    fn check_constants(&mut self, c: &FleetConstants) -> Result<(), RosError> {
+        let d = self.decider.config();
+        let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0);
+        let mut wrong = Vec::new();
+        for (name, fleet, ours) in [
+            ("epoch period T (s)", c.epoch_period, d.epoch_period),
+            ("metres per unit", c.unit_m, d.unit_m),
+            ("area side L", c.area_side, d.area_side),
+            ("serving altitude H", c.altitude, d.altitude),
+            ("ground altitude h_min", c.h_min, d.h_min),
+            ("battery capacity E_cap", c.e_cap, d.battery_capacity),
+            ("quit threshold E_Thre", c.e_thre, d.e_thre),
+        ] {
+            if !fleet.is_finite() || !same(fleet, ours) {
+                wrong.push(format!("{name} {fleet} (ours {ours})"));
+            }
+        }
+        let policy_d = self.decider.policy_d_max();
+        if !(c.d_max.is_finite() && policy_d <= c.d_max + 1e-12) {
+            wrong.push(format!(
+                "d_max {} (the policy moves up to {policy_d})",
+                c.d_max
+            ));
+        }
+        if wrong.is_empty() {
+            return Ok(());
+        }
+        let msg = format!(
+            "{}: the fleet's constants do not fit: {}",
+            self.policy_name,
+            wrong.join("; ")
+        );
+        self.ros.error(&msg);
+        self.report.stopped_by = msg.clone();
+        Err(RosError::Stopped(msg))
     }
 
     /// Stores an epoch's users and decides the epoch if it was waiting for

@@ -240,6 +240,47 @@ pub struct MoveCommand {
     pub distance: f64,
 }
 
+/// `uavreg_msgs/msg/FleetConstants`: the model constants of the fleet,
+/// published once per run (transient local), in model units.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct FleetConstants {
+    /// Stamp (the run's start) and frame.
+    pub header: Header,
+    /// T, s.
+    pub epoch_period: f64,
+    /// Metres per unit.
+    pub unit_m: f64,
+    /// L, units.
+    pub area_side: f64,
+    /// d_max, units per epoch.
+    pub d_max: f64,
+    /// H, units.
+    pub altitude: f64,
+    /// h_min, units.
+    pub h_min: f64,
+    /// E_cap, unit·s.
+    pub e_cap: f64,
+    /// E_Thre, unit·s.
+    pub e_thre: f64,
+}
+
+impl FleetConstants {
+    /// The constants of `p`.
+    pub fn of(p: &crate::model::Params, header: Header) -> Self {
+        Self {
+            header,
+            epoch_period: p.slot_s,
+            unit_m: p.unit_m,
+            area_side: p.area_side,
+            d_max: p.d_max,
+            altitude: p.altitude,
+            h_min: p.h_min,
+            e_cap: p.e_cap,
+            e_thre: p.e_thre,
+        }
+    }
+}
+
 /// `uavreg_msgs/msg/FleetStatus`: what fleet_sim measured at an epoch.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct FleetStatus {
@@ -340,6 +381,8 @@ const CLOCK_MSG: &str = "builtin_interfaces/Time clock\n";
 
 /// `msg/MoveCommand.msg`, the file a ROS 2 user builds.
 pub const MOVE_COMMAND_MSG: &str = include_str!("../../msg/msg/MoveCommand.msg");
+/// `msg/FleetConstants.msg`, the file a ROS 2 user builds.
+pub const FLEET_CONSTANTS_MSG: &str = include_str!("../../msg/msg/FleetConstants.msg");
 /// `msg/FleetStatus.msg`, the file a ROS 2 user builds.
 pub const FLEET_STATUS_MSG: &str = include_str!("../../msg/msg/FleetStatus.msg");
 
@@ -426,6 +469,14 @@ impl RosMessage for MoveCommand {
     const NAME: &'static str = "MoveCommand";
     fn definition() -> String {
         concat(MOVE_COMMAND_MSG, &DEP_HEADER)
+    }
+}
+
+impl RosMessage for FleetConstants {
+    const PACKAGE: &'static str = "uavreg_msgs";
+    const NAME: &'static str = "FleetConstants";
+    fn definition() -> String {
+        concat(FLEET_CONSTANTS_MSG, &DEP_HEADER)
     }
 }
 

@@ -9,6 +9,8 @@ use super::msg::RosMessage;
 
 /// The fleet-status topic (relative to the node's namespace).
 pub const FLEET_STATUS: &str = "fleet/status";
+/// The fleet's constants (relative to the node's namespace), latched.
+pub const FLEET_CONSTANTS: &str = "fleet/constants";
 /// The users topic (relative to the node's namespace): each epoch's users,
 /// `geometry_msgs/PoseArray` in metres.
 pub const USERS: &str = "users";
@@ -152,6 +154,15 @@ pub fn qos_reliable() -> QosProfile {
         .reliability_reliable(WhenFull::Wait(std::time::Duration::from_millis(500)))
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 })
+}
+
+/// QoS of `/fleet/constants`, both ends: reliable, transient local,
+/// keep-last 1 (a latched topic: a reader that comes later gets it).
+pub fn qos_latched() -> QosProfile {
+    QosProfile::publisher_default()
+        .reliability_reliable(WhenFull::Wait(std::time::Duration::from_millis(500)))
+        .durability(Durability::TransientLocal)
+        .history(History::KeepLast { depth: 1 })
 }
 
 /// ground_control's state subscriptions: best effort, volatile, keep-last
