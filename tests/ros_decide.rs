@@ -18,12 +18,12 @@ fn config(n: usize) -> DeciderConfig {
 fn quit_n5() -> Policy {
     Policy::load(Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/policies/quit-n5.toml"
+        "/tests/data/blind-quit-n5.toml"
     )))
     .unwrap()
 }
 
-/// quit-n5's policy with its output layer replaced: every UAV flies west
+/// The blind quit-n5 test policy with its output layer replaced: every UAV flies west
 /// (a_α = 0 → α = π) a full d_max, whatever the state.
 /// The shipped quit-n5 policy with its last layer replaced by constant
 /// outputs: (`first`, `second`) before tanh for every UAV, decoded with

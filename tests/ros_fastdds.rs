@@ -98,7 +98,7 @@ fn a_fastdds_fleet_with_reliable_or_best_effort_writers_gets_every_command() {
     let peer = peer();
     for (i, mode) in ["reliable", "best_effort"].into_iter().enumerate() {
         let domain = common::unique_domain(1 + i as u16);
-        let gc = common::quit_n5_control(domain, &[]).spawn().unwrap();
+        let gc = common::blind_quit_n5_control(domain, &[]).spawn().unwrap();
         let out = Command::new(&peer)
             .args(["fleet", "5", "4", mode])
             .env("ROS_DOMAIN_ID", domain.to_string())

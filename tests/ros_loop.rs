@@ -584,7 +584,7 @@ fn an_independent_dds_sees_our_commands_and_its_states_drive_them() {
         &[
             "ground-control",
             "--policy",
-            POLICY,
+            common::BLIND_QUIT_N5,
             "--decision-timeout",
             "1.0",
         ],
@@ -620,7 +620,7 @@ fn an_independent_dds_sees_our_commands_and_its_states_drive_them() {
     assert_eq!(got["type"], "uavreg_msgs::msg::dds_::MoveCommand_");
 
     // What ground_control must have sent: the same logic in-process.
-    let policy = Policy::load(&common::file(POLICY)).unwrap();
+    let policy = Policy::load(&common::file(common::BLIND_QUIT_N5)).unwrap();
     let mut d = Decider::new(
         DeciderConfig::defaults((1..=5).map(|k| format!("uav{k}")).collect()),
         PolicyController::new(policy),
@@ -741,9 +741,17 @@ fn a_best_effort_bridge_drives_ground_control_and_future_stamps_are_dropped() {
     // The state subscriptions are best effort, so a best-effort writer
     // (rclcpp's SensorDataQoS) matches them with no parameter.
     let domain = common::unique_domain(9);
-    let gc = common::uavreg(domain, &["ground-control", "--policy", POLICY, "--quiet"])
-        .spawn()
-        .unwrap();
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            common::BLIND_QUIT_N5,
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
     let e0 = five_states();
     // Then a state stamped far ahead of the clock, as a forger would: it
     // is dropped, not decided (the run would jump to that epoch).
@@ -1021,7 +1029,9 @@ fn ground_control_stops_when_the_fleet_is_not_the_policys() {
 
 #[test]
 fn real_time_mode_steps_on_the_wall_clock() {
-    // quit-n5 with 0.25 s epochs and 8 of them, so that real time is quick.
+    // quit-n5 with 0.25 s epochs and 8 of them, so that real time is quick;
+    // a blind policy, as a residual one's first static-optimum search (about
+    // 0.4 s) takes longer than such an epoch.
     let domain = common::unique_domain(4);
     let dir = tempfile::tempdir().unwrap();
     let fast = quit_n5_with(
@@ -1034,7 +1044,7 @@ fn real_time_mode_steps_on_the_wall_clock() {
         &[
             "ground-control",
             "--policy",
-            POLICY,
+            common::BLIND_QUIT_N5,
             "--epoch-period",
             "0.25",
             "--quiet",

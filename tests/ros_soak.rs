@@ -26,8 +26,12 @@ fn rss_kib(pid: u32) -> Option<u64> {
         .ok()
 }
 
+/// The blind quit-n5 policy: the soak is about DDS under kills, and a
+/// residual policy's first static-optimum search (0.4 s) after each restart
+/// would stretch the run, and with it the number of kills in DDS's 110-s
+/// memory window.
 fn controller(domain: u16) -> Child {
-    common::quit_n5_control(domain, &["--use-sim-time"])
+    common::blind_quit_n5_control(domain, &["--use-sim-time"])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()

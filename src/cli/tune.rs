@@ -149,7 +149,10 @@ pub fn run(a: Args) -> Result<()> {
     meta.training.search_episodes = outcome.episodes * a.days;
     meta.training.search_wall_time_s = outcome.wall_s;
     meta.training.wall_time_s = outcome.wall_s;
-    let kept = run.weights != start;
+    // Without validation days the search's result is always kept.
+    let kept = run
+        .validation
+        .is_none_or(|(searched, base)| searched > base);
     meta.training.algorithm = if kept {
         "residual+family-search".into()
     } else {

@@ -14,7 +14,7 @@
 //! `observed` is the planner a ground station can run: it sees only the
 //! users now (no schedule of their motion) and a UAV's launch only once it
 //! climbs. It is the base of the residual policies
-//! ([`residual`](super::residual)); on days whose users stand still it makes
+//! ([`trained`](super::trained)); on days whose users stand still it makes
 //! the same moves as the planner with one epoch of lead.
 //!
 //! With `sweep`, the next UAV to quit does not hover at its place but sweeps

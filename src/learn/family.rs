@@ -85,8 +85,10 @@ pub struct FamilyOutcome {
     /// The mean ratio to the base over the validation days, of the search's
     /// result and of the start (`None` without validation days).
     pub validation: Option<(f64, f64)>,
-    /// The weights kept: the search's, or the start's when they did not
-    /// beat it on the validation days.
+    /// Whether the search's result is kept: a higher mean than the start's
+    /// on the validation days and no validation day below the base.
+    pub kept: bool,
+    /// The weights kept: the search's, or the start's.
     pub weights: ActorWeights,
 }
 
@@ -103,14 +105,13 @@ pub fn training_seeds(s: &FamilySettings) -> Result<Vec<u64>, FamilyError> {
     Ok((s.first_day..=last).collect())
 }
 
-/// The mean over `days` of the SC of the policy `meta` + `w` divided by the
-/// base's SC on that day (−∞ for weights that do not run).
-fn mean_ratio(days: &[Day], meta: &PolicyMeta, w: &ActorWeights) -> f64 {
+/// Per day of `days`, the SC of the policy `meta` + `w` divided by the
+/// base's SC on that day (empty for weights that do not run).
+fn ratios(days: &[Day], meta: &PolicyMeta, w: &ActorWeights) -> Vec<f64> {
     let Some(policy) = policy_from(meta, w) else {
-        return f64::NEG_INFINITY;
+        return Vec::new();
     };
-    let total: f64 = days
-        .iter()
+    days.iter()
         .map(|d| {
             let mut c = PolicyController::new(policy.clone()).with_warm_base(d.base.clone());
             let mut env = Env::new(Arc::clone(&d.config));
@@ -118,8 +119,16 @@ fn mean_ratio(days: &[Day], meta: &PolicyMeta, w: &ActorWeights) -> f64 {
             let ep = run_episode(&mut env, &mut c);
             crate::heldout::ratio(episode_score(&ep.served, p.beta, p.horizon), d.base_score)
         })
-        .sum();
-    total / days.len().max(1) as f64
+        .collect()
+}
+
+/// The mean of [`ratios`] (−∞ for weights that do not run).
+fn mean_ratio(days: &[Day], meta: &PolicyMeta, w: &ActorWeights) -> f64 {
+    let r = ratios(days, meta, w);
+    if r.is_empty() {
+        return f64::NEG_INFINITY;
+    }
+    r.iter().sum::<f64>() / r.len() as f64
 }
 
 /// The normalisation of a residual policy on `scenario`: the layout's, then
@@ -204,18 +213,26 @@ pub fn train(
             weights: search.weights.clone(),
             search,
             validation: None,
+            kept: true,
         });
     }
+    // Kept only as a Pareto improvement on the validation days: a higher
+    // mean, and no day below the base (a mean bought with a worse day is
+    // what held-out days punish).
+    let per_day = ratios(&validation, meta, &search.weights);
     let searched = mean_ratio(&validation, meta, &search.weights);
     let base = mean_ratio(&validation, meta, start);
-    let weights = if searched > base {
+    let no_worse_day = !per_day.is_empty() && per_day.iter().all(|&r| r >= 1.0 - 1e-12);
+    let weights = if searched > base && no_worse_day {
         search.weights.clone()
     } else {
         start.clone()
     };
+    let kept = searched > base && no_worse_day;
     Ok(FamilyOutcome {
         search,
         validation: Some((searched, base)),
+        kept,
         weights,
     })
 }

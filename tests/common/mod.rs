@@ -67,6 +67,20 @@ pub fn quit_n5_control(domain: u16, extra: &[&str]) -> Command {
     uavreg(domain, &args)
 }
 
+/// A blind quit-n5 policy (the paper's state only, no users): the one
+/// shipped before the families of days, kept as test data. Tests in which a
+/// peer plays the fleet without `/users` run it: a residual policy would
+/// wait for the users there.
+pub const BLIND_QUIT_N5: &str = "tests/data/blind-quit-n5.toml";
+
+/// ground_control serving [`BLIND_QUIT_N5`] on `domain`, logging only
+/// warnings, with `extra` flags.
+pub fn blind_quit_n5_control(domain: u16, extra: &[&str]) -> Command {
+    let mut args = vec!["ground-control", "--policy", BLIND_QUIT_N5, "--quiet"];
+    args.extend_from_slice(extra);
+    uavreg(domain, &args)
+}
+
 /// The Python peer `tests/py/SCRIPT` on `domain`, with `args`.
 pub fn py_peer(domain: u16, script: &str, args: &[&std::ffi::OsStr]) -> Command {
     let mut c = Command::new(ros_python());
