@@ -209,7 +209,6 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, ReportError> {
     static_optimum_table(&mut md, &rows);
     ablation(&mut md, &inputs.out);
     network_size(&mut md, &inputs.out);
-    time_to_quality(&mut md, &rows, inputs, &fig)?;
     dynamic_users(&mut md, &rows, &fig)?;
     chain::section(&mut md, inputs, &fig)?;
     shipped(&mut md, &rows, inputs);
@@ -444,73 +443,6 @@ fn experiment_table(w: &mut String, path: &Path, heading: &str, variant: &str) {
         );
     }
     let _ = writeln!(w);
-}
-
-/// Section 6. Episode score against wall time: the direct search's log of
-/// each shipped policy, started where its warm start ended.
-fn time_to_quality(
-    w: &mut String,
-    rows: &[Row],
-    inputs: &Inputs,
-    fig: &Path,
-) -> Result<(), ReportError> {
-    let mut any = false;
-    for r in rows {
-        let Some((p, _)) = &r.policy else { continue };
-        let log = inputs.policies.join(format!("{}.search.csv", r.entry.name));
-        let Some(points) = read_csv(&log) else {
-            continue;
-        };
-        let t = &p.meta.training;
-        let offset = (t.wall_time_s - t.search_wall_time_s).max(0.0);
-        let curve: Vec<(f64, f64)> = points
-            .iter()
-            .filter(|f| f.len() >= 4)
-            .filter_map(|f| {
-                Some((
-                    offset + f[2].parse::<f64>().ok()?,
-                    f[3].parse::<f64>().ok()?,
-                ))
-            })
-            .collect();
-        if curve.is_empty() {
-            continue;
-        }
-        let end = curve.last().map_or(1.0, |c| c.0);
-        let flat = |label: &str, y: f64| Series {
-            label: label.into(),
-            points: vec![(0.0, y), (end, y)],
-            band: Vec::new(),
-        };
-        let mut with_start = vec![(offset, curve[0].1)];
-        with_start.extend(curve);
-        let series = vec![
-            Series {
-                label: "policy (direct search)".into(),
-                points: with_start,
-                band: Vec::new(),
-            },
-            flat("passive", r.sc(&r.passive)),
-            flat("best planner", r.sc(r.best_planner().1)),
-        ];
-        let file = format!("time-to-quality-{}.svg", r.entry.name);
-        plot::lines(
-            &fig.join(&file),
-            &format!("{}: episode score against wall time", r.entry.name),
-            "seconds since the start of training",
-            "episode score SC",
-            &series,
-        )?;
-        if !any {
-            let _ = writeln!(
-                w,
-                "## Time to quality\n\nThe incumbent's episode score during the direct search, against wall time since the training started (the warm start takes the time before the curve begins), beside passive and the better planner. From each shipped policy's `NAME.search.csv`.\n"
-            );
-            any = true;
-        }
-        let _ = writeln!(w, "![{0} time to quality](fig/{file})\n", r.entry.name);
-    }
-    Ok(())
 }
 
 /// Section 7. Dynamic users: epoch-wise reward and trajectories over the users.
