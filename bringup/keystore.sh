@@ -10,7 +10,7 @@
 # The governance encrypts discovery, liveliness and every topic's data and
 # admits no unauthenticated participant; the permissions let only the
 # ground_control enclave publish /uavK/cmd, and only fleet_sim publish the
-# UAV states, /fleet/status and /clock.
+# UAV states, /fleet/status, /fleet/constants, /users and /clock.
 #
 # Usage: bringup/keystore.sh DIR [DOMAIN_MAX]   (domains 0..DOMAIN_MAX, 232)
 # Then run each node with
@@ -117,7 +117,7 @@ EOF
   sign "$e/permissions.xml" "$e/permissions.p7s"
 }
 
-states='<topic>rt/*/pose</topic><topic>rt/*/battery</topic><topic>rt/*/altitude</topic><topic>rt/fleet/status</topic>'
+states='<topic>rt/*/pose</topic><topic>rt/*/battery</topic><topic>rt/*/altitude</topic><topic>rt/fleet/status</topic><topic>rt/fleet/constants</topic><topic>rt/users</topic>'
 enclave ground_control '<topic>rt/*/cmd</topic>' "$states"
 enclave fleet_sim "$states<topic>rt/clock</topic>" '<topic>rt/*/cmd</topic><topic>rt/fleet/status</topic>'
 echo "keystore: $dir (enclaves /ground_control, /fleet_sim)"
