@@ -134,7 +134,10 @@ fn loop_with_a_stranger(domain: u16, ks: Option<&std::path::Path>, dir: &std::pa
             vec![]
         }
     };
-    let mut gc = common::quit_n5_control(domain, &enclave("/ground_control"));
+    // The blind policy: secured, /users has not reached ground_control in
+    // our runs (docs/ros.md, DDS-Security), and a residual policy then
+    // decides every epoch on its timeout.
+    let mut gc = common::blind_quit_n5_control(domain, &enclave("/ground_control"));
     let mut args = vec![
         "fleet-sim",
         "--scenario",
