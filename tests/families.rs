@@ -177,6 +177,37 @@ fn the_observed_planner_is_planner_1_on_a_drawn_quit_and_join_day() {
 }
 
 #[test]
+fn the_forecasting_planner_foresees_a_moving_day_as_planner_1_does() {
+    // A day whose hot spots move: the observed planner only follows the
+    // users, the forecasting one places for the next snapshot from the
+    // users now and the family's motion, as planner:1 does from the day's
+    // schedule.
+    let day = load("dyn-n4").drawn(3).unwrap();
+    let search = Default::default();
+    let mut full = model_based("planner:1", search).unwrap();
+    let mut seen = model_based("planner:1:observed", search).unwrap();
+    let mut fore = model_based("planner:1:forecast", search).unwrap();
+    let (full, seen, fore) = (
+        score(&day, full.as_mut()),
+        score(&day, seen.as_mut()),
+        score(&day, fore.as_mut()),
+    );
+    assert!(fore > seen, "forecast {fore} vs observed {seen}");
+    assert!(
+        (fore / full - 1.0).abs() < 0.005,
+        "forecast {fore} vs planner:1 {full}"
+    );
+    // The shipped dyn-n4 policy carries that motion and forecasts with it.
+    let p = Policy::load(Path::new("policies/dyn-n4.toml")).unwrap();
+    let r = p.meta.residual.as_ref().expect("a residual policy");
+    assert_eq!(r.base, "planner:1:forecast");
+    assert_eq!(
+        r.motion.as_ref().unwrap(),
+        &load("dyn-n4").config.crowd.spot_motion().unwrap()
+    );
+}
+
+#[test]
 fn a_residual_policy_with_a_zero_actor_is_its_base() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("q");

@@ -45,6 +45,11 @@ pub struct Args {
     /// is kept only if it also beats the untrained policy (its base) there.
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u64).range(0..=10_000))]
     pub validation_days: u64,
+    /// Least gain of the mean ratio to the base over the validation days
+    /// for the search's result to be kept (0.001: 0.1%); a smaller gain is
+    /// within what one correction does by chance to a day it never saw.
+    #[arg(long, default_value_t = 0.001)]
+    pub min_gain: f64,
     /// Seed of the initial weights and of the search's directions.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -77,6 +82,12 @@ pub struct Args {
 
 /// Trains, writes the policy and prints where it went.
 pub fn run(a: Args) -> Result<()> {
+    if !(a.min_gain.is_finite() && a.min_gain >= 0.0) {
+        return Err(anyhow!(
+            "--min-gain must be a finite number ≥ 0 (got {})",
+            a.min_gain
+        ));
+    }
     if !(a.scale.is_finite() && a.scale > 0.0 && a.scale <= 2.0) {
         return Err(anyhow!("--scale must be in (0, 2] (got {})", a.scale));
     }
@@ -90,14 +101,27 @@ pub fn run(a: Args) -> Result<()> {
         .and_then(|s| s.to_str())
         .ok_or_else(|| anyhow!("--out {}: needs a file name", a.out.display()))?
         .to_string();
+    // A family whose hot spots move gets the forecasting base, which knows
+    // their motion (docs/model.md, "Residual policies").
+    let motion = scenario.config.crowd.spot_motion();
     let residual = Residual {
-        base: format!("planner:{}:observed", a.lead),
+        base: format!(
+            "planner:{}:{}",
+            a.lead,
+            if motion.is_some() {
+                "forecast"
+            } else {
+                "observed"
+            }
+        ),
         scale: a.scale,
+        motion,
     };
     let settings = FamilySettings {
         days: a.days as usize,
         first_day: a.first_day,
         validation_days: a.validation_days as usize,
+        min_gain: a.min_gain,
         hidden: a.hidden.clone(),
         residual: residual.clone(),
         init_seed: a.seed,
@@ -149,10 +173,7 @@ pub fn run(a: Args) -> Result<()> {
     meta.training.search_episodes = outcome.episodes * a.days;
     meta.training.search_wall_time_s = outcome.wall_s;
     meta.training.wall_time_s = outcome.wall_s;
-    // Without validation days the search's result is always kept.
-    let kept = run
-        .validation
-        .is_none_or(|(searched, base)| searched > base);
+    let kept = run.kept;
     meta.training.algorithm = if kept {
         "residual+family-search".into()
     } else {
@@ -210,6 +231,7 @@ fn sidecar(
     hyper.insert("days".into(), (a.days as i64).into());
     hyper.insert("first_day".into(), (a.first_day as i64).into());
     hyper.insert("validation_days".into(), (a.validation_days as i64).into());
+    hyper.insert("min_gain".into(), a.min_gain.into());
     hyper.insert("lead".into(), i64::from(a.lead).into());
     hyper.insert("scale".into(), a.scale.into());
     hyper.insert(
@@ -303,12 +325,13 @@ fn evaluate(
 fn command_line(a: &Args) -> String {
     let hidden: Vec<String> = a.hidden.iter().map(usize::to_string).collect();
     format!(
-        "uavreg tune --scenario {} --out {} --days {} --first-day {} --validation-days {} --seed {} --lead {} --scale {} --hidden {} --generations {} --directions {} --sigma {} --max-minutes {}",
+        "uavreg tune --scenario {} --out {} --days {} --first-day {} --validation-days {} --min-gain {} --seed {} --lead {} --scale {} --hidden {} --generations {} --directions {} --sigma {} --max-minutes {}",
         a.scenario.display(),
         a.out.display(),
         a.days,
         a.first_day,
         a.validation_days,
+        a.min_gain,
         a.seed,
         a.lead,
         a.scale,

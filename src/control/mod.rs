@@ -115,8 +115,10 @@ impl ControllerError {
 }
 
 /// The model-based controller named `spec`: `hold`, `passive`, or
-/// `planner[:LEAD[:sweep|:handover|:observed]]` (LEAD epochs ahead, default 2;
-/// `observed`: only what a ground station sees, the users now; `sweep`:
+/// `planner[:LEAD[:sweep|:handover|:observed|:forecast]]` (LEAD epochs ahead,
+/// default 2; `observed`: only what a ground station sees, the users now;
+/// `forecast`: observed, and the users forecast by the family's hot-spot
+/// motion; `sweep`:
 /// the next UAV to quit sweeps across its place; `handover`: before a join
 /// the serving UAVs wait where one slot reaches the best placement with the
 /// joiner). The error is one line.
@@ -144,10 +146,11 @@ pub fn model_based(
                 Some("sweep") => Ok(Box::new(planner.sweeping())),
                 Some("handover") => Ok(Box::new(planner.handing_over())),
                 Some("observed") => Ok(Box::new(planner.observed())),
+                Some("forecast") => Ok(Box::new(planner.forecasting(None))),
                 Some(other) => Err(ControllerError::new(
                     s,
                     format!(
-                        "{s}: unknown planner option `{other}` (expected sweep, handover or observed)"
+                        "{s}: unknown planner option `{other}` (expected sweep, handover, observed or forecast)"
                     ),
                 )),
             }

@@ -17,6 +17,12 @@
 //! ([`trained`](super::trained)); on days whose users stand still it makes
 //! the same moves as the planner with one epoch of lead.
 //!
+//! `forecast` is the observed planner that also knows the family's hot-spot
+//! motion ([`SpotMotion`]: the spots' centres and schedule, fixed over the
+//! family) and forecasts the users from the users now: on a day whose users
+//! move it places for the next snapshot `lead` epochs ahead, as the planner
+//! does, without the day's own users.
+//!
 //! With `sweep`, the next UAV to quit does not hover at its place but sweeps
 //! back and forth across it, d_max each slot, along the axis that loses the
 //! fewest users: docs/model.md's level flight at v costs 0.72 of the hover power,
@@ -32,6 +38,7 @@ use super::targets::{fly_toward, matched_optimum};
 use super::{Controller, View};
 use crate::env::{Move, Status};
 use crate::model::energy::EnergyModel;
+use crate::model::users::{Crowd, SpotMotion};
 use crate::model::{AccessModel, Point};
 
 /// A serving set and a user snapshot.
@@ -46,6 +53,10 @@ pub struct Planner {
     sweep: bool,
     handover: bool,
     observed: bool,
+    /// Forecasting: the spots' motion, or `None` for the crowd's own.
+    forecast: Option<Option<SpotMotion>>,
+    /// The crowd forecast from the users now (forecasting only).
+    seen: Option<Crowd>,
     search: SearchConfig,
     /// Sweep axis (unit vector) per (set, snapshot, UAV).
     axes: HashMap<(PlanKey, usize), Point>,
@@ -63,6 +74,8 @@ impl Planner {
             sweep: false,
             handover: false,
             observed: false,
+            forecast: None,
+            seen: None,
             search,
             axes: HashMap::new(),
             access: None,
@@ -84,8 +97,17 @@ impl Planner {
         self
     }
 
+    /// The same planner, observed, forecasting the users with `motion`
+    /// (`None`: the motion of the crowd it runs on; see the module).
+    pub fn forecasting(mut self, motion: Option<SpotMotion>) -> Self {
+        self.observed = true;
+        self.forecast = Some(motion);
+        self
+    }
+
     /// The key of the users the planner places for at `epoch`: the crowd's
-    /// snapshot, or (observed) a hash of the users seen now.
+    /// snapshot, or (observed) a hash of the users seen now, with
+    /// (forecasting) the snapshots now and at `epoch`.
     fn users_key(&self, view: &View<'_>, epoch: u32) -> usize {
         if self.observed {
             use std::hash::{Hash, Hasher};
@@ -94,6 +116,10 @@ impl Planner {
                 u.x.to_bits().hash(&mut h);
                 u.y.to_bits().hash(&mut h);
             }
+            if let Some(c) = &self.seen {
+                c.snapshot_at(view.epoch).hash(&mut h);
+                c.snapshot_at(epoch).hash(&mut h);
+            }
             h.finish() as usize
         } else {
             view.config.crowd.snapshot_at(epoch)
@@ -101,13 +127,25 @@ impl Planner {
     }
 
     /// Fills `self.users` with the users placed for at `epoch` (observed:
-    /// the users now).
+    /// the users now; forecasting: as forecast for `epoch`).
     fn load_users(&mut self, view: &View<'_>, epoch: u32) {
-        if self.observed {
+        if let Some(c) = &self.seen {
+            c.positions_at(epoch, &mut self.users);
+        } else if self.observed {
             self.users.clear();
             self.users.extend_from_slice(view.users);
         } else {
             view.config.crowd.positions_at(epoch, &mut self.users);
+        }
+    }
+
+    /// The crowd the planner may read the users' schedule from: the one it
+    /// forecasts (forecasting), none (observed) or the day's.
+    fn schedule<'a>(&'a self, view: &'a View<'_>) -> Option<&'a Crowd> {
+        match (&self.seen, self.observed) {
+            (Some(c), _) => Some(c),
+            (None, true) => None,
+            (None, false) => Some(&view.config.crowd),
         }
     }
 
@@ -301,7 +339,9 @@ fn next_change(view: &View<'_>, costs: &[f64], observed: bool) -> Option<(u32, V
 
 impl Controller for Planner {
     fn name(&self) -> String {
-        if self.observed {
+        if self.forecast.is_some() {
+            format!("planner(lead {}, forecast)", self.lead)
+        } else if self.observed {
             format!("planner(lead {}, observed)", self.lead)
         } else if self.handover {
             format!("planner(lead {}, handover)", self.lead)
@@ -317,7 +357,12 @@ impl Controller for Planner {
 
     fn act(&mut self, view: &View<'_>) -> Vec<Move> {
         let p = &view.config.params;
-        let crowd = &view.config.crowd;
+        if let Some(motion) = &self.forecast {
+            self.seen = motion
+                .clone()
+                .or_else(|| view.config.crowd.spot_motion())
+                .map(|m| m.crowd_seen(view.users, view.epoch));
+        }
         let energy = EnergyModel::new(p);
         let hover = energy.slot(0.0);
         let now: Vec<bool> = view
@@ -361,10 +406,10 @@ impl Controller for Planner {
         // Which set to place, over which users: the post-change set within
         // `lead` of a lineup change, else the next snapshot within `lead` of a
         // user move, else now.
-        let (set, users_epoch) = match &change {
-            Some((tc, after)) if *tc <= t + self.lead => (after.clone(), *tc),
-            _ if self.observed => (now.clone(), t),
-            _ => {
+        let (set, users_epoch) = match (&change, self.schedule(view)) {
+            (Some((tc, after)), _) if *tc <= t + self.lead => (after.clone(), *tc),
+            (_, None) => (now.clone(), t),
+            (_, Some(crowd)) => {
                 let soon =
                     (t + 1..=t + self.lead).find(|&e| crowd.snapshot_at(e) != crowd.snapshot_at(t));
                 (now.clone(), soon.unwrap_or(t))

@@ -11,6 +11,18 @@ use crate::model::Point;
 use crate::model::channel::coverage_radius;
 use crate::policy::Policy;
 
+/// The base planner of `residual`, fresh: observed, and forecasting by the
+/// residual's motion when its base is a forecast; `None` when the base is
+/// not one.
+pub fn residual_base(residual: &Residual) -> Option<Planner> {
+    let planner = Planner::new(residual.lead()?, SearchConfig::default());
+    Some(if residual.forecasts() {
+        planner.forecasting(residual.motion.clone())
+    } else {
+        planner.observed()
+    })
+}
+
 /// Runs a trained actor (nalgebra forward pass, no libtorch).
 #[derive(Debug, Clone)]
 pub struct PolicyController {
@@ -28,12 +40,7 @@ impl PolicyController {
     /// Wraps a loaded policy.
     pub fn new(policy: Policy) -> Self {
         let label = format!("policy:{}", policy.meta.name);
-        let base = policy
-            .meta
-            .residual
-            .as_ref()
-            .and_then(Residual::lead)
-            .map(|lead| Planner::new(lead, SearchConfig::default()).observed());
+        let base = policy.meta.residual.as_ref().and_then(residual_base);
         Self {
             policy,
             label,

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::uav::Uav;
 use crate::model::Point;
+use crate::model::users::SpotMotion;
 
 /// The third block of the state vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -258,19 +259,34 @@ impl ActionSpace {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Residual {
-    /// The base controller, `planner:LEAD:observed` (sees the users now).
+    /// The base controller: `planner:LEAD:observed` (sees the users now) or
+    /// `planner:LEAD:forecast` (also forecasts them by `motion`).
     pub base: String,
     /// Longest correction, as a fraction of d_max (in (0, 2]).
     pub scale: f64,
+    /// The family's hot-spot motion, which a `forecast` base needs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motion: Option<SpotMotion>,
 }
 
 impl Residual {
-    /// The base planner's lead: `planner:LEAD:observed` gives LEAD (1..=10);
-    /// anything else is not a base.
+    /// The base planner's lead: `planner:LEAD:observed` or
+    /// `planner:LEAD:forecast` gives LEAD (1..=10); anything else is not a
+    /// base, nor is a forecast without its motion.
     pub fn lead(&self) -> Option<u32> {
         let rest = self.base.strip_prefix("planner:")?;
-        let lead = rest.strip_suffix(":observed")?.parse().ok()?;
+        let lead = match rest.strip_suffix(":observed") {
+            Some(l) => l,
+            None if self.motion.is_some() => rest.strip_suffix(":forecast")?,
+            None => return None,
+        };
+        let lead = lead.parse().ok()?;
         (1..=10).contains(&lead).then_some(lead)
+    }
+
+    /// Whether the base forecasts the users (`planner:LEAD:forecast`).
+    pub fn forecasts(&self) -> bool {
+        self.base.ends_with(":forecast")
     }
 
     /// Inputs the user view appends to the state for `n` UAVs: per UAV the
@@ -348,6 +364,7 @@ mod tests {
         let r = Residual {
             base: "planner:1:observed".into(),
             scale: 0.5,
+            motion: None,
         };
         let base = vec![
             Move {

@@ -18,9 +18,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use super::search::{SearchLog, SearchOutcome, SearchSettings, search_objective};
-use crate::control::optimum::SearchConfig;
 use crate::control::planner::Planner;
 use crate::control::trained::PolicyController;
+use crate::control::trained::residual_base;
 use crate::env::{Env, Residual};
 use crate::episode::run_episode;
 use crate::heldout::HELD_OUT_FIRST;
@@ -42,6 +42,9 @@ pub struct FamilySettings {
     /// Validation days, drawn after the training days: the search's result
     /// is kept only if it beats the start on them too (0: always kept).
     pub validation_days: usize,
+    /// Least gain of the validation days' mean ratio for the search's
+    /// result to be kept.
+    pub min_gain: f64,
     /// Seed of the hidden layers' initial weights.
     pub init_seed: u64,
     /// The direct search.
@@ -62,7 +65,9 @@ pub enum FamilyError {
         last: u64,
     },
     /// The residual's base is not `planner:LEAD:observed`.
-    #[error("residual base `{0}` is not planner:LEAD:observed")]
+    #[error(
+        "residual base `{0}` is not planner:LEAD:observed or planner:LEAD:forecast with its motion"
+    )]
     Base(String),
     /// A drawn day does not build.
     #[error(transparent)]
@@ -85,8 +90,9 @@ pub struct FamilyOutcome {
     /// The mean ratio to the base over the validation days, of the search's
     /// result and of the start (`None` without validation days).
     pub validation: Option<(f64, f64)>,
-    /// Whether the search's result is kept: a higher mean than the start's
-    /// on the validation days and no validation day below the base.
+    /// Whether the search's result is kept: a mean at least `min_gain`
+    /// above the start's on the validation days and no validation day
+    /// below the base.
     pub kept: bool,
     /// The weights kept: the search's, or the start's.
     pub weights: ActorWeights,
@@ -199,12 +205,10 @@ pub fn train(
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&SearchLog),
 ) -> Result<FamilyOutcome, FamilyError> {
-    let lead = s
-        .residual
-        .lead()
-        .ok_or_else(|| FamilyError::Base(s.residual.base.clone()))?;
+    let base =
+        residual_base(&s.residual).ok_or_else(|| FamilyError::Base(s.residual.base.clone()))?;
     let seeds = training_seeds(s)?;
-    let mut days = warm_days(scenario, &seeds, lead)?;
+    let mut days = warm_days(scenario, &seeds, &base)?;
     let validation = days.split_off(s.days);
     let objective = |w: &ActorWeights| mean_ratio(&days, meta, w);
     let search = search_objective(&objective, start, &s.search, stop, progress);
@@ -216,19 +220,19 @@ pub fn train(
             kept: true,
         });
     }
-    // Kept only as a Pareto improvement on the validation days: a higher
-    // mean, and no day below the base (a mean bought with a worse day is
-    // what held-out days punish).
+    // Kept only as a Pareto improvement on the validation days: a mean at
+    // least `min_gain` higher, and no day below the base (a mean bought
+    // with a worse day is what held-out days punish).
     let per_day = ratios(&validation, meta, &search.weights);
     let searched = mean_ratio(&validation, meta, &search.weights);
     let base = mean_ratio(&validation, meta, start);
     let no_worse_day = !per_day.is_empty() && per_day.iter().all(|&r| r >= 1.0 - 1e-12);
-    let weights = if searched > base && no_worse_day {
+    let kept = searched > base + s.min_gain && no_worse_day;
+    let weights = if kept {
         search.weights.clone()
     } else {
         start.clone()
     };
-    let kept = searched > base && no_worse_day;
     Ok(FamilyOutcome {
         search,
         validation: Some((searched, base)),
@@ -238,14 +242,18 @@ pub fn train(
 }
 
 /// The training days, each with its base planner run once (on all cores).
-fn warm_days(scenario: &Scenario, seeds: &[u64], lead: u32) -> Result<Vec<Day>, FamilyError> {
+fn warm_days(scenario: &Scenario, seeds: &[u64], base: &Planner) -> Result<Vec<Day>, FamilyError> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let chunk = seeds.len().div_ceil(threads).max(1);
     let parts: Vec<Result<Vec<Day>, FamilyError>> = std::thread::scope(|scope| {
         let handles: Vec<_> = seeds
             .chunks(chunk)
             .map(|part| {
-                scope.spawn(move || part.iter().map(|&s| warm_day(scenario, s, lead)).collect())
+                scope.spawn(move || {
+                    part.iter()
+                        .map(|&s| warm_day(scenario, s, base.clone()))
+                        .collect()
+                })
             })
             .collect();
         handles
@@ -263,9 +271,8 @@ fn warm_days(scenario: &Scenario, seeds: &[u64], lead: u32) -> Result<Vec<Day>, 
 /// One training day: drawn, and its base run once. `run_episode` resets the
 /// controller before the episode, not after: the planner keeps the day's
 /// targets.
-fn warm_day(scenario: &Scenario, seed: u64, lead: u32) -> Result<Day, FamilyError> {
+fn warm_day(scenario: &Scenario, seed: u64, mut base: Planner) -> Result<Day, FamilyError> {
     let day = scenario.drawn(seed)?;
-    let mut base = Planner::new(lead, SearchConfig::default()).observed();
     let mut env = Env::new(Arc::clone(&day.config));
     let ep = run_episode(&mut env, &mut base);
     let p = &day.config.params;

@@ -5,6 +5,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
+use serde::{Deserialize, Serialize};
+
 use super::geometry::Point;
 
 /// How a crowd is drawn: hot spots, their spread and the uniform remainder.
@@ -28,7 +30,8 @@ pub struct CrowdLayout {
 /// `gather_distance` from the gather point, the others evenly between; the
 /// horizon is cut into segments of `segment_epochs`, segment j showing
 /// snapshot `schedule[j]` (1-based).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Motion {
     /// Where the spots gather (the area's centre).
     pub gather_point: Point,
@@ -72,6 +75,73 @@ pub fn spot_centre(start: Point, motion: &Motion, snapshot: usize) -> Point {
         start.x + (end.x - start.x) * s,
         start.y + (end.y - start.y) * s,
     )
+}
+
+/// What a ground station may know of a family's moving hot spots
+/// (docs/model.md, "Residual policies"): the spots' start centres, how many
+/// users each holds and how they move. These stay the scenario's on every
+/// day of its family; only the users' offsets change. The users of a
+/// [`Crowd`] that has it are listed spot by spot, the uniform users last,
+/// and a forecast reads user i's spot from its place in that list.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpotMotion {
+    /// Hot-spot centres at snapshot 1.
+    pub starts: Vec<Point>,
+    /// Users per hot spot, in the order of `starts`.
+    pub spot_counts: Vec<usize>,
+    /// How the spots move.
+    pub motion: Motion,
+}
+
+impl SpotMotion {
+    /// The crowd as a ground station can forecast it at `epoch` from the
+    /// users `now`: each hot-spot user keeps its offset from its spot's
+    /// centre at `epoch`, the others stay put. With fewer users than the
+    /// spots hold, or a malformed motion, nothing can be forecast: the
+    /// users stand still.
+    pub fn crowd_seen(&self, now: &[Point], epoch: u32) -> Crowd {
+        let spot_users: usize = self.spot_counts.iter().sum();
+        let m = &self.motion;
+        let usable = self.starts.len() == self.spot_counts.len()
+            && m.snapshots >= 1
+            && m.segment_epochs >= 1
+            && m.schedule.iter().all(|&k| (1..=m.snapshots).contains(&k));
+        if !usable || now.len() < spot_users {
+            return Crowd::fixed(now.to_vec());
+        }
+        let spot: Vec<Option<usize>> = self
+            .spot_counts
+            .iter()
+            .enumerate()
+            .flat_map(|(s, &c)| std::iter::repeat_n(Some(s), c))
+            .chain(std::iter::repeat_n(None, now.len() - spot_users))
+            .collect();
+        let traces: Vec<Vec<Point>> = self
+            .starts
+            .iter()
+            .map(|&c| (0..m.snapshots).map(|k| spot_centre(c, m, k)).collect())
+            .collect();
+        let mut crowd = Crowd {
+            base: Vec::new(),
+            spot,
+            traces,
+            motion: Some(m.clone()),
+        };
+        let k = crowd.snapshot_at(epoch);
+        crowd.base = now
+            .iter()
+            .zip(&crowd.spot)
+            .map(|(p, s)| match s {
+                None => *p,
+                Some(s) => {
+                    let t = &crowd.traces[*s];
+                    Point::new(p.x - t[k].x + t[0].x, p.y - t[k].y + t[0].y)
+                }
+            })
+            .collect();
+        crowd
+    }
 }
 
 /// The users of a scenario over the episode.
@@ -164,6 +234,33 @@ impl Crowd {
     /// Whether the users move.
     pub fn is_dynamic(&self) -> bool {
         self.motion.is_some()
+    }
+
+    /// The hot spots' motion as a ground station may know it (see
+    /// [`SpotMotion`]), for a crowd whose spots move and whose users are
+    /// listed spot by spot; `None` otherwise.
+    pub fn spot_motion(&self) -> Option<SpotMotion> {
+        let motion = self.motion.clone()?;
+        let mut spot_counts = vec![0; self.traces.len()];
+        let mut last = 0;
+        for s in &self.spot {
+            match s {
+                Some(s) if *s >= last => {
+                    last = *s;
+                    spot_counts[*s] += 1;
+                }
+                Some(_) => return None,
+                None => last = usize::MAX,
+            }
+        }
+        if spot_counts.iter().sum::<usize>() == 0 {
+            return None;
+        }
+        Some(SpotMotion {
+            starts: self.traces.iter().map(|t| t[0]).collect(),
+            spot_counts,
+            motion,
+        })
     }
 
     /// Users at epoch 0.
@@ -271,5 +368,28 @@ mod tests {
         assert!((at35[0].x - at0[0].x - (shift.x - 2.0)).abs() < 1e-12);
         // The last user is uniform: it stayed.
         assert_eq!(at35[99], at0[99]);
+    }
+
+    #[test]
+    fn a_forecast_from_the_users_now_is_the_crowd() {
+        let crowd = Crowd::generate(&layout()).with_motion(Motion::default());
+        let spots = crowd.spot_motion().expect("moving spots");
+        assert_eq!(spots.spot_counts, vec![18, 17, 18, 17]);
+        let (mut now, mut later, mut seen) = (Vec::new(), Vec::new(), Vec::new());
+        for t in [0, 9, 35, 69, 99] {
+            crowd.positions_at(t, &mut now);
+            let forecast = spots.crowd_seen(&now, t);
+            for e in t..=100 {
+                crowd.positions_at(e, &mut later);
+                forecast.positions_at(e, &mut seen);
+                for (a, b) in later.iter().zip(&seen) {
+                    assert!(a.dist(*b) < 1e-9, "epoch {t} -> {e}");
+                }
+            }
+        }
+        // Too few users to tell the spots: they stand still.
+        let few = spots.crowd_seen(&now[..10], 9);
+        assert!(!few.is_dynamic());
+        assert!(Crowd::generate(&layout()).spot_motion().is_none());
     }
 }

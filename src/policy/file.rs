@@ -292,7 +292,7 @@ impl Policy {
             }
             if r.lead().is_none() {
                 return Err(bad(format!(
-                    "residual.base `{}` is not planner:LEAD:observed",
+                    "residual.base `{}` is not planner:LEAD:observed, or planner:LEAD:forecast with a [residual.motion] table",
                     r.base
                 )));
             }
