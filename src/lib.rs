@@ -15,6 +15,11 @@
 //! ros::fleet_sim (env over DDS) ◄──► ros::ground_control (policy actor)
 //! ```
 //!
+//! Each module imports only modules below it, in this order from the
+//! bottom: files, measure, model, points, env, scenario, policy, control,
+//! episode, heldout, learn, report, ros, cli (`tests/layering.rs` checks
+//! it). A scenario's `[train]` table is data the trainer checks.
+//!
 //! - [`model`]: the paper's equations; pure, no I/O.
 //! - [`env`](mod@env): the UAV status machine and reset/step (Gymnasium's contract).
 //! - [`scenario`]: TOML scenario files → environment configurations.

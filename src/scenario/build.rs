@@ -1,6 +1,7 @@
 //! A parsed scenario file → the environment it defines, each part checked
 //! against the model's ranges: the UAVs, the users (listed, read from CSV or
-//! drawn, and their motion), the `[train]` table and the state layout.
+//! drawn, and their motion) and the state layout. The `[train]` table is
+//! kept as data: the trainer checks it.
 
 use std::path::Path;
 
@@ -28,9 +29,6 @@ pub(super) fn build(file: &ScenarioFile, path: &Path) -> Result<EnvConfig, Field
         .map_err(|e| FieldError::new(format!("params.{}", e.field), e.reason))?;
     let uavs = uavs(&file.uavs, p)?;
     let crowd = crowd(&file.users, p.area_side, path)?;
-    if let Some(t) = &file.train {
-        check_train(t)?;
-    }
     Ok(EnvConfig {
         name: file.name.clone(),
         params: p.clone(),
@@ -232,15 +230,6 @@ fn motion(us: &UsersSection, side: f64) -> Result<Motion, FieldError> {
         schedule: us.schedule.clone(),
         segment_epochs: us.segment_epochs,
     })
-}
-
-/// The `[train]` table names real hyper-parameters with usable values.
-fn check_train(t: &toml::Table) -> Result<(), FieldError> {
-    let sets: Vec<String> = t.iter().map(|(k, v)| format!("{k}={v}")).collect();
-    crate::learn::TrainConfig::default()
-        .with_overrides(&sets)
-        .map(|_| ())
-        .map_err(|e| FieldError::new("train", e.message))
 }
 
 /// The state layout: the file's, or altitude when a UAV launches during the

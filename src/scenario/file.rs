@@ -97,7 +97,8 @@ pub struct ScenarioFile {
     /// The UAVs, UAV 1 first.
     pub uavs: Vec<UavSection>,
     /// Trainer hyper-parameters for this scenario (names of
-    /// `learn::TrainConfig`).
+    /// `learn::TrainConfig`), kept as data: the trainer checks them, as the
+    /// scenario does not know the trainer.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub train: Option<toml::Table>,
 }
