@@ -26,6 +26,19 @@ impl ArgsError {
     }
 }
 
+/// A message that reached a node but could not be read (the middleware's
+/// deserialisation refused it), as one line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ReadError(pub String);
+
+impl ReadError {
+    /// The middleware's refusal `e`, as one line.
+    pub fn of(e: impl std::fmt::Debug) -> Self {
+        Self(format!("{e:?}"))
+    }
+}
+
 /// A message that is not valid CDR for its type.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{0}")]

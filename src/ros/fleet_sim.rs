@@ -14,7 +14,7 @@ use crate::scenario::Scenario;
 
 use super::args::{Remap, ToParameter};
 use super::bag::BagWriter;
-use super::error::RosError;
+use super::error::{ReadError, RosError};
 use super::fleet::{CommandOutcome, Fleet, RunSummary};
 use super::msg::{
     BatteryState, Clock, FleetConstants, FleetStatus, Float64, Header, MoveCommand, PoseArray,
@@ -254,7 +254,7 @@ impl Endpoints {
             s.async_stream()
                 .map(move |r| {
                     let r = r.map(|(m, info)| (m, writer_of(&info)));
-                    (k, r.map_err(|e| format!("{e:?}")))
+                    (k, r.map_err(ReadError::of))
                 })
                 .boxed()
         }))
@@ -278,7 +278,7 @@ fn hex(w: &Writer) -> String {
 
 /// One command as it arrived on UAV k's topic, with its writer, or why it
 /// could not be read.
-type Command = (usize, Result<(MoveCommand, Writer), String>);
+type Command = (usize, Result<(MoveCommand, Writer), ReadError>);
 
 /// Why the run ended, or the error that ended it.
 type Outcome = Result<String, RosError>;

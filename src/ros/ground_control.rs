@@ -19,7 +19,7 @@ use crate::scenario::Scenario;
 
 use super::args::{Remap, ToParameter};
 use super::decide::{Back, Decider, DeciderConfig, Decision, Ingest, Reading, epoch_of};
-use super::error::RosError;
+use super::error::{ReadError, RosError};
 use super::msg::{
     BatteryState, FRAME_ID, FleetConstants, FleetStatus, Float64, MoveCommand, PoseArray,
     PoseStamped, Time,
@@ -125,13 +125,13 @@ pub struct GroundControlReport {
 
 /// One message that reached the node, or why it could not be read.
 enum Input {
-    Reading(usize, Result<(Option<Time>, Reading), String>),
+    Reading(usize, Result<(Option<Time>, Reading), ReadError>),
     /// A `/fleet/status` and the GUID of the writer that sent it.
-    Status(Result<(FleetStatus, ros2_client::gid::Gid), String>),
+    Status(Result<(FleetStatus, ros2_client::gid::Gid), ReadError>),
     /// The fleet's constants (`/fleet/constants`).
-    Constants(Result<FleetConstants, String>),
+    Constants(Result<FleetConstants, ReadError>),
     /// A `/users` message: its stamp and the users, metres.
-    Users(Result<(Time, Vec<(f64, f64)>), String>),
+    Users(Result<(Time, Vec<(f64, f64)>), ReadError>),
     /// A message read but refused, with the warning to log.
     Refused(String),
 }
@@ -273,8 +273,8 @@ fn declared(opts: &GroundControlOptions, names: &[String]) -> Vec<Parameter> {
     ]
 }
 
-fn unreadable(e: impl std::fmt::Debug) -> String {
-    format!("{e:?}")
+fn unreadable(e: impl std::fmt::Debug) -> ReadError {
+    ReadError::of(e)
 }
 
 /// Every topic the node reads or writes, UAVs in the policy's order.

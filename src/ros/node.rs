@@ -318,7 +318,7 @@ impl RosNode {
             Some(s) if s.read_only && flag.load(Ordering::SeqCst) => {
                 Err(format!("{name} is read-only once the node runs"))
             }
-            Some(s) => s.check(value),
+            Some(s) => s.check(value).map_err(|e| e.to_string()),
             None if name == "use_sim_time" => Ok(()),
             None => Err(format!("{name} is not a parameter of this node")),
         });

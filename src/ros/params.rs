@@ -6,6 +6,7 @@
 //! (`--epoch-period` for `epoch_period`) and the parameter table of
 //! docs/ros.md (a test keeps that table equal to [`markdown`]'s).
 
+use super::error::ArgsError;
 use ros2_client::ParameterValue;
 use ros2_client::parameters::{NumericRange, ParameterDescriptor, ParameterType};
 
@@ -308,7 +309,7 @@ impl ParamSpec {
 
     /// Refuses a value of the wrong type or out of range, with the reason
     /// (as `set_parameters` answers it).
-    pub fn check(&self, v: &ParameterValue) -> Result<(), String> {
+    pub fn check(&self, v: &ParameterValue) -> Result<(), ArgsError> {
         let name = self.name;
         let number = match (self.kind, v) {
             (Kind::Bool, ParameterValue::Boolean(_))
@@ -319,7 +320,12 @@ impl ParamSpec {
             (Kind::Integer, ParameterValue::Integer(i)) => Some(*i as f64),
             (Kind::Double, ParameterValue::Double(d)) if d.is_finite() => Some(*d),
             (Kind::Double, ParameterValue::Integer(i)) => Some(*i as f64),
-            _ => return Err(format!("{name} must be a {}, got {v:?}", self.kind.doc())),
+            _ => {
+                return Err(ArgsError::new(
+                    name,
+                    format!("{name} must be a {}, got {v:?}", self.kind.doc()),
+                ));
+            }
         };
         let inside = match (self.range, number, v) {
             (Range::Integer(lo, hi), _, ParameterValue::Integer(i)) => (lo..=hi).contains(i),
@@ -329,7 +335,10 @@ impl ParamSpec {
         if inside {
             Ok(())
         } else {
-            Err(format!("{name} must be in {}, got {v:?}", self.range_doc()))
+            Err(ArgsError::new(
+                name,
+                format!("{name} must be in {}, got {v:?}", self.range_doc()),
+            ))
         }
     }
 
@@ -374,24 +383,25 @@ impl ParamSpec {
     }
 
     /// The value of a command-line flag `--NAME TEXT`, typed as the table says.
-    pub fn parse_flag(&self, text: &str) -> Result<ParameterValue, String> {
+    pub fn parse_flag(&self, text: &str) -> Result<ParameterValue, ArgsError> {
         let flag = self.flag();
         let v = match self.kind {
             Kind::Bool => match text {
                 "true" | "True" | "1" => ParameterValue::Boolean(true),
                 "false" | "False" | "0" => ParameterValue::Boolean(false),
-                _ => return Err(format!("--{flag}: `{text}` is not true or false")),
+                _ => {
+                    return Err(ArgsError::new(
+                        &flag,
+                        format!("--{flag}: `{text}` is not true or false"),
+                    ));
+                }
             },
-            Kind::Integer => ParameterValue::Integer(
-                text.trim()
-                    .parse()
-                    .map_err(|_| format!("--{flag}: `{text}` is not an integer"))?,
-            ),
-            Kind::Double => ParameterValue::Double(
-                text.trim()
-                    .parse()
-                    .map_err(|_| format!("--{flag}: `{text}` is not a number"))?,
-            ),
+            Kind::Integer => ParameterValue::Integer(text.trim().parse().map_err(|_| {
+                ArgsError::new(&flag, format!("--{flag}: `{text}` is not an integer"))
+            })?),
+            Kind::Double => ParameterValue::Double(text.trim().parse().map_err(|_| {
+                ArgsError::new(&flag, format!("--{flag}: `{text}` is not a number"))
+            })?),
             Kind::String => ParameterValue::String(text.to_string()),
             Kind::StringArray => ParameterValue::StringArray(
                 text.split(',')
@@ -400,7 +410,8 @@ impl ParamSpec {
                     .collect(),
             ),
         };
-        self.check(&v).map_err(|e| format!("--{flag}: {e}"))?;
+        self.check(&v)
+            .map_err(|e| ArgsError::new(&flag, format!("--{flag}: {e}")))?;
         Ok(v)
     }
 
@@ -475,7 +486,12 @@ mod tests {
         let p = find(GROUND_CONTROL, "stale_after").unwrap();
         assert_eq!(p.flag(), "stale-after");
         assert_eq!(p.parse_flag("5"), Ok(ParameterValue::Integer(5)));
-        assert!(p.parse_flag("0").unwrap_err().contains("--stale-after"));
+        assert!(
+            p.parse_flag("0")
+                .unwrap_err()
+                .to_string()
+                .contains("--stale-after")
+        );
         let u = find(GROUND_CONTROL, "uavs").unwrap();
         assert_eq!(
             u.parse_flag("a, b"),
