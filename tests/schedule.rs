@@ -154,6 +154,39 @@ fn chain_n5_switches_in_the_epoch_of_each_change_and_beats_passive() {
 }
 
 #[test]
+fn a_quit_and_a_join_in_one_epoch_skip_the_join_stage() {
+    // Draw 1000044 of chain-n5: the first quitter (UAV 2) quits in the
+    // epoch the joiner starts serving. The join stage cannot start (its
+    // joiner already serves), so the last stage takes over at once.
+    let path = root().join("policies/chain-n5.schedule.toml");
+    let s = Schedule::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let day = Scenario::load(&s.scenario)
+        .unwrap()
+        .drawn(1_000_044)
+        .unwrap();
+    let names = default_names(day.config.uavs.len());
+    let mut c = ScheduleController::new(&s, names);
+    let mut env = Env::new(day.config.clone());
+    let ep = run_episode(&mut env, &mut c);
+    assert_eq!(ep.changes[0], 45, "{:?}", ep.changes);
+    let stages: Vec<(u32, usize)> = c
+        .runner()
+        .switches()
+        .iter()
+        .map(|w| (w.epoch, w.stage))
+        .collect();
+    assert_eq!(stages, vec![(0, 0), (45, 2)]);
+    let p = &day.config.params;
+    let score = episode_score(&ep.served, p.beta, p.horizon);
+    let pe = run_episode(
+        &mut env,
+        &mut uavreg::control::passive::Passive::new(Default::default()),
+    );
+    let passive = episode_score(&pe.served, p.beta, p.horizon);
+    assert!(score >= passive, "SC {score} below passive's {passive}");
+}
+
+#[test]
 fn schedule_file_errors_are_one_line_and_name_the_stage() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();

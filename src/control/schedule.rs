@@ -280,15 +280,20 @@ impl Runner {
     /// The moves for epoch `epoch`, one per fleet UAV: decoded from the
     /// deciding stage's policy, not yet shortened at the area's edge. The
     /// first call starts the first stage; a stage whose change is seen hands
-    /// over to the next one at this epoch.
+    /// over to the next one that can start at this epoch, and so on while
+    /// the stage that starts has seen its change already (a quit and a join
+    /// in the same epoch, or a join before the quit it follows).
     pub fn moves(&mut self, epoch: u32, members: &[Member]) -> Vec<Move> {
         if self.current.is_none() {
             self.start(0, epoch, members);
-        } else if self.ended(members) {
-            // A stage that cannot start leaves the one that runs in charge.
+        }
+        while self.ended(members) {
+            // The first later stage that can start takes over (a join stage
+            // cannot once its joiner serves: two changes in one epoch skip
+            // it); when none can, the one that runs stays in charge.
             let next = self.current.as_ref().map_or(0, |c| c.0) + 1;
-            if next < self.stages.len() {
-                self.start(next, epoch, members);
+            if !(next..self.stages.len()).any(|k| self.start(k, epoch, members)) {
+                break;
             }
         }
         let mut out = vec![Move::HOVER; members.len()];
