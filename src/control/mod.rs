@@ -122,6 +122,26 @@ impl ControllerError {
 /// the next UAV to quit sweeps across its place; `handover`: before a join
 /// the serving UAVs wait where one slot reaches the best placement with the
 /// joiner). The error is one line.
+///
+/// ```
+/// use uavreg::control::model_based;
+/// use uavreg::env::Env;
+/// use uavreg::episode::run_episode;
+/// use uavreg::measure::episode_score;
+/// use uavreg::scenario::Scenario;
+///
+/// let s = Scenario::load("bringup/scenarios/quit-n4.toml".as_ref())?;
+/// let p = &s.config.params;
+/// let mut score = |name: &str| {
+///     let mut c = model_based(name, Default::default()).expect("a controller");
+///     let ep = run_episode(&mut Env::new(s.config.clone()), c.as_mut());
+///     episode_score(&ep.served, p.beta, p.horizon)
+/// };
+/// // Moving before the quit beats reacting after it.
+/// assert!(score("planner:1") > score("passive"));
+/// assert!(model_based("planner:x", Default::default()).is_err());
+/// # Ok::<(), uavreg::scenario::ScenarioError>(())
+/// ```
 pub fn model_based(
     spec: &str,
     search: optimum::SearchConfig,

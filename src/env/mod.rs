@@ -92,6 +92,29 @@ impl Env {
     }
 
     /// Starts a new episode; returns S_0.
+    ///
+    /// Gymnasium's contract: `reset` gives the first observation, each
+    /// `step` the next one, the reward and whether the episode ended.
+    ///
+    /// ```
+    /// use uavreg::env::{Env, Move};
+    /// use uavreg::scenario::Scenario;
+    ///
+    /// let s = Scenario::load("bringup/scenarios/static-n3.toml".as_ref())?;
+    /// let mut env = Env::new(s.config.clone());
+    /// let s0 = env.reset();
+    /// let mut served = Vec::new();
+    /// loop {
+    ///     let step = env.step(&[Move::HOVER; 3]);
+    ///     assert_eq!(step.observation.len(), s0.len());
+    ///     served.push(step.served);
+    ///     if step.terminated || step.truncated {
+    ///         break;
+    ///     }
+    /// }
+    /// assert_eq!(served.len(), 100); // N_T epochs of T = 10 s
+    /// # Ok::<(), uavreg::scenario::ScenarioError>(())
+    /// ```
     pub fn reset(&mut self) -> Vec<f64> {
         let p = &self.config.params;
         self.epoch = 0;

@@ -80,6 +80,18 @@ impl Evaluator {
     }
 
     /// Served count n for serving UAVs at `uavs` and users at `users`.
+    ///
+    /// ```
+    /// use uavreg::model::{AccessModel, Evaluator, Params, Point};
+    ///
+    /// let p = Params::default();
+    /// let model = AccessModel::new(&p);
+    /// let users = [Point::new(2.0, 2.0), Point::new(2.3, 1.8), Point::new(8.0, 8.0)];
+    /// let mut eval = Evaluator::new();
+    /// // One UAV over the first two users; the third is out of its disk.
+    /// assert_eq!(eval.served(&model, &[Point::new(2.1, 2.0)], &users), 2);
+    /// assert_eq!(eval.served(&model, &[], &users), 0);
+    /// ```
     pub fn served(&mut self, model: &AccessModel, uavs: &[Point], users: &[Point]) -> usize {
         self.run(model, uavs, users, None)
     }

@@ -252,6 +252,27 @@ pub fn weights_from_safetensors(bytes: &[u8]) -> Result<ActorWeights, WeightsErr
 
 impl Policy {
     /// Loads a policy from its sidecar; the error is one line naming the file.
+    ///
+    /// A loaded policy acts as a controller, here over one episode of its
+    /// scenario:
+    ///
+    /// ```
+    /// use std::path::Path;
+    /// use uavreg::control::trained::PolicyController;
+    /// use uavreg::env::Env;
+    /// use uavreg::episode::run_episode;
+    /// use uavreg::measure::episode_score;
+    /// use uavreg::policy::Policy;
+    /// use uavreg::scenario::Scenario;
+    ///
+    /// let policy = Policy::load(Path::new("policies/static-n3.toml"))?;
+    /// let s = Scenario::load(Path::new("bringup/scenarios/static-n3.toml"))?;
+    /// let mut env = Env::new(s.config.clone());
+    /// let ep = run_episode(&mut env, &mut PolicyController::new(policy));
+    /// let p = &s.config.params;
+    /// assert!(episode_score(&ep.served, p.beta, p.horizon) > 0.0);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
     pub fn load(sidecar: &Path) -> Result<Self, PolicyError> {
         let name = sidecar.display();
         let bad = |reason: String| PolicyError::new(&name, reason);

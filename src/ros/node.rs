@@ -300,6 +300,21 @@ impl RosNode {
     /// Starts node `name` in `namespace` on DDS domain `domain` (`None`:
     /// `ROS_DOMAIN_ID`) with the parameters `params`, each described and
     /// checked by its row of `table` (type, range, read-only once running).
+    ///
+    /// A node with ground_control's parameter table on a DDS domain of its
+    /// own, logging to `/rosout`, then stopped:
+    ///
+    /// ```
+    /// use uavreg::ros::RosError;
+    /// use uavreg::ros::node::RosNode;
+    /// use uavreg::ros::params::GROUND_CONTROL;
+    ///
+    /// let node = RosNode::start(Some(171), "doc_node", "/", Vec::new(), GROUND_CONTROL, None, true)?;
+    /// assert_eq!(node.namespace, "/");
+    /// node.info("started");
+    /// node.shutdown();
+    /// # Ok::<(), RosError>(())
+    /// ```
     pub fn start(
         domain: Option<u16>,
         name: &str,

@@ -119,6 +119,19 @@ pub struct Scenario {
 
 impl Scenario {
     /// Reads and validates a scenario file.
+    ///
+    /// ```
+    /// use std::path::Path;
+    /// use uavreg::scenario::Scenario;
+    ///
+    /// let s = Scenario::load(Path::new("bringup/scenarios/quit-n5.toml"))?;
+    /// assert_eq!(s.config.uavs.len(), 5);
+    /// // Another day of the same family: other users, another low battery.
+    /// let day = s.drawn(7)?;
+    /// assert_eq!(day.draw, 7);
+    /// assert_ne!(day.config.crowd.initial(), s.config.crowd.initial());
+    /// # Ok::<(), uavreg::scenario::ScenarioError>(())
+    /// ```
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let name = path.display().to_string();
         let text =
