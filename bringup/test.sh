@@ -7,6 +7,9 @@ cd "$(dirname "$0")/.."
 bash bringup/setup.sh --torch --ros-py --fastdds --security
 # shellcheck source=ros-py-env.sh
 source bringup/ros-py-env.sh
+# Every peer is set up above: a test whose peer is missing fails here,
+# where the light `cargo test --release` would skip it.
+export UAVREG_REQUIRE_PEERS=1
 cargo fmt --all --check
 cargo clippy --release --locked --all-targets -- -D warnings
 RUSTDOCFLAGS="-D warnings" cargo doc --release --locked --no-deps

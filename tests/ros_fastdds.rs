@@ -15,28 +15,43 @@ use std::time::{Duration, Instant};
 use serde_json::Value;
 
 /// The Fast DDS peer, built once (the tests run in parallel threads).
-fn peer() -> std::path::PathBuf {
-    static PEER: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
-    PEER.get_or_init(|| {
+/// `None` where it cannot be built (Debian's Fast DDS is installed through
+/// apt, as root) and `UAVREG_REQUIRE_PEERS` is unset: the light
+/// `cargo test --release` then skips these tests with a line, while
+/// bringup/test.sh, which sets it, fails.
+fn peer() -> Option<std::path::PathBuf> {
+    static PEER: std::sync::OnceLock<Result<std::path::PathBuf, String>> =
+        std::sync::OnceLock::new();
+    let built = PEER.get_or_init(|| {
         let out = Command::new("bash")
             .arg(common::file("bringup/fastdds-peer.sh"))
             .current_dir(common::root())
             .output()
             .expect("bash");
-        assert!(
-            out.status.success(),
-            "bringup/fastdds-peer.sh: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        std::path::PathBuf::from(String::from_utf8_lossy(&out.stdout).trim().to_string())
-    })
-    .clone()
+        if out.status.success() {
+            Ok(std::path::PathBuf::from(
+                String::from_utf8_lossy(&out.stdout).trim().to_string(),
+            ))
+        } else {
+            Err(String::from_utf8_lossy(&out.stderr).trim().to_string())
+        }
+    });
+    match built {
+        Ok(p) => Some(p.clone()),
+        Err(e) if std::env::var_os("UAVREG_REQUIRE_PEERS").is_some() => {
+            panic!("bringup/fastdds-peer.sh: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipped: no Fast DDS peer ({e}); bringup/test.sh sets it up");
+            None
+        }
+    }
 }
 
 #[test]
 fn a_fastdds_reader_gets_every_command_and_sees_one_type_on_clock() {
     let domain = common::unique_domain(0);
-    let peer = peer();
+    let Some(peer) = peer() else { return };
     let mut listener = Command::new(&peer)
         .args(["listen", "5", "60", "101"])
         .env("ROS_DOMAIN_ID", domain.to_string())
@@ -95,7 +110,7 @@ fn a_fastdds_reader_gets_every_command_and_sees_one_type_on_clock() {
 #[test]
 fn a_fastdds_fleet_with_reliable_or_best_effort_writers_gets_every_command() {
     // Built before any node starts: a failed build leaves no node behind.
-    let peer = peer();
+    let Some(peer) = peer() else { return };
     for (i, mode) in ["reliable", "best_effort"].into_iter().enumerate() {
         let domain = common::unique_domain(1 + i as u16);
         let gc = common::blind_quit_n5_control(domain, &[]).spawn().unwrap();
@@ -123,7 +138,7 @@ fn on_wall_time_ground_control_does_not_read_clock() {
     // matches ground_control's command writers (so discovery is done) and
     // sees nothing on /clock.
     let domain = common::unique_domain(3);
-    let peer = peer();
+    let Some(peer) = peer() else { return };
     let gc = common::quit_n5_control(domain, &[]).spawn().unwrap();
     let out = Command::new(&peer)
         .args(["listen", "5", "4", "1"])

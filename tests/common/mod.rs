@@ -11,26 +11,39 @@ pub fn root() -> PathBuf {
 }
 
 /// The interpreter of the Python peers (cyclonedds, rosbags): from
-/// `UAVREG_ROS_PYTHON` (set by bringup/ros-py-env.sh) or the default venv.
+/// `UAVREG_ROS_PYTHON` (set by bringup/ros-py-env.sh) or the default venv,
+/// which `bringup/setup.sh --ros-py` makes when it is not there yet.
 pub fn ros_python() -> PathBuf {
     if let Ok(p) = std::env::var("UAVREG_ROS_PYTHON")
         && !p.is_empty()
+        && Path::new(&p).exists()
     {
         return PathBuf::from(p);
     }
-    let out = Command::new("bash")
-        .arg("-c")
-        .arg("source bringup/ros-py-env.sh && printf %s \"$UAVREG_ROS_PYTHON\"")
-        .current_dir(root())
-        .output()
-        .expect("bash");
-    let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).to_string());
-    assert!(
-        p.exists(),
-        "{} is missing: run `bash bringup/setup.sh --ros-py` first",
-        p.display()
-    );
-    p
+    // Set up once per machine (a venv and pip, no root), one test binary
+    // at a time: bringup/setup.sh checks what is there first.
+    static READY: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    READY
+        .get_or_init(|| {
+            let out = Command::new("bash")
+                .arg("-c")
+                .arg(
+                    "exec 9>\"${TMPDIR:-/tmp}/uavreg-ros-py.lock\" && flock 9 && \
+                     bash bringup/setup.sh --ros-py >&2 && \
+                     source bringup/ros-py-env.sh && printf %s \"$UAVREG_ROS_PYTHON\"",
+                )
+                .current_dir(root())
+                .output()
+                .expect("bash");
+            let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).to_string());
+            assert!(
+                out.status.success() && p.exists(),
+                "bringup/setup.sh --ros-py: {}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            p
+        })
+        .clone()
 }
 
 /// A DDS domain no other test uses at the same time: `slot` (0..20) tells
