@@ -85,6 +85,15 @@ fn range(series: &[Series], f: impl Fn(&(f64, f64)) -> f64) -> (f64, f64) {
     (lo, hi)
 }
 
+/// A tick label in its shortest form: `80`, not `80.0`; `0.25`; at most 3
+/// decimals. On an axis of whole numbers (epochs, served users) the ticks
+/// plotters picks are whole and read as such.
+fn tick(v: f64) -> String {
+    let s = format!("{v:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" { "0".into() } else { s.to_string() }
+}
+
 /// A line chart of `series` written to `path` (SVG).
 pub fn lines(
     path: &Path,
@@ -118,25 +127,16 @@ pub fn lines_marked(
         .y_label_area_size(56)
         .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
         .map_err(|e| PlotError::new(path, e))?;
-    // Integer ticks on an integer axis (epochs, episodes, generations); a
-    // light grid under the data.
-    let integer_x = series
-        .iter()
-        .flat_map(|s| &s.points)
-        .all(|p| p.0.fract() == 0.0);
+    // Ticks in their shortest form; a light major grid under the data and
+    // no minor one.
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
-        .light_line_style(RGBColor(235, 235, 235))
-        .bold_line_style(RGBColor(215, 215, 215))
-        .x_label_formatter(&|x| {
-            if integer_x {
-                format!("{}", x.round() as i64)
-            } else {
-                format!("{x}")
-            }
-        })
+        .max_light_lines(0)
+        .bold_line_style(RGBColor(225, 225, 225))
+        .x_label_formatter(&|x| tick(*x))
+        .y_label_formatter(&|y| tick(*y))
         .draw()
         .map_err(|e| PlotError::new(path, e))?;
     for &x in marks {
@@ -204,8 +204,10 @@ pub fn trajectories(
         .map_err(|e| PlotError::new(path, e))?;
     chart
         .configure_mesh()
-        .light_line_style(RGBColor(240, 240, 240))
-        .bold_line_style(RGBColor(220, 220, 220))
+        .max_light_lines(0)
+        .bold_line_style(RGBColor(225, 225, 225))
+        .x_label_formatter(&|x| tick(*x))
+        .y_label_formatter(&|y| tick(*y))
         .draw()
         .map_err(|e| PlotError::new(path, e))?;
     let grey = RGBColor(170, 170, 170);
@@ -259,4 +261,18 @@ pub fn trajectories(
         .draw()
         .map_err(|e| PlotError::new(path, e))?;
     root.present().map_err(|e| PlotError::new(path, e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    #[test]
+    fn ticks_read_as_numbers_do() {
+        assert_eq!(tick(80.0), "80");
+        assert_eq!(tick(1.0), "1");
+        assert_eq!(tick(0.25), "0.25");
+        assert_eq!(tick(-0.0001), "0");
+        assert_eq!(tick(99.5), "99.5");
+    }
 }
