@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::learn::config::TrainConfig;
 use crate::learn::search::{SearchOutcome, SearchSettings, search};
 use crate::learn::{export, host};
-use crate::policy::{ActorWeights, Normalization};
+use crate::policy::{ActorWeights, Artifacts, Normalization};
 use crate::scenario::Scenario;
 
 /// Options of `train`.
@@ -93,14 +93,10 @@ pub fn run(a: Args) -> Result<()> {
         .expect("valid template")
         .progress_chars("=> "),
     );
-    let name = a
-        .out
-        .file_name()
-        .and_then(|s| s.to_str())
-        .ok_or_else(|| anyhow!("--out: needs a file name"))?
-        .to_string();
-    let sidecar = a.out.with_file_name(format!("{name}.toml"));
-    let log_path = a.out.with_file_name(format!("{name}.log.csv"));
+    let files = Artifacts::at(&a.out).ok_or_else(|| anyhow!("--out: needs a file name"))?;
+    let name = files.name().to_string();
+    let sidecar = files.sidecar();
+    let log_path = files.training_log();
     if let Some(dir) = log_path.parent() {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create", dir.display()))?;
@@ -243,12 +239,9 @@ fn direct_search(
     start: &ActorWeights,
     trained_s: f64,
 ) -> Result<SearchOutcome> {
-    let name = a
-        .out
-        .file_name()
-        .and_then(|s| s.to_str())
-        .unwrap_or("policy");
-    let path = a.out.with_file_name(format!("{name}.search.csv"));
+    let path = Artifacts::at(&a.out)
+        .map(|f| f.search_log())
+        .unwrap_or_else(|| a.out.with_file_name("policy.search.csv"));
     let mut log = std::io::BufWriter::new(
         std::fs::File::create(&path)
             .with_context(|| format!("{}: cannot create", path.display()))?,

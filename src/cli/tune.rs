@@ -23,7 +23,7 @@ use crate::model::AccessModel;
 use crate::policy::file::{
     ActionMeta, ActorMeta, EvalMeta, FORMAT, ScenarioRef, TrainingMeta, sha256_hex,
 };
-use crate::policy::{Policy, PolicyMeta};
+use crate::policy::{Artifacts, Policy, PolicyMeta};
 
 /// Options of `tune`.
 #[derive(Debug, Clone, clap::Args)]
@@ -95,12 +95,9 @@ pub fn run(a: Args) -> Result<()> {
         return Err(anyhow!("--hidden: widths must be 1..=4096, at least one"));
     }
     let scenario = super::load(&a.scenario)?;
-    let name = a
-        .out
-        .file_name()
-        .and_then(|s| s.to_str())
-        .ok_or_else(|| anyhow!("--out {}: needs a file name", a.out.display()))?
-        .to_string();
+    let files = Artifacts::at(&a.out)
+        .ok_or_else(|| anyhow!("--out {}: needs a file name", a.out.display()))?;
+    let name = files.name().to_string();
     // A family whose hot spots move gets the forecasting base, which knows
     // their motion (docs/model.md, "Residual policies").
     let motion = scenario.config.crowd.spot_motion();
@@ -139,7 +136,7 @@ pub fn run(a: Args) -> Result<()> {
     let mut meta = sidecar(&a, &scenario, &name, residual)?;
     let n = scenario.config.uavs.len();
     let start = initial_weights(meta.state_dim(), &a.hidden, 2 * n, a.seed);
-    let log_path = a.out.with_extension("search.csv");
+    let log_path = files.search_log();
     if let Some(dir) = log_path.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
     }
@@ -180,7 +177,7 @@ pub fn run(a: Args) -> Result<()> {
         "residual (search not kept)".into()
     };
     meta.evaluation = evaluate(&scenario, &meta, &run.weights)?;
-    let sidecar = a.out.with_extension("toml");
+    let sidecar = files.sidecar();
     Policy::save(&sidecar, &meta, &run.weights)?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
@@ -245,7 +242,7 @@ fn sidecar(
     let mut meta = PolicyMeta {
         format: FORMAT.into(),
         name: name.into(),
-        weights: format!("{name}.safetensors"),
+        weights: Artifacts::named(name).weights_file(),
         scenario: ScenarioRef {
             name: scenario.name().into(),
             sha256: sha256_hex(&bytes),

@@ -17,7 +17,7 @@ use crate::model::AccessModel;
 use crate::policy::file::{
     ActionMeta, ActorMeta, EvalMeta, FORMAT, PolicyMeta, ScenarioRef, TrainingMeta, sha256_hex,
 };
-use crate::policy::{Actor, ActorWeights, Normalization, Policy, PolicyError};
+use crate::policy::{Actor, ActorWeights, Artifacts, Normalization, Policy, PolicyError};
 use crate::scenario::Scenario;
 
 /// The chosen agent and its figures.
@@ -178,7 +178,7 @@ pub fn policy_meta(
     Ok(PolicyMeta {
         format: FORMAT.into(),
         name: name.into(),
-        weights: format!("{name}.safetensors"),
+        weights: Artifacts::named(name).weights_file(),
         scenario: ScenarioRef {
             name: scenario.name().into(),
             sha256: sha256_hex(&bytes),

@@ -14,7 +14,7 @@ use crate::control::schedule::ScheduleController;
 use crate::env::{Env, default_names};
 use crate::episode::{Episode, run_episode};
 use crate::measure::episode_score;
-use crate::policy::Schedule;
+use crate::policy::{Artifacts, Schedule};
 use crate::scenario::{CHAINS, Scenario};
 
 /// The section: one table row, one stage table and one figure per chain.
@@ -26,9 +26,7 @@ pub(super) fn section(w: &mut String, inputs: &Inputs, fig: &Path) -> Result<(),
     let mut details = String::new();
     for entry in &CHAINS {
         let scenario = Scenario::load(&inputs.scenarios.join(format!("{}.toml", entry.name)))?;
-        let path = inputs
-            .policies
-            .join(format!("{}.schedule.toml", entry.name));
+        let path = Artifacts::new(&inputs.policies, entry.name).schedule();
         let schedule = Schedule::load(&path)?;
         let names = default_names(scenario.config.uavs.len());
         schedule.check(&scenario.config, &names)?;

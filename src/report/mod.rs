@@ -22,7 +22,7 @@ use crate::env::{Env, Status};
 use crate::episode::{Episode, run_episode};
 use crate::measure::{TransitionGain, episode_score, settled_level, transition_gain};
 use crate::model::AccessModel;
-use crate::policy::{Policy, PolicyError};
+use crate::policy::{Artifacts, Policy, PolicyError};
 use crate::scenario::{Entry, Kind, Scenario, ScenarioError, entry_of};
 
 /// Why the page could not be built. One line each.
@@ -173,7 +173,7 @@ fn run_row(name: &str, inputs: &Inputs) -> Result<Row, ReportError> {
         &mut env,
         &mut Planner::new(1, SearchConfig::default()).sweeping(),
     );
-    let side = inputs.policies.join(format!("{name}.toml"));
+    let side = Artifacts::new(&inputs.policies, name).sidecar();
     let policy = if side.exists() {
         let p = Policy::load(&side)?;
         p.check_fits(&scenario.config, None)?;
@@ -539,7 +539,7 @@ fn shipped(w: &mut String, rows: &[Row], inputs: &Inputs) {
     for r in rows {
         if let Some((p, ep)) = &r.policy {
             let t = &p.meta.training;
-            let log = inputs.policies.join(format!("{}.search.csv", p.meta.name));
+            let log = Artifacts::new(&inputs.policies, &p.meta.name).search_log();
             let gain = read_csv(&log).and_then(|rows| {
                 let last: f64 = rows.last()?.get(3)?.parse().ok()?;
                 Some(format!("{:+.4}%", 100.0 * (last - 1.0)))
