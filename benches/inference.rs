@@ -9,7 +9,7 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use uavreg::control::trained::PolicyController;
 use uavreg::policy::Policy;
-use uavreg::ros::decide::{Decider, DeciderConfig, Reading};
+use uavreg::ros::ground_control::decide::{Decider, DeciderConfig, Reading};
 use uavreg::ros::msg::Time;
 
 /// "128-128" for `[128, 128]`.

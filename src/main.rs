@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 fn main() -> ExitCode {
-    let (ours, ros) = uavreg::ros::args::split_ros_args(std::env::args().collect());
+    let (ours, ros) = uavreg::ros::rcl::args::split_ros_args(std::env::args().collect());
     let mut cli = uavreg::cli::Cli::parse_from(ours);
     cli.ros_args = ros;
     match uavreg::cli::run(cli) {

@@ -303,10 +303,10 @@ fn fuzz_ros_args_and_params_files() {
     let n = fuzz("ros-args", seeds, |b| {
         let text = String::from_utf8_lossy(b);
         let argv: Vec<String> = text.split('\0').map(str::to_string).collect();
-        if let Ok(r) = uavreg::ros::args::parse_ros_args(&argv) {
+        if let Ok(r) = uavreg::ros::rcl::args::parse_ros_args(&argv) {
             let _ = r.for_node("ground_control");
         }
-        let _ = uavreg::ros::params_file::parse(&text, "/ground_control");
+        let _ = uavreg::ros::rcl::params_file::parse(&text, "/ground_control");
     });
     assert!(n > 0);
 }

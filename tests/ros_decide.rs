@@ -8,7 +8,7 @@ use uavreg::control::trained::PolicyController;
 use uavreg::env::ActionDecoding;
 use uavreg::policy::Policy;
 use uavreg::policy::actor::{Actor, Normalization};
-use uavreg::ros::decide::{Decider, DeciderConfig, Ingest, Reading};
+use uavreg::ros::ground_control::decide::{Decider, DeciderConfig, Ingest, Reading};
 use uavreg::ros::msg::Time;
 
 fn config(n: usize) -> DeciderConfig {
@@ -273,7 +273,7 @@ fn a_policy_for_another_fleet_is_refused_in_one_line() {
 }
 
 mod fleet {
-    use uavreg::ros::fleet::{CommandOutcome, Fleet};
+    use uavreg::ros::fleet_sim::fleet::{CommandOutcome, Fleet};
     use uavreg::ros::msg::{Header, MoveCommand, Time};
     use uavreg::scenario::Scenario;
 
@@ -358,7 +358,7 @@ fn a_new_run_from_epoch_zero_is_recognised() {
 
 #[test]
 fn readings_back_in_time_restart_only_when_they_come_epochs_in_a_row() {
-    use uavreg::ros::decide::Back;
+    use uavreg::ros::ground_control::decide::Back;
     let mut d = Decider::new(config(5), PolicyController::new(quit_n5())).unwrap();
     for t in 0..10 {
         for k in 0..5 {

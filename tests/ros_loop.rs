@@ -13,7 +13,7 @@ use uavreg::control::trained::PolicyController;
 use uavreg::env::Env;
 use uavreg::episode::run_episode;
 use uavreg::policy::Policy;
-use uavreg::ros::decide::{Decider, DeciderConfig, Reading};
+use uavreg::ros::ground_control::decide::{Decider, DeciderConfig, Reading};
 use uavreg::ros::msg::Time;
 use uavreg::scenario::Scenario;
 

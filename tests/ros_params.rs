@@ -176,7 +176,7 @@ fn parameter_services_answer_an_rmw_cyclonedds_client() {
         .iter()
         .map(|v| v.as_str().unwrap())
         .collect();
-    let mut want = uavreg::ros::params::names(uavreg::ros::params::GROUND_CONTROL);
+    let mut want = uavreg::ros::rcl::params::names(uavreg::ros::rcl::params::GROUND_CONTROL);
     want.push("use_sim_time");
     want.sort();
     want.dedup();
@@ -198,7 +198,8 @@ fn parameter_services_answer_an_rmw_cyclonedds_client() {
     assert_eq!(r["after"][0]["integer"], 5);
     // describe: the table's description, range and read-only flag.
     let d = r["describe"].as_array().unwrap();
-    let spec = |n| uavreg::ros::params::find(uavreg::ros::params::GROUND_CONTROL, n).unwrap();
+    let spec =
+        |n| uavreg::ros::rcl::params::find(uavreg::ros::rcl::params::GROUND_CONTROL, n).unwrap();
     assert!(
         d[0]["description"]
             .as_str()

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 
-use crate::ros::bag_repair::repair;
+use crate::ros::bag::repair::repair;
 
 /// Options of `bag`.
 #[derive(Debug, clap::Args)]

@@ -37,7 +37,7 @@ pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
     /// What followed `--ros-args` (set by `main`, see
-    /// [`crate::ros::args::split_ros_args`]).
+    /// [`crate::ros::rcl::args::split_ros_args`]).
     #[arg(skip)]
     pub ros_args: Vec<String>,
 }

@@ -12,14 +12,14 @@ use crate::control::passive::Passive;
 use crate::env::Env;
 use crate::episode::run_episode;
 use crate::measure::transition_gain;
-use crate::ros::args::{LogLevel, RosArgs, check_known, lookup, parse_ros_args};
-use crate::ros::fleet::RunSummary;
+use crate::ros::fleet_sim::fleet::RunSummary;
 use crate::ros::fleet_sim::{self, FleetSimOptions, OnLost};
 use crate::ros::ground_control::{self, GroundControlOptions};
-use crate::ros::middleware_log;
-use crate::ros::params::{self, Kind, ParamSpec};
+use crate::ros::rcl::args::{LogLevel, RosArgs, check_known, lookup, parse_ros_args};
+use crate::ros::rcl::middleware_log;
+use crate::ros::rcl::params::{self, Kind, ParamSpec};
 
-/// The parameters of a node's table (src/ros/params.rs), as flags.
+/// The parameters of a node's table (src/ros/rcl/params.rs), as flags.
 pub trait NodeTable {
     /// The node's parameters.
     const TABLE: &'static [ParamSpec];
@@ -185,7 +185,7 @@ fn quiet(flag: bool, ros: &RosArgs, node: &str) -> bool {
     flag || ros.log_level(node).is_some_and(|l| l >= LogLevel::Warn)
 }
 
-fn get<T: crate::ros::args::FromParameter>(ros: &RosArgs, name: &str) -> Result<Option<T>> {
+fn get<T: crate::ros::rcl::args::FromParameter>(ros: &RosArgs, name: &str) -> Result<Option<T>> {
     lookup(ros, name).map_err(|e| anyhow!("--ros-args: {e}"))
 }
 

@@ -7,34 +7,27 @@
 //!     └──────────────────────── /uavK/cmd ◄─────────────────────────┘
 //! ```
 //!
+//! Four rooms and two shared files:
+//!
+//! - [`rcl`]: what any ROS 2 node here is built on, as rcl gives it to C++
+//!   nodes: the command line ([`rcl::args`], [`rcl::params_file`]), the
+//!   parameter table of both nodes ([`rcl::params`]), the node, its spinner,
+//!   logging and signals ([`rcl::node`], [`rcl::middleware_log`],
+//!   [`rcl::ratelimit`]), topic names and QoS ([`rcl::topics`]).
+//! - [`bag`]: the rosbag2 MCAP recorder; [`bag::repair`]: a cut recording
+//!   made whole.
+//! - [`ground_control`]: the node serving a policy, its DDS shell;
+//!   [`ground_control::decide`]: its epoch logic, no DDS.
+//! - [`fleet_sim`]: the node emulating the fleet, its DDS shell;
+//!   [`fleet_sim::fleet`]: its epoch logic, no DDS.
 //! - [`msg`]: the wire types (CDR through serde) and their definitions.
-//! - [`topics`]: topic names and QoS.
-//! - [`args`]: `--ros-args -p name:=value -r from:=to --params-file FILE …`;
-//!   [`params_file`]: rcl's parameter YAML.
-//! - [`decide`]: ground_control's epoch logic, no DDS.
-//! - [`fleet`]: fleet_sim's epoch logic, no DDS.
-//! - [`bag`]: the rosbag2 MCAP recorder; [`bag_repair`]: a cut recording made whole.
-//! - [`error`]: [`ArgsError`], [`BagError`], [`RosError`].
-//! - [`params`]: every parameter of both nodes, defined once.
-//! - [`node`]: what both nodes share (context, spinner, logging, signals);
-//!   [`middleware_log`]: RustDDS's and ros2-client's messages to stderr and `/rosout`;
-//!   [`ratelimit`]: log floods cut per cause and overall.
-//! - [`ground_control`], [`fleet_sim`]: the nodes.
+//! - [`error`]: [`ArgsError`], [`BagError`], [`RosError`], [`ReadError`].
 
-pub mod args;
 pub mod bag;
-pub mod bag_repair;
-pub mod decide;
 pub mod error;
-pub mod fleet;
 pub mod fleet_sim;
 pub mod ground_control;
-pub mod middleware_log;
 pub mod msg;
-pub mod node;
-pub mod params;
-pub mod params_file;
-pub mod ratelimit;
-pub mod topics;
+pub mod rcl;
 
-pub use error::{ArgsError, BagError, CdrError, RosError};
+pub use error::{ArgsError, BagError, CdrError, ReadError, RosError};

@@ -6,7 +6,7 @@
 //! (`--epoch-period` for `epoch_period`) and the parameter table of
 //! docs/ros.md (a test keeps that table equal to [`markdown`]'s).
 
-use super::error::ArgsError;
+use crate::ros::error::ArgsError;
 use ros2_client::ParameterValue;
 use ros2_client::parameters::{NumericRange, ParameterDescriptor, ParameterType};
 
@@ -527,11 +527,11 @@ mod tests {
 
     #[test]
     fn docs_ros_md_has_the_table() {
-        let doc = include_str!("../../docs/ros.md");
+        let doc = include_str!("../../../docs/ros.md");
         let want = markdown_table();
         assert!(
             doc.contains(&want),
-            "docs/ros.md's parameter table differs from src/ros/params.rs; it should read:\n{want}"
+            "docs/ros.md's parameter table differs from src/ros/rcl/params.rs; it should read:\n{want}"
         );
     }
 }

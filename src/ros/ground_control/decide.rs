@@ -10,8 +10,8 @@ use crate::env::{Move, Status, shorten_to_area};
 use crate::model::Point;
 use crate::policy::{PolicyError, Schedule};
 
-use super::error::{ArgsError, RosError};
-use super::msg::{Header, MoveCommand, Time};
+use crate::ros::error::{ArgsError, RosError};
+use crate::ros::msg::{Header, MoveCommand, Time};
 
 /// The epoch of a stamp `s` seconds with epochs of `period` s:
 /// floor(s / T + 1e-6) (docs/ros.md).

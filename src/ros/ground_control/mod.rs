@@ -2,6 +2,9 @@
 //! altitude, decides each epoch with the trained actor (nalgebra inference)
 //! and publishes one `/uavK/cmd` per UAV per epoch (docs/ros.md).
 
+/// The epoch logic, no DDS.
+pub mod decide;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -17,16 +20,18 @@ use crate::model::Params;
 use crate::policy::{Policy, Schedule};
 use crate::scenario::Scenario;
 
-use super::args::{Remap, ToParameter};
-use super::decide::{Back, Decider, DeciderConfig, Decision, Ingest, Reading, epoch_of};
-use super::error::{ReadError, RosError};
-use super::msg::{
+use crate::ros::error::{ReadError, RosError};
+use crate::ros::ground_control::decide::{
+    Back, Decider, DeciderConfig, Decision, Ingest, Reading, epoch_of,
+};
+use crate::ros::msg::{
     BatteryState, FRAME_ID, FleetConstants, FleetStatus, Float64, MoveCommand, PoseArray,
     PoseStamped, Time,
 };
-use super::node::{RosNode, runtime, shutdown_signal};
-use super::params::{self, ParamSpec};
-use super::topics::{
+use crate::ros::rcl::args::{Remap, ToParameter};
+use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
+use crate::ros::rcl::params::{self, ParamSpec};
+use crate::ros::rcl::topics::{
     FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, default_names, qos_latched,
     qos_reliable, qos_states,
 };

@@ -14,7 +14,7 @@ use std::time::Instant;
 use ros2_client::log::LogLevel;
 use ros2_client::rosout::{NodeLoggingHandle, RosoutRaw};
 
-use super::ratelimit::Limiter;
+use crate::ros::rcl::ratelimit::Limiter;
 
 /// One middleware message on its way to `/rosout`.
 struct Line {

@@ -3,7 +3,7 @@
 
 use ros2_client::ParameterValue;
 
-use super::error::ArgsError;
+use crate::ros::error::ArgsError;
 
 /// What followed `--ros-args` on a command line.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -226,7 +226,7 @@ impl RosArgs {
         let mut from_files = Vec::new();
         let mut unused = Vec::new();
         for f in &self.params_files {
-            for (k, v) in super::params_file::read(f, fqn)? {
+            for (k, v) in crate::ros::rcl::params_file::read(f, fqn)? {
                 if known.contains(&k.as_str()) {
                     from_files.push((k, v));
                 } else if !unused.contains(&k) {

@@ -9,8 +9,8 @@ use std::path::Path;
 
 use mcap::read::{MessageStream, Options};
 
-use super::bag::{Topic, create_new, write_metadata};
-use super::error::BagError;
+use crate::ros::bag::{Topic, create_new, write_metadata};
+use crate::ros::error::BagError;
 
 /// What a repair kept.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -6,19 +6,22 @@
 //! It survives a crash: `metadata.yaml` is written when the recording starts
 //! and again at every [`BagWriter::checkpoint`] (fleet_sim calls it every
 //! epoch), which also closes the MCAP chunk, so after `kill -9` everything
-//! up to the last checkpoint is in whole chunks. [`repair`](super::bag_repair::repair) (`uavreg bag
+//! up to the last checkpoint is in whole chunks. [`repair`](crate::ros::bag::repair::repair) (`uavreg bag
 //! repair DIR`, the counterpart of `ros2 bag reindex`) rewrites such a
 //! recording as a complete one. Files are created exclusively: a planted
 //! file or symlink is refused, never followed, and `metadata.yaml` is
 //! replaced by a rename, which replaces a link rather than its target.
+
+/// A recording cut by a crash, made whole.
+pub mod repair;
 
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use super::error::BagError;
-use super::msg::{RosMessage, to_cdr};
+use crate::ros::error::BagError;
+use crate::ros::msg::{RosMessage, to_cdr};
 
 /// rosbag2's `offered_qos_profiles` for a reliable, volatile, keep-last 10
 /// topic (enum values of rmw: reliability 1 = reliable, 2 = best effort;
@@ -312,7 +315,7 @@ mod tests {
         let mcap_path = bag.join("cut_0.mcap");
         let cut = std::fs::read(&mcap_path).unwrap();
         assert!(mcap::read::footer(&cut).is_err(), "the file is cut");
-        let r = crate::ros::bag_repair::repair(&bag).unwrap();
+        let r = crate::ros::bag::repair::repair(&bag).unwrap();
         assert_eq!(r.messages, 6);
         assert!(r.was_cut);
         let whole = std::fs::read(&mcap_path).unwrap();
@@ -321,7 +324,7 @@ mod tests {
         let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
         assert!(meta.contains("message_count: 6"), "{meta}");
         // Repairing a whole recording keeps it as it is.
-        let r = crate::ros::bag_repair::repair(&bag).unwrap();
+        let r = crate::ros::bag::repair::repair(&bag).unwrap();
         assert_eq!((r.messages, r.was_cut), (6, false));
     }
 

@@ -9,11 +9,11 @@ use serde::Serialize;
 use crate::env::{Env, EnvConfig, Move, Status};
 use crate::measure::episode_score;
 
-use super::msg::{
+use crate::ros::msg::{
     BatteryState, Clock, FleetStatus, Float64, Header, MoveCommand, Point, Pose, PoseArray,
     PoseStamped, Quaternion, Time,
 };
-use super::topics::default_names;
+use crate::ros::rcl::topics::default_names;
 
 /// Everything fleet_sim publishes for one epoch, in publishing order.
 #[derive(Debug, Clone, PartialEq)]

@@ -3,6 +3,9 @@
 //! `/fleet/status`, applies `/uavK/cmd`, in lockstep or real time, and can
 //! record everything as a rosbag2 MCAP (docs/ros.md).
 
+/// The epoch logic, no DDS.
+pub mod fleet;
+
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -12,17 +15,17 @@ use ros2_client::{Parameter, ParameterValue};
 
 use crate::scenario::Scenario;
 
-use super::args::{Remap, ToParameter};
-use super::bag::BagWriter;
-use super::error::{ReadError, RosError};
-use super::fleet::{CommandOutcome, Fleet, RunSummary};
-use super::msg::{
+use crate::ros::bag::BagWriter;
+use crate::ros::error::{ReadError, RosError};
+use crate::ros::fleet_sim::fleet::{CommandOutcome, Fleet, RunSummary};
+use crate::ros::msg::{
     BatteryState, Clock, FleetConstants, FleetStatus, Float64, Header, MoveCommand, PoseArray,
     PoseStamped, Time,
 };
-use super::node::{RosNode, runtime, shutdown_signal};
-use super::params::{self, ParamSpec};
-use super::topics::{
+use crate::ros::rcl::args::{Remap, ToParameter};
+use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
+use crate::ros::rcl::params::{self, ParamSpec};
+use crate::ros::rcl::topics::{
     CLOCK, FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, qos_clock, qos_latched,
     qos_reliable,
 };

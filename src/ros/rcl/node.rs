@@ -10,12 +10,12 @@ use ros2_client::parameters::SetParametersResult;
 use ros2_client::rosout::RosoutRaw;
 use ros2_client::{Context, Node, NodeName, NodeOptions, Parameter, ServiceMapping};
 
-use super::error::RosError;
-use super::middleware_log;
-use super::msg::RosMessage;
-use super::params::{self, ParamSpec};
-use super::ratelimit::Limiter;
-use super::topics::type_name;
+use crate::ros::error::RosError;
+use crate::ros::msg::RosMessage;
+use crate::ros::rcl::middleware_log;
+use crate::ros::rcl::params::{self, ParamSpec};
+use crate::ros::rcl::ratelimit::Limiter;
+use crate::ros::rcl::topics::type_name;
 
 /// The DDS participant on `domain`: on loopback alone when rcl's
 /// variables say so, secured with the node's enclave when
@@ -306,8 +306,8 @@ impl RosNode {
     ///
     /// ```
     /// use uavreg::ros::RosError;
-    /// use uavreg::ros::node::RosNode;
-    /// use uavreg::ros::params::GROUND_CONTROL;
+    /// use uavreg::ros::rcl::node::RosNode;
+    /// use uavreg::ros::rcl::params::GROUND_CONTROL;
     ///
     /// let node = RosNode::start(Some(171), "doc_node", "/", Vec::new(), GROUND_CONTROL, None, true)?;
     /// assert_eq!(node.namespace, "/");
@@ -392,7 +392,7 @@ impl RosNode {
 
     /// Logs `msg` on stderr (unless quiet and below WARN) and `/rosout`,
     /// under the node's logger name and the caller's file and line; a flood
-    /// is cut per cause and overall ([`super::ratelimit`]).
+    /// is cut per cause and overall ([`crate::ros::rcl::ratelimit`]).
     fn log(&self, level: LogLevel, tag: &str, msg: &str, at: &std::panic::Location<'_>) {
         let msg = match self.limiter.lock() {
             // Info lines are the node's own state changes: each one is shown.

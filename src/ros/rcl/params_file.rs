@@ -18,7 +18,7 @@ use std::path::Path;
 use ros2_client::ParameterValue;
 use yaml_rust2::{Yaml, YamlLoader};
 
-use super::error::ArgsError;
+use crate::ros::error::ArgsError;
 
 /// The parameters `file` gives the node `fqn` (`/namespace/name`), in order.
 pub fn read(file: &Path, fqn: &str) -> Result<Vec<(String, ParameterValue)>, ArgsError> {

@@ -3,9 +3,9 @@
 use ros2_client::qos::{Durability, History, WhenFull};
 use ros2_client::{MessageTypeName, Name, QosProfile};
 
-use super::args::Remap;
-use super::error::ArgsError;
-use super::msg::RosMessage;
+use crate::ros::error::ArgsError;
+use crate::ros::msg::RosMessage;
+use crate::ros::rcl::args::Remap;
 
 /// The fleet-status topic (relative to the node's namespace).
 pub const FLEET_STATUS: &str = "fleet/status";

@@ -1,0 +1,11 @@
+//! What both nodes are built on, the part rcl gives a C++ node: the
+//! command line and its parameter file, the parameter table, the node with
+//! its spinner, logging and signals, and the topics' names and QoS.
+
+pub mod args;
+pub mod middleware_log;
+pub mod node;
+pub mod params;
+pub mod params_file;
+pub mod ratelimit;
+pub mod topics;
