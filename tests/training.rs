@@ -257,3 +257,53 @@ fn warm_start_then_search_never_ends_below_the_clone() {
     let (again, _) = host::greedy_score(&s.config, &out.weights, &norm, &cfg);
     assert_eq!(again, out.score, "the reported score is the weights' own");
 }
+
+#[test]
+fn train_takes_a_drawn_day_and_refuses_a_held_out_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("d");
+    let run = |draw: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_uavreg"))
+            .args([
+                "train",
+                "--scenario",
+                "bringup/scenarios/static-n3.toml",
+                "--out",
+            ])
+            .arg(&out)
+            .args([
+                "--draw",
+                draw,
+                "--paper",
+                "--episodes",
+                "2",
+                "--workers",
+                "1",
+            ])
+            .args([
+                "--set",
+                "hidden=[16,16]",
+                "--set",
+                "batch=16",
+                "--set",
+                "warmup=16",
+            ])
+            .output()
+            .unwrap()
+    };
+    let held_out = run("1000000");
+    assert!(!held_out.status.success());
+    assert!(String::from_utf8_lossy(&held_out.stderr).contains("held-out"));
+    let ok = run("3");
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let p = uavreg::policy::Policy::load(&out.with_extension("toml")).unwrap();
+    assert!(
+        p.meta.training.command.contains("--draw 3"),
+        "{}",
+        p.meta.training.command
+    );
+}

@@ -24,6 +24,10 @@ pub struct Args {
     /// Output: writes OUT.toml (sidecar), OUT.safetensors and OUT.log.csv.
     #[arg(long)]
     pub out: PathBuf,
+    /// Train on this day of the scenario's family (docs/model.md, "Families
+    /// of days"; 0: the file as written). Held-out seeds are refused.
+    #[arg(long, default_value_t = 0)]
+    pub draw: u64,
     /// APC workers (default: one per core).
     #[arg(long)]
     pub workers: Option<usize>,
@@ -80,7 +84,14 @@ pub fn config(a: &Args, scenario: &Scenario) -> Result<TrainConfig> {
 
 /// Trains, shows progress, writes the policy and its log.
 pub fn run(a: Args) -> Result<()> {
-    let scenario = super::load(&a.scenario)?;
+    if a.draw >= crate::heldout::HELD_OUT_FIRST {
+        return Err(anyhow!(
+            "--draw {}: seeds from {} on are held-out days, which no training uses",
+            a.draw,
+            crate::heldout::HELD_OUT_FIRST
+        ));
+    }
+    let scenario = super::load_draw(&a.scenario, a.draw)?;
     let cfg = config(&a, &scenario)?;
     HANDLER.get_or_init(|| {
         let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
@@ -198,6 +209,7 @@ fn command_line(a: &Args, cfg: &TrainConfig) -> String {
         a.out.display(),
     );
     for (flag, given) in [
+        ("--draw", (a.draw != 0).then(|| a.draw.to_string())),
         ("--algorithm", a.algorithm.clone()),
         ("--workers", a.workers.map(|w| w.to_string())),
         ("--episodes", a.episodes.map(|e| e.to_string())),
