@@ -52,7 +52,7 @@ fn bench(c: &mut Criterion) {
         let mut env = Env::new(config.clone());
         c.bench_function(
             &format!("search_episode/{}-{}/N=5", hidden[0], hidden[1]),
-            |b| b.iter(|| black_box(greedy_score(&mut env, &w, &norm, &space).unwrap())),
+            |b| b.iter(|| black_box(greedy_score(&mut env, &w, &norm, &space).unwrap().0)),
         );
     }
     let w = weights(&[15, 128, 128, 10]);

@@ -2,7 +2,7 @@
 //! the served count and the UAVs at every epoch.
 
 use crate::control::{Controller, View};
-use crate::env::{Env, Uav};
+use crate::env::{Env, Move, Uav};
 
 /// The record of one episode.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,21 +33,50 @@ pub fn run_episode_observed(
     controller: &mut dyn Controller,
     on_epoch: &mut dyn FnMut(u32),
 ) -> Episode {
-    env.reset();
     controller.reset();
+    let name = controller.name();
+    run_moves(
+        env,
+        name,
+        true,
+        &mut |env, _| controller.act(&View::of(env)),
+        on_epoch,
+    )
+}
+
+/// The episode loop every runner shares (controllers, the trainer's greedy
+/// tests, the direct search, eval and the report): from `env.reset()` to
+/// the end, `decide(env, state)` giving each epoch's moves from the
+/// environment and its observation S_t. `frames`: keep the UAVs of every
+/// epoch (a search scoring thousands of episodes leaves them out, and
+/// `Episode::frames` is then empty). `name` names the runner.
+pub fn run_moves(
+    env: &mut Env,
+    name: String,
+    frames: bool,
+    decide: &mut dyn FnMut(&Env, &[f64]) -> Vec<Move>,
+    on_epoch: &mut dyn FnMut(u32),
+) -> Episode {
+    let mut state = env.reset();
     let mut ep = Episode {
-        controller: controller.name(),
-        served: vec![env.served()],
-        frames: vec![env.uavs().to_vec()],
+        controller: name,
+        served: Vec::with_capacity(env.params().horizon as usize + 1),
+        frames: Vec::new(),
         changes: Vec::new(),
         terminated_at: None,
         total_reward: 0.0,
     };
+    ep.served.push(env.served());
+    if frames {
+        ep.frames.push(env.uavs().to_vec());
+    }
     while !env.is_done() {
-        let moves = controller.act(&View::of(env));
+        let moves = decide(env, &state);
         let step = env.step(&moves);
         ep.served.push(step.served);
-        ep.frames.push(env.uavs().to_vec());
+        if frames {
+            ep.frames.push(env.uavs().to_vec());
+        }
         ep.total_reward += step.reward;
         if step.lineup_changed {
             ep.changes.push(env.epoch());
@@ -55,6 +84,7 @@ pub fn run_episode_observed(
         if step.terminated {
             ep.terminated_at = Some(env.epoch());
         }
+        state = step.observation;
         on_epoch(env.epoch());
     }
     ep

@@ -43,7 +43,7 @@ fn the_search_never_ends_below_its_start_and_ignores_the_thread_count() {
     };
     let start = actor(c.layout.dim(c.uavs.len()), 2 * c.uavs.len());
     let mut env = Env::new(c.clone());
-    let start_sc = greedy_score(&mut env, &start, &norm, &space).unwrap();
+    let start_sc = greedy_score(&mut env, &start, &norm, &space).unwrap().0;
     let mut log = Vec::new();
     let one = search(
         c,
@@ -63,7 +63,9 @@ fn the_search_never_ends_below_its_start_and_ignores_the_thread_count() {
     assert_eq!(log.last().unwrap().score, one.score);
     // The weights score what the search says.
     assert_eq!(
-        greedy_score(&mut env, &one.weights, &norm, &space).unwrap(),
+        greedy_score(&mut env, &one.weights, &norm, &space)
+            .unwrap()
+            .0,
         one.score
     );
     // Two threads: the same weights.

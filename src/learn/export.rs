@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use super::config::TrainConfig;
 use super::error::{ConfigError, TrainError};
-use super::host::{EpisodeLog, RunResult, greedy_score};
+use super::host::{EpisodeLog, RunResult, greedy};
 use super::search::greedy_run;
 use crate::control::optimum::{SearchConfig, static_optimum};
 use crate::control::passive::Passive;
@@ -60,7 +60,7 @@ pub fn best_candidate(
         .map(|c| &c.weights)
         .chain(std::iter::once(&run.last))
     {
-        let (sc, _) = greedy_score(config, w, &norm, cfg);
+        let (sc, _) = greedy(config, w, &norm, cfg);
         if best.as_ref().is_none_or(|b| sc > b.0) {
             best = Some((sc, Arc::clone(w)));
         }

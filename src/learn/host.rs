@@ -22,7 +22,6 @@ use super::error::TrainError;
 use super::replay::{Batch, Replay, n_step};
 use super::rollout::{EpisodeData, Noise, Rollout};
 use crate::env::{Env, EnvConfig};
-use crate::measure::episode_score;
 use crate::policy::{Actor, ActorWeights, Normalization};
 
 /// One finished training episode, as the host logs it.
@@ -95,19 +94,16 @@ struct Done {
     noise_variance: f64,
 }
 
-/// Scores a weight set by one greedy episode (the environment is
-/// deterministic): SC = Σ_{t≥1} n_t^β, and the served count per epoch.
-pub fn greedy_score(
+/// The greedy test of `w` on `config` in the trainer's evaluation space.
+pub(super) fn greedy(
     config: &Arc<EnvConfig>,
     w: &ActorWeights,
     norm: &Normalization,
     cfg: &TrainConfig,
 ) -> (f64, Vec<usize>) {
-    let actor = Actor::new(w, norm).expect("exported weights are valid");
     let mut env = Env::new(Arc::clone(config));
-    let served = super::search::greedy_served(&mut env, &actor, &cfg.eval_space(config));
-    let p = &config.params;
-    (episode_score(&served, p.beta, p.horizon), served)
+    super::search::greedy_score(&mut env, w, norm, &cfg.eval_space(config))
+        .expect("exported weights are valid")
 }
 
 struct Book {
@@ -133,7 +129,7 @@ impl Book {
     /// Runs a greedy test of `w`; keeps it as a candidate when it beats the
     /// best test so far. Returns its SC and whether it did.
     fn test_and_keep(&mut self, w: Arc<ActorWeights>, version: u64) -> (f64, bool) {
-        let (sc, _) = greedy_score(&self.config, &w, &self.norm, &self.cfg);
+        let (sc, _) = greedy(&self.config, &w, &self.norm, &self.cfg);
         if sc <= self.best_test {
             return (sc, false);
         }

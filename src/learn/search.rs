@@ -28,6 +28,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::env::{ActionSpace, Env, EnvConfig};
+use crate::episode::run_moves;
 use crate::measure::episode_score;
 use crate::policy::{Actor, ActorWeights, Normalization, WeightsError};
 
@@ -86,44 +87,37 @@ pub struct SearchOutcome {
 
 /// Served count per epoch (epoch 0 first) and the lineup-change epochs of
 /// one greedy episode of `actor` on `env`, its output turned into moves by
-/// `space`.
+/// `space` (the episode loop of [`crate::episode::run_moves`]).
 pub fn greedy_run(env: &mut Env, actor: &Actor, space: &ActionSpace) -> (Vec<usize>, Vec<u32>) {
-    let mut state = env.reset();
-    let mut served = Vec::with_capacity(env.params().horizon as usize + 1);
-    let mut changes = Vec::new();
-    served.push(env.served());
     let side = env.params().area_side;
     let mut positions = Vec::new();
-    while !env.is_done() {
-        positions.clear();
-        positions.extend(env.uavs().iter().map(|u| u.pos));
-        let moves = space.moves(&actor.act(&state), &positions, side);
-        let step = env.step(&moves);
-        served.push(step.served);
-        if step.lineup_changed {
-            changes.push(env.epoch());
-        }
-        state = step.observation;
-    }
-    (served, changes)
+    let ep = run_moves(
+        env,
+        "actor".into(),
+        false,
+        &mut |env, state| {
+            positions.clear();
+            positions.extend(env.uavs().iter().map(|u| u.pos));
+            space.moves(&actor.act(state), &positions, side)
+        },
+        &mut |_| {},
+    );
+    (ep.served, ep.changes)
 }
 
-/// The served count per epoch of [`greedy_run`].
-pub fn greedy_served(env: &mut Env, actor: &Actor, space: &ActionSpace) -> Vec<usize> {
-    greedy_run(env, actor, space).0
-}
-
-/// The episode score SC over epochs 1..N_T of `weights` run greedily.
+/// The episode score SC over epochs 1..N_T of `weights` run greedily on
+/// `env`, and the served count per epoch: the one greedy score of the
+/// trainer, its search and its export.
 pub fn greedy_score(
     env: &mut Env,
     weights: &ActorWeights,
     norm: &Normalization,
     space: &ActionSpace,
-) -> Result<f64, WeightsError> {
+) -> Result<(f64, Vec<usize>), WeightsError> {
     let actor = Actor::new(weights, norm)?;
-    let served = greedy_served(env, &actor, space);
+    let (served, _) = greedy_run(env, &actor, space);
     let p = env.params();
-    Ok(episode_score(&served, p.beta, p.horizon))
+    Ok((episode_score(&served, p.beta, p.horizon), served))
 }
 
 /// σ of generation `g`: the ladder 4σ, 2σ, σ, σ/2, σ/4, repeated.
@@ -217,7 +211,7 @@ pub fn search(
     Actor::new(start, norm)?;
     let objective = |w: &ActorWeights| {
         let mut env = Env::new(Arc::clone(config));
-        greedy_score(&mut env, w, norm, space).unwrap_or(f64::NEG_INFINITY)
+        greedy_score(&mut env, w, norm, space).map_or(f64::NEG_INFINITY, |(sc, _)| sc)
     };
     Ok(search_objective(&objective, start, s, stop, progress))
 }
