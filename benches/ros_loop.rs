@@ -31,12 +31,12 @@ fn run_with(
 ) -> (f64, GroundControlReport) {
     let (tx, rx) = tokio::sync::oneshot::channel();
     g.use_sim_time = true;
-    g.quiet = true;
-    g.domain = Some(domain);
+    g.identity.quiet = true;
+    g.identity.domain = Some(domain);
     let gc = std::thread::spawn(move || ground_control::run(g, Some(rx)).expect("ground_control"));
     let mut f = FleetSimOptions::new(scenario);
-    f.quiet = true;
-    f.domain = Some(domain);
+    f.identity.quiet = true;
+    f.identity.domain = Some(domain);
     let t0 = Instant::now();
     let summary = fleet_sim::run(f).expect("fleet_sim");
     let wall = t0.elapsed().as_secs_f64();

@@ -15,7 +15,8 @@ use crate::measure::transition_gain;
 use crate::ros::fleet_sim::fleet::RunSummary;
 use crate::ros::fleet_sim::{self, FleetSimOptions, OnLost};
 use crate::ros::ground_control::{self, GroundControlOptions};
-use crate::ros::rcl::args::{LogLevel, RosArgs, check_known, lookup, parse_ros_args};
+use crate::ros::rcl::args::{RosArgs, check_known, lookup, parse_ros_args};
+use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::middleware_log;
 use crate::ros::rcl::params::{self, Kind, ParamSpec};
 
@@ -179,12 +180,6 @@ fn ros_args(
     Ok(r)
 }
 
-/// Whether the node logs only warnings and errors on stderr: `--quiet`, or
-/// `--log-level` warn or above.
-fn quiet(flag: bool, ros: &RosArgs, node: &str) -> bool {
-    flag || ros.log_level(node).is_some_and(|l| l >= LogLevel::Warn)
-}
-
 fn get<T: crate::ros::rcl::args::FromParameter>(ros: &RosArgs, name: &str) -> Result<Option<T>> {
     lookup(ros, name).map_err(|e| anyhow!("--ros-args: {e}"))
 }
@@ -246,15 +241,7 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
             epochs: get(&ros, "guard_epochs")?.unwrap_or(d.epochs),
         });
     }
-    if let Some(ns) = ros.namespace.clone() {
-        o.namespace = ns;
-    }
-    if let Some(n) = ros.node_name.clone() {
-        o.node_name = n;
-    }
-    o.remaps = ros.remaps.clone();
-    o.enclave = ros.enclave.clone();
-    o.quiet = quiet(a.quiet, &ros, ground_control::NODE_NAME);
+    o.identity = NodeIdentity::from_args(ground_control::NODE_NAME, &ros, a.quiet);
     middleware_log::install();
     let report = ground_control::run(o, None)?;
     if let Some(path) = a.report_json {
@@ -293,15 +280,7 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
         o.on_controller_lost = OnLost::parse(&v)?;
     }
     o.wait_for_control = a.wait_for_control;
-    if let Some(ns) = ros.namespace.clone() {
-        o.namespace = ns;
-    }
-    if let Some(n) = ros.node_name.clone() {
-        o.node_name = n;
-    }
-    o.remaps = ros.remaps.clone();
-    o.enclave = ros.enclave.clone();
-    o.quiet = quiet(a.quiet, &ros, fleet_sim::NODE_NAME);
+    o.identity = NodeIdentity::from_args(fleet_sim::NODE_NAME, &ros, a.quiet);
     middleware_log::install();
     let compare = match a.compare.as_deref() {
         None => false,

@@ -22,7 +22,8 @@ use crate::ros::msg::{
     BatteryState, Clock, FleetConstants, FleetStatus, Float64, Header, MoveCommand, PoseArray,
     PoseStamped, Time,
 };
-use crate::ros::rcl::args::{Remap, ToParameter};
+use crate::ros::rcl::args::ToParameter;
+use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
 use crate::ros::rcl::params::{self, ParamSpec};
 use crate::ros::rcl::topics::{
@@ -55,18 +56,9 @@ pub struct FleetSimOptions {
     /// How long to wait for ground_control to appear before epoch 0, s
     /// (either mode; then it starts anyway, with a warning).
     pub wait_for_control: f64,
-    /// Namespace ("/" = root).
-    pub namespace: String,
-    /// Node name.
-    pub node_name: String,
-    /// `-r from:=to` topic remappings.
-    pub remaps: Vec<Remap>,
-    /// Log only warnings and errors to stderr.
-    pub quiet: bool,
-    /// DDS domain; `None` = `ROS_DOMAIN_ID` (default 0).
-    pub domain: Option<u16>,
-    /// `--enclave`: the SROS2 enclave (with `ROS_SECURITY_ENABLE=true`).
-    pub enclave: Option<String>,
+    /// Who the node is on the graph: namespace, name, remaps, domain,
+    /// enclave, quiet.
+    pub identity: NodeIdentity,
 }
 
 impl FleetSimOptions {
@@ -81,12 +73,7 @@ impl FleetSimOptions {
             record: None,
             on_controller_lost: OnLost::Stop,
             wait_for_control: 30.0,
-            namespace: "/".into(),
-            node_name: NODE_NAME.into(),
-            remaps: Vec::new(),
-            quiet: false,
-            domain: None,
-            enclave: None,
+            identity: NodeIdentity::new(NODE_NAME),
         }
     }
 
@@ -755,20 +742,8 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         Some(dir) => Some(BagWriter::create(dir)?),
         None => None,
     };
-    let mut ros = RosNode::start(
-        opts.domain,
-        &opts.node_name,
-        &opts.namespace,
-        declared(&opts),
-        params::FLEET_SIM,
-        opts.enclave.as_deref(),
-        opts.quiet,
-    )?;
-    let naming = Naming {
-        namespace: &opts.namespace,
-        node: &opts.node_name,
-        remaps: &opts.remaps,
-    };
+    let mut ros = opts.identity.start(declared(&opts), params::FLEET_SIM)?;
+    let naming = opts.identity.naming();
     let io = Endpoints::open(&mut ros, &naming, &names, opts.use_sim_time)?;
     let constants = FleetConstants::of(
         fleet.env().params(),

@@ -28,7 +28,8 @@ use crate::ros::msg::{
     BatteryState, FRAME_ID, FleetConstants, FleetStatus, Float64, MoveCommand, PoseArray,
     PoseStamped, Time,
 };
-use crate::ros::rcl::args::{Remap, ToParameter};
+use crate::ros::rcl::args::ToParameter;
+use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
 use crate::ros::rcl::params::{self, ParamSpec};
 use crate::ros::rcl::topics::{
@@ -67,18 +68,9 @@ pub struct GroundControlOptions {
     /// `guard`, `guard_margin`, `guard_epochs`: the runtime guard; `None`:
     /// none (the default).
     pub guard: Option<GuardConfig>,
-    /// Namespace ("/" = root).
-    pub namespace: String,
-    /// Node name.
-    pub node_name: String,
-    /// `-r from:=to` topic remappings.
-    pub remaps: Vec<Remap>,
-    /// Log only warnings and errors to stderr.
-    pub quiet: bool,
-    /// DDS domain; `None` = `ROS_DOMAIN_ID` (default 0).
-    pub domain: Option<u16>,
-    /// `--enclave`: the SROS2 enclave (with `ROS_SECURITY_ENABLE=true`).
-    pub enclave: Option<String>,
+    /// Who the node is on the graph: namespace, name, remaps, domain,
+    /// enclave, quiet.
+    pub identity: NodeIdentity,
 }
 
 impl GroundControlOptions {
@@ -97,12 +89,7 @@ impl GroundControlOptions {
             frame_id: FRAME_ID.into(),
             epoch_origin: None,
             guard: None,
-            namespace: "/".into(),
-            node_name: NODE_NAME.into(),
-            remaps: Vec::new(),
-            quiet: false,
-            domain: None,
-            enclave: None,
+            identity: NodeIdentity::new(NODE_NAME),
         }
     }
 
@@ -764,23 +751,13 @@ pub fn run(
 ) -> Result<GroundControlReport, RosError> {
     let decider = load_decider(&opts)?;
     let names = decider.config().uavs.clone();
-    let mut ros = RosNode::start(
-        opts.domain,
-        &opts.node_name,
-        &opts.namespace,
-        declared(&opts, &names),
-        params::GROUND_CONTROL,
-        opts.enclave.as_deref(),
-        opts.quiet,
-    )?;
+    let mut ros = opts
+        .identity
+        .start(declared(&opts, &names), params::GROUND_CONTROL)?;
     let _ = ros
         .node
         .set_parameter("use_sim_time", ParameterValue::Boolean(opts.use_sim_time));
-    let naming = Naming {
-        namespace: &opts.namespace,
-        node: &opts.node_name,
-        remaps: &opts.remaps,
-    };
+    let naming = opts.identity.naming();
     let endpoints = Endpoints::open(&mut ros, &naming, &names)?;
     let policy_name = pilot_name(&opts);
     ros.info(&format!(

@@ -3,6 +3,7 @@
 //! its spinner, logging and signals, and the topics' names and QoS.
 
 pub mod args;
+pub mod identity;
 pub mod middleware_log;
 pub mod node;
 pub mod params;
