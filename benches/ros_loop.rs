@@ -14,14 +14,18 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use uavreg::ros::fleet_sim::{self, FleetSimOptions};
-use uavreg::ros::ground_control::{self, GroundControlOptions, GroundControlReport};
+use uavreg::ros::ground_control::{self, GroundControlOptions, GroundControlReport, Pilot};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
 fn run_pair(scenario: PathBuf, policy: PathBuf, domain: u16) -> (f64, GroundControlReport) {
-    run_with(scenario, GroundControlOptions::new(policy), domain)
+    run_with(
+        scenario,
+        GroundControlOptions::new(Pilot::Policy(policy)),
+        domain,
+    )
 }
 
 fn run_with(
@@ -101,8 +105,9 @@ fn main() {
         "ros_loop/100-epoch lockstep run quit-n5 (discovery included): median {:.2} s, min {:.2} s, max {:.2} s (target ≤ 10 s)",
         walls[1], walls[0], walls[2]
     );
-    let mut g = GroundControlOptions::new(PathBuf::new());
-    g.schedule = Some(root().join("policies/chain-n5.schedule.toml"));
+    let g = GroundControlOptions::new(Pilot::Schedule(
+        root().join("policies/chain-n5.schedule.toml"),
+    ));
     let (wall, rep) = run_with(
         root().join("bringup/scenarios/chain-n5.toml"),
         g,

@@ -14,7 +14,7 @@ use crate::episode::run_episode;
 use crate::measure::transition_gain;
 use crate::ros::fleet_sim::fleet::RunSummary;
 use crate::ros::fleet_sim::{self, FleetSimOptions, OnLost};
-use crate::ros::ground_control::{self, GroundControlOptions};
+use crate::ros::ground_control::{self, GroundControlOptions, Pilot};
 use crate::ros::rcl::args::{RosArgs, check_known, lookup, parse_ros_args};
 use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::middleware_log;
@@ -199,19 +199,18 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
     let policy: Option<String> = get(&ros, "policy")?;
     let schedule: Option<String> = get(&ros, "schedule")?;
     let schedule = schedule.filter(|s| !s.is_empty()).map(PathBuf::from);
-    let policy = match (policy.filter(|p| !p.is_empty()), &schedule) {
-        (Some(p), None) => p,
-        (None, Some(_)) => String::new(),
+    let pilot = match (policy.filter(|p| !p.is_empty()), schedule) {
+        (Some(p), None) => Pilot::Policy(PathBuf::from(p)),
+        (None, Some(s)) => Pilot::Schedule(s),
         // A schedule wins over a `policy` parameter (a launch file passes
         // both); the two flags together are refused above.
-        (Some(_), Some(_)) if !flag("policy") => String::new(),
+        (Some(_), Some(s)) if !flag("policy") => Pilot::Schedule(s),
         (Some(_), Some(_)) => bail!("ground-control takes --policy or --schedule, not both"),
         (None, None) => {
             bail!("ground-control needs --policy FILE or --schedule FILE (or -p policy:=FILE)")
         }
     };
-    let mut o = GroundControlOptions::new(PathBuf::from(policy));
-    o.schedule = schedule;
+    let mut o = GroundControlOptions::new(pilot);
     o.uavs = get(&ros, "uavs")?;
     if let Some(v) = get(&ros, "epoch_period")? {
         o.epoch_period = v;

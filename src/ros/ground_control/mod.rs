@@ -40,14 +40,30 @@ use crate::ros::rcl::topics::{
 /// The node's name.
 pub const NODE_NAME: &str = "ground_control";
 
+/// What drives the fleet: one policy, or a schedule of one policy per
+/// lineup change.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Pilot {
+    /// `policy`: a policy sidecar.
+    Policy(PathBuf),
+    /// `schedule`: a policy schedule.
+    Schedule(PathBuf),
+}
+
+impl Pilot {
+    /// The file it is read from.
+    pub fn path(&self) -> &Path {
+        match self {
+            Pilot::Policy(p) | Pilot::Schedule(p) => p,
+        }
+    }
+}
+
 /// ground_control's settings: its ROS parameters (docs/ros.md) and where it runs.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GroundControlOptions {
-    /// `policy`: the policy sidecar (unused when `schedule` is given).
-    pub policy: PathBuf,
-    /// `schedule`: a policy schedule (one policy per lineup change) to run
-    /// instead of one policy.
-    pub schedule: Option<PathBuf>,
+    /// What drives the fleet: `policy` or `schedule`.
+    pub pilot: Pilot,
     /// `uavs`: the UAV names; `None` = `uav1..uavN` from the policy.
     pub uavs: Option<Vec<String>>,
     /// `epoch_period`, s (10).
@@ -74,12 +90,11 @@ pub struct GroundControlOptions {
 }
 
 impl GroundControlOptions {
-    /// The documented defaults for `policy`.
-    pub fn new(policy: PathBuf) -> Self {
+    /// The documented defaults for `pilot`.
+    pub fn new(pilot: Pilot) -> Self {
         let p = Params::default();
         Self {
-            policy,
-            schedule: None,
+            pilot,
             uavs: None,
             epoch_period: p.slot_s,
             use_sim_time: false,
@@ -146,25 +161,19 @@ fn stale_after(node: &ros2_client::Node) -> u32 {
 /// Loads the policy and checks it against the fleet: the one-line reason
 /// when it does not parse or does not fit (stop at start-up).
 pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider, RosError> {
-    if let Some(file) = &opts.schedule {
-        return load_schedule(opts, file);
-    }
-    let policy = Policy::load(&opts.policy)?;
+    let file = match &opts.pilot {
+        Pilot::Schedule(file) => return load_schedule(opts, file),
+        Pilot::Policy(file) => file,
+    };
+    let policy = Policy::load(file)?;
     let n = policy.meta.scenario.uavs;
     let names = opts.uavs.clone().unwrap_or_else(|| default_names(n));
     check_names(&names)?;
     let p = Params::default();
-    let config = DeciderConfig {
-        epoch_period: opts.epoch_period,
-        battery_capacity: opts.battery_capacity,
-        stale_after: opts.stale_after.max(1),
-        epoch_origin: opts.epoch_origin,
-        guard: opts.guard,
-        ..DeciderConfig::defaults(names)
-    };
+    let config = decider_config(opts, names);
     if policy.meta.action.d_max > p.d_max + 1e-12 {
         return Err(crate::policy::PolicyError::new(
-            opts.policy.display(),
+            file.display(),
             format!(
                 "the policy moves up to {} units per epoch, more than d_max = {}",
                 policy.meta.action.d_max, p.d_max
@@ -173,6 +182,19 @@ pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider, RosError> {
         .into());
     }
     Decider::new(config, PolicyController::new(policy))
+}
+
+/// The decider's configuration from the node's options, for the UAVs
+/// `names`: the one place both pilots get it from.
+fn decider_config(opts: &GroundControlOptions, names: Vec<String>) -> DeciderConfig {
+    DeciderConfig {
+        epoch_period: opts.epoch_period,
+        battery_capacity: opts.battery_capacity,
+        stale_after: opts.stale_after.max(1),
+        epoch_origin: opts.epoch_origin,
+        guard: opts.guard,
+        ..DeciderConfig::defaults(names)
+    }
 }
 
 /// Refuses a UAV named twice in `uavs`.
@@ -206,42 +228,29 @@ fn load_schedule(opts: &GroundControlOptions, file: &Path) -> Result<Decider, Ro
     schedule
         .check(&scenario.config, &names)
         .map_err(|e| RosError::Setup(e.to_string()))?;
-    let config = DeciderConfig {
-        epoch_period: opts.epoch_period,
-        battery_capacity: opts.battery_capacity,
-        stale_after: opts.stale_after.max(1),
-        epoch_origin: opts.epoch_origin,
-        guard: opts.guard,
-        ..DeciderConfig::defaults(names)
-    };
-    Decider::scheduled(config, &schedule)
+    Decider::scheduled(decider_config(opts, names), &schedule)
 }
 
 /// What drives the fleet, for logs: the policy or the schedule file.
 fn pilot_name(opts: &GroundControlOptions) -> String {
-    opts.schedule
-        .as_ref()
-        .unwrap_or(&opts.policy)
-        .display()
-        .to_string()
+    opts.pilot.path().display().to_string()
 }
 
 /// The node's parameters as declared at start-up.
 fn declared(opts: &GroundControlOptions, names: &[String]) -> Vec<Parameter> {
+    let shown = |p: &Path| p.display().to_string();
+    let (policy, schedule) = match &opts.pilot {
+        Pilot::Policy(f) => (shown(f), String::new()),
+        Pilot::Schedule(f) => (String::new(), shown(f)),
+    };
     let p = |name: &str, value: ParameterValue| Parameter {
         name: name.into(),
         value,
     };
     vec![
-        p("policy", opts.policy.display().to_string().to_parameter()),
-        p(
-            "schedule",
-            opts.schedule
-                .as_ref()
-                .map(|s| s.display().to_string())
-                .unwrap_or_default()
-                .to_parameter(),
-        ),
+        // The pilot not chosen is declared empty, as its default is.
+        p("policy", policy.to_parameter()),
+        p("schedule", schedule.to_parameter()),
         p("uavs", names.to_vec().to_parameter()),
         p("epoch_period", opts.epoch_period.to_parameter()),
         p("use_sim_time", opts.use_sim_time.to_parameter()),
