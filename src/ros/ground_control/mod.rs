@@ -168,7 +168,7 @@ pub fn load_decider(opts: &GroundControlOptions) -> Result<Decider, RosError> {
     let policy = Policy::load(file)?;
     let n = policy.meta.scenario.uavs;
     let names = opts.uavs.clone().unwrap_or_else(|| default_names(n));
-    check_names(&names)?;
+    check_names(&names, &opts.identity.namespace)?;
     let p = Params::default();
     let config = decider_config(opts, names);
     if policy.meta.action.d_max > p.d_max + 1e-12 {
@@ -197,14 +197,24 @@ fn decider_config(opts: &GroundControlOptions, names: Vec<String>) -> DeciderCon
     }
 }
 
-/// Refuses a UAV named twice in `uavs`.
-fn check_names(names: &[String]) -> Result<(), RosError> {
-    for (i, n) in names.iter().enumerate() {
-        if names[..i].contains(n) {
-            return Err(
-                crate::ros::ArgsError::new("uavs", format!("uavs: `{n}` is named twice")).into(),
-            );
+/// Refuses a UAV named twice in `uavs`, after resolving each name in the
+/// node's namespace (`uav1` and `/uav1` are the same UAV at the root: their
+/// topics are the same), or a name that is not a valid topic name.
+fn check_names(names: &[String], namespace: &str) -> Result<(), RosError> {
+    let mut seen: Vec<(String, &str)> = Vec::with_capacity(names.len());
+    for n in names {
+        let full = crate::ros::rcl::topics::resolve(namespace, n)
+            .map_err(|e| crate::ros::ArgsError::new("uavs", format!("uavs: {e}")))?
+            .to_string();
+        if let Some((_, first)) = seen.iter().find(|(f, _)| *f == full) {
+            let what = if *first == n.as_str() {
+                format!("uavs: `{n}` is named twice")
+            } else {
+                format!("uavs: `{first}` and `{n}` are the same UAV ({full})")
+            };
+            return Err(crate::ros::ArgsError::new("uavs", what).into());
         }
+        seen.push((full, n));
     }
     Ok(())
 }
@@ -216,7 +226,7 @@ fn load_schedule(opts: &GroundControlOptions, file: &Path) -> Result<Decider, Ro
     let scenario = Scenario::load(&schedule.scenario)?;
     let n = scenario.config.uavs.len();
     let names = opts.uavs.clone().unwrap_or_else(|| default_names(n));
-    check_names(&names)?;
+    check_names(&names, &opts.identity.namespace)?;
     if names.len() != n {
         return Err(RosError::Setup(format!(
             "{}: the schedule's fleet ({}) has {n} UAVs but `uavs` names {}",
@@ -832,4 +842,25 @@ pub fn run(
     }
     ros.shutdown();
     outcome.map(|()| report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_names;
+
+    fn names(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn a_uav_named_twice_is_refused_after_resolving() {
+        assert!(check_names(&names(&["uav1", "uav2"]), "/").is_ok());
+        let e = check_names(&names(&["uav1", "uav2", "/uav1"]), "/").unwrap_err();
+        assert!(e.to_string().contains("same UAV"), "{e}");
+        assert!(check_names(&names(&["uav1", "uav1"]), "/").is_err());
+        // In a namespace, `/uav1` is another UAV than `uav1` (= /team/uav1).
+        assert!(check_names(&names(&["uav1", "/uav1"]), "/team").is_ok());
+        assert!(check_names(&names(&["uav1", "/team/uav1"]), "/team").is_err());
+        assert!(check_names(&names(&["bad name"]), "/").is_err());
+    }
 }
