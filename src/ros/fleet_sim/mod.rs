@@ -801,7 +801,7 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
     let (epoch, summary) = (sim.fleet.epoch(), sim.fleet.summary().clone());
     let outcome = outcome.and_then(|why| finished.map(|()| why).map_err(RosError::from));
     match &outcome {
-        Ok(why) => ros.info(&format!(
+        Ok(why) => ros.summary(&format!(
             "stopped ({why}) at epoch {epoch}: SC {:.0}",
             summary.score
         )),

@@ -835,7 +835,7 @@ pub fn run(
     let report = std::mem::take(&mut control.report);
     drop(endpoints);
     if outcome.is_ok() {
-        ros.info(&format!(
+        ros.summary(&format!(
             "stopped ({}): {} epochs decided, {} commands, {} on timeout, {} readings dropped",
             report.stopped_by, report.decisions, report.commands, report.timeouts, report.dropped
         ));

@@ -394,7 +394,20 @@ impl RosNode {
     /// under the node's logger name and the caller's file and line; a flood
     /// is cut per cause and overall ([`crate::ros::rcl::ratelimit`]).
     fn log(&self, level: LogLevel, tag: &str, msg: &str, at: &std::panic::Location<'_>) {
+        self.emit(level, tag, msg, at, false);
+    }
+
+    /// [`Self::log`]; `always`: past the flood limits (a node's last line).
+    fn emit(
+        &self,
+        level: LogLevel,
+        tag: &str,
+        msg: &str,
+        at: &std::panic::Location<'_>,
+        always: bool,
+    ) {
         let msg = match self.limiter.lock() {
+            Ok(mut l) if always => Some(l.always(msg)),
             // Info lines are the node's own state changes: each one is shown.
             Ok(mut l) => l.admit(msg, std::time::Instant::now(), level != LogLevel::Info),
             Err(_) => Some(msg.to_string()),
@@ -420,6 +433,19 @@ impl RosNode {
     #[track_caller]
     pub fn info(&self, msg: &str) {
         self.log(LogLevel::Info, "INFO", msg, std::panic::Location::caller());
+    }
+
+    /// Logs the node's last line at INFO, whatever flood came before it
+    /// (with a count of the lines held back).
+    #[track_caller]
+    pub fn summary(&self, msg: &str) {
+        self.emit(
+            LogLevel::Info,
+            "INFO",
+            msg,
+            std::panic::Location::caller(),
+            true,
+        );
     }
 
     /// Logs at WARN (stderr and `/rosout`).

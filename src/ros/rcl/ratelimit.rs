@@ -77,6 +77,17 @@ impl Limiter {
         }
     }
 
+    /// `line` goes out whatever the flood (a node's last word, its
+    /// summary), with what was held back before it.
+    pub fn always(&mut self, line: &str) -> String {
+        let over = std::mem::take(&mut self.over);
+        if over > 0 {
+            format!("{line} ({over} other lines held back)")
+        } else {
+            line.to_string()
+        }
+    }
+
     /// Whether `line` may go out at `now`: `Some(text)` (the line, with what
     /// was held back before it), or `None` (held back, and counted).
     /// `per_cause` false skips the per-cause limit (a state change the log
@@ -139,6 +150,20 @@ impl Limiter {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn the_last_word_goes_out_through_a_flood() {
+        let t = Instant::now();
+        let mut l = Limiter::new(t);
+        for k in 0..1000 {
+            l.admit(&format!("warning {k}"), t, false);
+        }
+        assert!(l.admit("one more", t, false).is_none());
+        let last = l.always("stopped (done)");
+        assert!(last.starts_with("stopped (done)"), "{last}");
+        assert!(last.contains("other lines held back"), "{last}");
+    }
+
     use super::*;
 
     #[test]
