@@ -15,9 +15,10 @@ use crate::measure::transition_gain;
 use crate::ros::fleet_sim::fleet::RunSummary;
 use crate::ros::fleet_sim::{self, FleetSimOptions, OnLost};
 use crate::ros::ground_control::{self, GroundControlOptions, Pilot};
-use crate::ros::rcl::args::{RosArgs, check_known, lookup, parse_ros_args};
+use crate::ros::rcl::args::{RosArgs, check_known, parse_ros_args};
 use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::middleware_log;
+use crate::ros::rcl::params::handles::{Param, Typed, fs, gc};
 use crate::ros::rcl::params::{self, Kind, ParamSpec};
 
 /// The parameters of a node's table (src/ros/rcl/params.rs), as flags.
@@ -180,8 +181,9 @@ fn ros_args(
     Ok(r)
 }
 
-fn get<T: crate::ros::rcl::args::FromParameter>(ros: &RosArgs, name: &str) -> Result<Option<T>> {
-    lookup(ros, name).map_err(|e| anyhow!("--ros-args: {e}"))
+/// A parameter's value from `--ros-args`, through its typed handle.
+fn get<T: Typed>(param: Param<T>, ros: &RosArgs) -> Result<Option<T>> {
+    param.get(ros).map_err(|e| anyhow!("--ros-args: {e}"))
 }
 
 /// Runs ground_control until SIGINT/SIGTERM.
@@ -193,51 +195,51 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
         ground_control::NODE_NAME,
     )?;
     let flag = |name: &str| a.params.given.iter().any(|(k, _)| *k == name);
-    if flag("policy") && flag("schedule") {
+    if flag(gc::POLICY.name()) && flag(gc::SCHEDULE.name()) {
         bail!("ground-control takes --policy or --schedule, not both");
     }
-    let policy: Option<String> = get(&ros, "policy")?;
-    let schedule: Option<String> = get(&ros, "schedule")?;
+    let policy: Option<String> = get(gc::POLICY, &ros)?;
+    let schedule: Option<String> = get(gc::SCHEDULE, &ros)?;
     let schedule = schedule.filter(|s| !s.is_empty()).map(PathBuf::from);
     let pilot = match (policy.filter(|p| !p.is_empty()), schedule) {
         (Some(p), None) => Pilot::Policy(PathBuf::from(p)),
         (None, Some(s)) => Pilot::Schedule(s),
         // A schedule wins over a `policy` parameter (a launch file passes
         // both); the two flags together are refused above.
-        (Some(_), Some(s)) if !flag("policy") => Pilot::Schedule(s),
+        (Some(_), Some(s)) if !flag(gc::POLICY.name()) => Pilot::Schedule(s),
         (Some(_), Some(_)) => bail!("ground-control takes --policy or --schedule, not both"),
         (None, None) => {
             bail!("ground-control needs --policy FILE or --schedule FILE (or -p policy:=FILE)")
         }
     };
     let mut o = GroundControlOptions::new(pilot);
-    o.uavs = get(&ros, "uavs")?;
-    if let Some(v) = get(&ros, "epoch_period")? {
+    o.uavs = get(gc::UAVS, &ros)?;
+    if let Some(v) = get(gc::EPOCH_PERIOD, &ros)? {
         o.epoch_period = v;
     }
-    if let Some(v) = get(&ros, "use_sim_time")? {
+    if let Some(v) = get(gc::USE_SIM_TIME, &ros)? {
         o.use_sim_time = v;
     }
-    if let Some(v) = get(&ros, "battery_capacity")? {
+    if let Some(v) = get(gc::BATTERY_CAPACITY, &ros)? {
         o.battery_capacity = v;
     }
-    if let Some(v) = get(&ros, "decision_timeout")? {
+    if let Some(v) = get(gc::DECISION_TIMEOUT, &ros)? {
         o.decision_timeout = v;
     }
-    if let Some(v) = get(&ros, "stale_after")? {
+    if let Some(v) = get(gc::STALE_AFTER, &ros)? {
         o.stale_after = v;
     }
-    if let Some(v) = get(&ros, "frame_id")? {
+    if let Some(v) = get(gc::FRAME_ID, &ros)? {
         o.frame_id = v;
     }
-    if let Some(v) = get::<i64>(&ros, "epoch_origin")? {
+    if let Some(v) = get(gc::EPOCH_ORIGIN, &ros)? {
         o.epoch_origin = u32::try_from(v).ok();
     }
-    if get::<bool>(&ros, "guard")?.unwrap_or(false) {
+    if get(gc::GUARD, &ros)?.unwrap_or(false) {
         let d = crate::control::guard::GuardConfig::default();
         o.guard = Some(crate::control::guard::GuardConfig {
-            margin: get(&ros, "guard_margin")?.unwrap_or(d.margin),
-            epochs: get(&ros, "guard_epochs")?.unwrap_or(d.epochs),
+            margin: get(gc::GUARD_MARGIN, &ros)?.unwrap_or(d.margin),
+            epochs: get(gc::GUARD_EPOCHS, &ros)?.unwrap_or(d.epochs),
         });
     }
     o.identity = NodeIdentity::from_args(ground_control::NODE_NAME, &ros, a.quiet);
@@ -258,24 +260,24 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
         &a.params.given,
         fleet_sim::NODE_NAME,
     )?;
-    let scenario: Option<String> = get(&ros, "scenario")?;
+    let scenario: Option<String> = get(fs::SCENARIO, &ros)?;
     let scenario = scenario
         .filter(|s| !s.is_empty())
         .ok_or_else(|| anyhow!("fleet-sim needs --scenario FILE (or -p scenario:=FILE)"))?;
     let mut o = FleetSimOptions::new(PathBuf::from(scenario));
-    if let Some(v) = get::<i64>(&ros, "draw")? {
+    if let Some(v) = get(fs::DRAW, &ros)? {
         o.draw = u64::try_from(v).map_err(|_| anyhow!("--draw must be >= 0 (got {v})"))?;
     }
-    if let Some(v) = get(&ros, "use_sim_time")? {
+    if let Some(v) = get(fs::USE_SIM_TIME, &ros)? {
         o.use_sim_time = v;
     }
-    o.lockstep = get(&ros, "lockstep")?.unwrap_or(o.use_sim_time);
-    if let Some(v) = get(&ros, "command_timeout")? {
+    o.lockstep = get(fs::LOCKSTEP, &ros)?.unwrap_or(o.use_sim_time);
+    if let Some(v) = get(fs::COMMAND_TIMEOUT, &ros)? {
         o.command_timeout = v;
     }
-    let record: Option<String> = get(&ros, "record")?;
+    let record: Option<String> = get(fs::RECORD, &ros)?;
     o.record = record.filter(|r| !r.is_empty()).map(PathBuf::from);
-    if let Some(v) = get::<String>(&ros, "on_controller_lost")? {
+    if let Some(v) = get(fs::ON_CONTROLLER_LOST, &ros)? {
         o.on_controller_lost = OnLost::parse(&v)?;
     }
     o.wait_for_control = a.wait_for_control;

@@ -25,6 +25,7 @@ use crate::ros::msg::{
 use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
+use crate::ros::rcl::params::handles::fs;
 use crate::ros::rcl::params::{self, ParamSpec};
 use crate::ros::rcl::topics::{
     CLOCK, FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, qos_clock, qos_latched,
@@ -125,19 +126,22 @@ fn declared(opts: &FleetSimOptions) -> Vec<Parameter> {
     let record = opts.record.as_ref().map(|p| p.display().to_string());
     vec![
         p(
-            "scenario",
+            fs::SCENARIO.name(),
             opts.scenario.display().to_string().to_parameter(),
         ),
         p(
-            "draw",
+            fs::DRAW.name(),
             (opts.draw.min(i64::MAX as u64) as i64).to_parameter(),
         ),
-        p("use_sim_time", opts.use_sim_time.to_parameter()),
-        p("lockstep", opts.lockstep.to_parameter()),
-        p("command_timeout", opts.command_timeout.to_parameter()),
-        p("record", record.unwrap_or_default().to_parameter()),
+        p(fs::USE_SIM_TIME.name(), opts.use_sim_time.to_parameter()),
+        p(fs::LOCKSTEP.name(), opts.lockstep.to_parameter()),
         p(
-            "on_controller_lost",
+            fs::COMMAND_TIMEOUT.name(),
+            opts.command_timeout.to_parameter(),
+        ),
+        p(fs::RECORD.name(), record.unwrap_or_default().to_parameter()),
+        p(
+            fs::ON_CONTROLLER_LOST.name(),
             opts.on_controller_lost.name().to_string().to_parameter(),
         ),
     ]
@@ -381,11 +385,10 @@ impl Sim<'_> {
     /// (the parameter, as set now), or up to the next epoch of wall time.
     fn gather_time(&self, start: Instant) -> Duration {
         if self.opts.lockstep {
-            let ct = match self.ros.node.get_parameter("command_timeout") {
-                Some(ParameterValue::Double(d)) if d >= 0.0 => d,
-                Some(ParameterValue::Integer(i)) if i >= 0 => i as f64,
-                _ => self.opts.command_timeout,
-            };
+            let ct = fs::COMMAND_TIMEOUT
+                .read(&self.ros.node)
+                .filter(|&d| d >= 0.0)
+                .unwrap_or(self.opts.command_timeout);
             Duration::from_secs_f64(ct)
         } else {
             let next = Duration::from_secs_f64(f64::from(self.fleet.epoch() + 1) * self.period);

@@ -31,6 +31,7 @@ use crate::ros::msg::{
 use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
+use crate::ros::rcl::params::handles::gc;
 use crate::ros::rcl::params::{self, ParamSpec};
 use crate::ros::rcl::topics::{
     FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, default_names, qos_latched,
@@ -143,19 +144,9 @@ enum Input {
     Refused(String),
 }
 
-fn get_f64(node: &ros2_client::Node, name: &str) -> Option<f64> {
-    match node.get_parameter(name)? {
-        ParameterValue::Double(d) => Some(d),
-        ParameterValue::Integer(i) => Some(i as f64),
-        _ => None,
-    }
-}
-
+/// `stale_after` as set now (at least 1; 3 when unreadable).
 fn stale_after(node: &ros2_client::Node) -> u32 {
-    match node.get_parameter("stale_after") {
-        Some(ParameterValue::Integer(i)) if i >= 1 => i.min(i64::from(u32::MAX)) as u32,
-        _ => 3,
-    }
+    gc::STALE_AFTER.read(node).filter(|&n| n >= 1).unwrap_or(3)
 }
 
 /// Loads the policy and checks it against the fleet: the one-line reason
@@ -259,26 +250,32 @@ fn declared(opts: &GroundControlOptions, names: &[String]) -> Vec<Parameter> {
     };
     vec![
         // The pilot not chosen is declared empty, as its default is.
-        p("policy", policy.to_parameter()),
-        p("schedule", schedule.to_parameter()),
-        p("uavs", names.to_vec().to_parameter()),
-        p("epoch_period", opts.epoch_period.to_parameter()),
-        p("use_sim_time", opts.use_sim_time.to_parameter()),
-        p("battery_capacity", opts.battery_capacity.to_parameter()),
-        p("decision_timeout", opts.decision_timeout.to_parameter()),
-        p("stale_after", opts.stale_after.to_parameter()),
-        p("frame_id", opts.frame_id.clone().to_parameter()),
+        p(gc::POLICY.name(), policy.to_parameter()),
+        p(gc::SCHEDULE.name(), schedule.to_parameter()),
+        p(gc::UAVS.name(), names.to_vec().to_parameter()),
+        p(gc::EPOCH_PERIOD.name(), opts.epoch_period.to_parameter()),
+        p(gc::USE_SIM_TIME.name(), opts.use_sim_time.to_parameter()),
         p(
-            "epoch_origin",
+            gc::BATTERY_CAPACITY.name(),
+            opts.battery_capacity.to_parameter(),
+        ),
+        p(
+            gc::DECISION_TIMEOUT.name(),
+            opts.decision_timeout.to_parameter(),
+        ),
+        p(gc::STALE_AFTER.name(), opts.stale_after.to_parameter()),
+        p(gc::FRAME_ID.name(), opts.frame_id.clone().to_parameter()),
+        p(
+            gc::EPOCH_ORIGIN.name(),
             ParameterValue::Integer(opts.epoch_origin.map_or(-1, i64::from)),
         ),
-        p("guard", opts.guard.is_some().to_parameter()),
+        p(gc::GUARD.name(), opts.guard.is_some().to_parameter()),
         p(
-            "guard_margin",
+            gc::GUARD_MARGIN.name(),
             opts.guard.unwrap_or_default().margin.to_parameter(),
         ),
         p(
-            "guard_epochs",
+            gc::GUARD_EPOCHS.name(),
             opts.guard.unwrap_or_default().epochs.to_parameter(),
         ),
     ]
@@ -719,19 +716,21 @@ impl Control<'_> {
     /// epoch that waited past the decision timeout.
     fn on_tick(&mut self) {
         let node = &self.ros.node;
-        if let Some(t) = get_f64(node, "epoch_period")
+        if let Some(t) = gc::EPOCH_PERIOD.read(node)
             && t != self.decider.config().epoch_period
             && self.decider.set_epoch_period(t).is_ok()
         {
             self.ros.info(&format!("epoch_period = {t} s"));
         }
-        if let Some(e) = get_f64(node, "battery_capacity")
+        if let Some(e) = gc::BATTERY_CAPACITY.read(node)
             && e != self.decider.config().battery_capacity
         {
             let _ = self.decider.set_battery_capacity(e);
         }
         self.decider.set_stale_after(stale_after(node));
-        let timeout = get_f64(node, "decision_timeout").unwrap_or(self.decision_timeout);
+        let timeout = gc::DECISION_TIMEOUT
+            .read(node)
+            .unwrap_or(self.decision_timeout);
         let timeout = Duration::from_secs_f64(timeout.max(0.0));
         let due = self
             .pending

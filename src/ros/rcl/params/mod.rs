@@ -6,6 +6,8 @@
 //! (`--epoch-period` for `epoch_period`) and the parameter table of
 //! docs/ros.md (a test keeps that table equal to [`markdown`]'s).
 
+pub mod handles;
+
 use crate::ros::error::ArgsError;
 use ros2_client::ParameterValue;
 use ros2_client::parameters::{NumericRange, ParameterDescriptor, ParameterType};
@@ -527,7 +529,7 @@ mod tests {
 
     #[test]
     fn docs_ros_md_has_the_table() {
-        let doc = include_str!("../../../docs/ros.md");
+        let doc = include_str!("../../../../docs/ros.md");
         let want = markdown_table();
         assert!(
             doc.contains(&want),
