@@ -326,12 +326,21 @@ fn a_drawn_quit_day_over_dds_scores_as_eval_draw() {
 }
 
 #[test]
-fn a_drawn_join_day_over_dds_scores_as_eval_draw() {
+fn a_drawn_join_day_and_a_moving_day_over_dds_score_as_eval_draw() {
+    let domain = common::unique_domain(16);
     drawn_day_over_dds(
-        common::unique_domain(16),
+        domain,
         "bringup/scenarios/join-n4.toml",
         "policies/join-n4.toml",
         1_000_001,
+    );
+    // The forecasting base reads each user's hot spot from its place in
+    // `/users`: over DDS it forecasts the day as in-process.
+    drawn_day_over_dds(
+        domain,
+        "bringup/scenarios/dyn-n4.toml",
+        "policies/dyn-n4.toml",
+        1_000_004,
     );
 }
 
@@ -787,9 +796,28 @@ fn a_best_effort_bridge_drives_ground_control_and_future_stamps_are_dropped() {
 #[test]
 fn a_second_ground_control_is_ignored_and_reported() {
     // Two ground_controls with different policies on one domain: the run
-    // takes one controller's commands only, and says so.
+    // takes one controller's commands only, and says so. The other one
+    // serves the shipped quit-n5 policy with a random correction (every
+    // shipped policy here is its base, the observed planner, and would make
+    // the shipped one's moves); both read the users, so both command the
+    // same epochs.
     let domain = common::unique_domain(10);
-    let other = "policies/static-n5.toml";
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = Policy::load(&common::file(POLICY)).unwrap();
+    let mut meta = shipped.meta.clone();
+    meta.name = "other".into();
+    meta.weights = "other.safetensors".into();
+    let mut dims = vec![meta.state_dim()];
+    dims.extend(&meta.actor.hidden);
+    dims.push(meta.scenario.action_dim);
+    let other_path = dir.path().join("other.toml");
+    Policy::save(
+        &other_path,
+        &meta,
+        &common::xorshift_weights(&dims, 0x2545_F491, 1.0),
+    )
+    .unwrap();
+    let other = common::s(&other_path);
     let spawn = |policy: &str| {
         common::uavreg(
             domain,
