@@ -127,6 +127,19 @@ fn the_joiner_slot_takes_the_waiting_uav_and_a_permuted_fleet_gets_the_same_comm
     assert!(a.fill(&s.stages[0], &no_joiner).is_err());
 }
 
+/// Asserts that `ep`, run on `env`, scores at least passive reaction's SC
+/// on the same day.
+fn assert_at_least_passive(env: &mut Env, ep: &uavreg::episode::Episode) {
+    let p = env.params().clone();
+    let score = episode_score(&ep.served, p.beta, p.horizon);
+    let pe = run_episode(
+        env,
+        &mut uavreg::control::passive::Passive::new(Default::default()),
+    );
+    let passive = episode_score(&pe.served, p.beta, p.horizon);
+    assert!(score >= passive, "SC {score} below passive's {passive}");
+}
+
 #[test]
 fn chain_n5_switches_in_the_epoch_of_each_change_and_beats_passive() {
     let path = root().join("policies/chain-n5.schedule.toml");
@@ -143,14 +156,7 @@ fn chain_n5_switches_in_the_epoch_of_each_change_and_beats_passive() {
     assert_eq!(switches.len(), s.stages.len(), "{switches:?}");
     assert_eq!(switches[0], 0);
     assert_eq!(switches[1..], ep.changes[..2], "{:?}", ep.changes);
-    let p = &scenario.config.params;
-    let score = episode_score(&ep.served, p.beta, p.horizon);
-    let pe = run_episode(
-        &mut env,
-        &mut uavreg::control::passive::Passive::new(Default::default()),
-    );
-    let passive = episode_score(&pe.served, p.beta, p.horizon);
-    assert!(score >= passive, "SC {score} below passive's {passive}");
+    assert_at_least_passive(&mut env, &ep);
 }
 
 #[test]
@@ -176,14 +182,7 @@ fn a_quit_and_a_join_in_one_epoch_skip_the_join_stage() {
         .map(|w| (w.epoch, w.stage))
         .collect();
     assert_eq!(stages, vec![(0, 0), (45, 2)]);
-    let p = &day.config.params;
-    let score = episode_score(&ep.served, p.beta, p.horizon);
-    let pe = run_episode(
-        &mut env,
-        &mut uavreg::control::passive::Passive::new(Default::default()),
-    );
-    let passive = episode_score(&pe.served, p.beta, p.horizon);
-    assert!(score >= passive, "SC {score} below passive's {passive}");
+    assert_at_least_passive(&mut env, &ep);
 }
 
 #[test]

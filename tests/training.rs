@@ -12,21 +12,9 @@ use uavreg::env::ActionDecoding;
 use uavreg::learn::config::{Algorithm, TrainConfig};
 use uavreg::learn::ddpg::Learner;
 use uavreg::learn::host;
-use uavreg::learn::search::greedy_score;
 use uavreg::model::{AccessModel, Point};
 use uavreg::policy::{Actor, Normalization};
 use uavreg::scenario::Scenario;
-
-/// A greedy test in the trainer's evaluation space.
-fn greedy(
-    config: &Arc<uavreg::env::EnvConfig>,
-    w: &uavreg::policy::ActorWeights,
-    norm: &Normalization,
-    cfg: &TrainConfig,
-) -> (f64, Vec<usize>) {
-    let mut env = uavreg::env::Env::new(Arc::clone(config));
-    greedy_score(&mut env, w, norm, &cfg.eval_space(config)).unwrap()
-}
 
 fn scenario(rel: &str) -> Scenario {
     Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)).unwrap()
@@ -165,7 +153,7 @@ fn ddpg_learns_one_uav_to_90_percent_of_its_optimum_in_60_s() {
         .iter()
         .map(|c| &c.weights)
         .chain(std::iter::once(&r.last))
-        .map(|w| greedy(&config, w, &norm, &cfg).1)
+        .map(|w| host::greedy(&config, w, &norm, &cfg).1)
         .map(|served| served[served.len() - 10..].iter().sum::<usize>() as f64 / 10.0)
         .fold(0.0, f64::max);
     assert!(
@@ -244,7 +232,7 @@ fn warm_start_then_search_never_ends_below_the_clone() {
     );
     let norm = Normalization::for_scenario(&s.config);
     let start = &r.candidates[0].weights;
-    let (start_sc, _) = greedy(&s.config, start, &norm, &cfg);
+    let (start_sc, _) = host::greedy(&s.config, start, &norm, &cfg);
     let out = search(
         &s.config,
         &norm,
@@ -266,7 +254,7 @@ fn warm_start_then_search_never_ends_below_the_clone() {
     .unwrap();
     assert_eq!(out.start_score, start_sc);
     assert!(out.score >= start_sc);
-    let (again, _) = greedy(&s.config, &out.weights, &norm, &cfg);
+    let (again, _) = host::greedy(&s.config, &out.weights, &norm, &cfg);
     assert_eq!(again, out.score, "the reported score is the weights' own");
 }
 

@@ -46,6 +46,17 @@ type PlanKey = (Vec<bool>, usize);
 /// Target of each UAV of a set, by UAV index.
 type Targets = Vec<(usize, Point)>;
 
+/// Whether the planner forecasts the users, and from which motion.
+#[derive(Debug, Clone, PartialEq)]
+enum Forecast {
+    /// No forecast.
+    Off,
+    /// From the hot-spot motion of the crowd it runs on.
+    CrowdMotion,
+    /// From this motion (a policy's sidecar).
+    Motion(SpotMotion),
+}
+
 /// The planner.
 #[derive(Debug, Clone)]
 pub struct Planner {
@@ -53,8 +64,8 @@ pub struct Planner {
     sweep: bool,
     handover: bool,
     observed: bool,
-    /// Forecasting: the spots' motion, or `None` for the crowd's own.
-    forecast: Option<Option<SpotMotion>>,
+    /// Whether and from what it forecasts the users.
+    forecast: Forecast,
     /// The crowd forecast from the users now (forecasting only).
     seen: Option<Crowd>,
     search: SearchConfig,
@@ -74,7 +85,7 @@ impl Planner {
             sweep: false,
             handover: false,
             observed: false,
-            forecast: None,
+            forecast: Forecast::Off,
             seen: None,
             search,
             axes: HashMap::new(),
@@ -101,7 +112,7 @@ impl Planner {
     /// (`None`: the motion of the crowd it runs on; see the module).
     pub fn forecasting(mut self, motion: Option<SpotMotion>) -> Self {
         self.observed = true;
-        self.forecast = Some(motion);
+        self.forecast = motion.map_or(Forecast::CrowdMotion, Forecast::Motion);
         self
     }
 
@@ -339,7 +350,7 @@ fn next_change(view: &View<'_>, costs: &[f64], observed: bool) -> Option<(u32, V
 
 impl Controller for Planner {
     fn name(&self) -> String {
-        if self.forecast.is_some() {
+        if self.forecast != Forecast::Off {
             format!("planner(lead {}, forecast)", self.lead)
         } else if self.observed {
             format!("planner(lead {}, observed)", self.lead)
@@ -357,12 +368,15 @@ impl Controller for Planner {
 
     fn act(&mut self, view: &View<'_>) -> Vec<Move> {
         let p = &view.config.params;
-        if let Some(motion) = &self.forecast {
-            self.seen = motion
-                .clone()
-                .or_else(|| view.config.crowd.spot_motion())
-                .map(|m| m.crowd_seen(view.users, view.epoch));
-        }
+        self.seen = match &self.forecast {
+            Forecast::Off => None,
+            Forecast::Motion(m) => Some(m.crowd_seen(view.users, view.epoch)),
+            Forecast::CrowdMotion => view
+                .config
+                .crowd
+                .spot_motion()
+                .map(|m| m.crowd_seen(view.users, view.epoch)),
+        };
         let energy = EnergyModel::new(p);
         let hover = energy.slot(0.0);
         let now: Vec<bool> = view

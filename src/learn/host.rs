@@ -94,8 +94,9 @@ struct Done {
     noise_variance: f64,
 }
 
-/// The greedy test of `w` on `config` in the trainer's evaluation space.
-pub(super) fn greedy(
+/// The greedy test of `w` on `config` in the trainer's evaluation space:
+/// [`super::search::greedy_score`] on a fresh environment.
+pub fn greedy(
     config: &Arc<EnvConfig>,
     w: &ActorWeights,
     norm: &Normalization,

@@ -281,10 +281,6 @@ fn declared(opts: &GroundControlOptions, names: &[String]) -> Vec<Parameter> {
     ]
 }
 
-fn unreadable(e: impl std::fmt::Debug) -> ReadError {
-    ReadError::of(e)
-}
-
 /// Every topic the node reads or writes, UAVs in the policy's order.
 struct Endpoints {
     poses: Vec<ros2_client::Subscription<PoseStamped>>,
@@ -349,7 +345,7 @@ impl Endpoints {
                             };
                             (Some(m.header.stamp), reading)
                         });
-                        Input::Reading(k, r.map_err(unreadable))
+                        Input::Reading(k, r.map_err(ReadError::of))
                     }
                 }
             });
@@ -363,19 +359,22 @@ impl Endpoints {
                     };
                     (Some(m.header.stamp), reading)
                 });
-                Input::Reading(k, r.map_err(unreadable))
+                Input::Reading(k, r.map_err(ReadError::of))
             });
             streams.push(s.boxed());
         }
         for (k, s) in self.altitudes.iter().enumerate() {
             let s = s.async_stream().map(move |r| {
                 let r = r.map(|(m, _)| (None, Reading::Altitude { metres: m.data }));
-                Input::Reading(k, r.map_err(unreadable))
+                Input::Reading(k, r.map_err(ReadError::of))
             });
             streams.push(s.boxed());
         }
         let status = self.status.async_stream().map(move |r| {
-            Input::Status(r.map(|(m, i)| (m, i.publisher_gid())).map_err(unreadable))
+            Input::Status(
+                r.map(|(m, i)| (m, i.publisher_gid()))
+                    .map_err(ReadError::of),
+            )
         });
         streams.push(status.boxed());
         let users = self.users.async_stream().map(move |r| match r {
@@ -392,14 +391,14 @@ impl Endpoints {
                         .collect();
                     (m.header.stamp, pts)
                 })
-                .map_err(unreadable),
+                .map_err(ReadError::of),
             ),
         });
         streams.push(users.boxed());
         let constants = self
             .constants
             .async_stream()
-            .map(|r| Input::Constants(r.map(|(m, _)| m).map_err(unreadable)));
+            .map(|r| Input::Constants(r.map(|(m, _)| m).map_err(ReadError::of)));
         streams.push(constants.boxed());
         select_all(streams)
     }
