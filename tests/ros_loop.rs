@@ -1151,16 +1151,18 @@ fn one_ground_control_serves_two_runs_in_a_row() {
 #[test]
 fn on_wall_time_a_time_aware_policy_sees_t_from_the_runs_first_epoch() {
     // dyn-quit-n5's policy reads t (its users move with time). On wall-clock
-    // stamps the epoch is about 3.5e9 with 0.5 s epochs; ground_control counts
+    // stamps the epoch is about 9e8 with 2 s epochs; ground_control counts
     // t from the run's first epoch, so the run over DDS in real time serves
-    // exactly what the in-process run of the same scenario serves.
+    // exactly what the in-process run of the same scenario serves. (Its
+    // planner base decides the quit epoch in about 0.4 s, 0.8 s on a loaded
+    // 2-core machine: 0.5 s epochs made the test a race.)
     let domain = common::unique_domain(14);
     let dir = tempfile::tempdir().unwrap();
     let base = std::fs::read_to_string(common::file("bringup/scenarios/dyn-quit-n5.toml")).unwrap();
     let fast = dir.path().join("fast-dyn.toml");
     std::fs::write(
         &fast,
-        format!("{base}\n[params]\nslot_s = 0.5\nmax_move_time_s = 0.45\nspeed_kmh = 1000.0\nhorizon = 10\n"),
+        format!("{base}\n[params]\nslot_s = 2.0\nmax_move_time_s = 1.8\nspeed_kmh = 1000.0\nhorizon = 10\n"),
     )
     .unwrap();
     let policy = "policies/dyn-quit-n5.toml";
@@ -1190,7 +1192,7 @@ fn on_wall_time_a_time_aware_policy_sees_t_from_the_runs_first_epoch() {
             "--policy",
             policy,
             "--epoch-period",
-            "0.5",
+            "2.0",
             "--quiet",
         ],
     )

@@ -571,9 +571,14 @@ impl Control<'_> {
             let t0 = Instant::now();
             if let Some(d) = self.decider.decide(e) {
                 self.publish(d);
-                self.report
-                    .latency_us
-                    .push(t0.elapsed().as_secs_f64() * 1e6);
+                let took = t0.elapsed().as_secs_f64();
+                self.report.latency_us.push(took * 1e6);
+                let period = self.decider.config().epoch_period;
+                if took >= period {
+                    self.ros.warn(&format!(
+                        "deciding epoch {e} took {took:.2} s, not under the epoch period ({period} s): on wall time its commands come after the epoch has ended"
+                    ));
+                }
             }
             self.pending.retain(|&p, _| p > e);
         }
