@@ -172,7 +172,7 @@ fn td3_target_takes_the_smaller_twin_and_clips_its_smoothing() {
         hidden: vec![8, 8],
         ..TrainConfig::default()
     };
-    let learner = Learner::new(&cfg, sdim, adim).unwrap();
+    let mut learner = Learner::new(&cfg, sdim, adim).unwrap();
     let s2 = Tensor::from_slice(&[0.1f32, -0.2, 0.3, 0.5, 0.4, -0.9]).view([2, 3]);
     let r = Tensor::from_slice(&[1.0f32, 0.25]).view([2, 1]);
     let disc = Tensor::from_slice(&[0.9f32, 0.0]).view([2, 1]);
@@ -189,7 +189,7 @@ fn td3_target_takes_the_smaller_twin_and_clips_its_smoothing() {
         assert!((a - b).abs() < 1e-6, "{y:?} vs {want:?}");
     }
     // Smoothing: noise of sd 10 clipped to ±0.05 around μ'(s'), in [−1, 1].
-    let noisy = Learner::new(
+    let mut noisy = Learner::new(
         &TrainConfig {
             target_noise: 10.0,
             target_noise_clip: 0.05,
@@ -306,4 +306,277 @@ fn train_takes_a_drawn_day_and_refuses_a_held_out_one() {
         "{}",
         p.meta.training.command
     );
+}
+
+#[test]
+fn our_adam_steps_as_libtorchs_adam() {
+    // The learner's Adam (its moments where a checkpoint can save them)
+    // against libtorch's own, with L2 weight decay, on the same net, data
+    // and losses: the parameters agree after 50 steps.
+    use tch::nn::{Module, OptimizerConfig};
+    use tch::{Kind, Tensor, nn};
+    use uavreg::learn::adam::Adam;
+    let make = || {
+        uavreg::learn::ddpg::seeded(5, || {
+            let vs = nn::VarStore::new(tch::Device::Cpu);
+            let net = nn::seq()
+                .add(nn::linear(vs.root() / "a", 4, 16, Default::default()))
+                .add_fn(|x| x.relu())
+                .add(nn::linear(vs.root() / "b", 16, 2, Default::default()));
+            (vs, net)
+        })
+    };
+    let (vs1, net1) = make();
+    let (vs2, net2) = make();
+    let mut ours = Adam::new(&vs1, 3e-3, 1e-2);
+    let mut theirs = nn::Adam {
+        wd: 1e-2,
+        ..Default::default()
+    }
+    .build(&vs2, 3e-3)
+    .unwrap();
+    let data: Vec<(Tensor, Tensor)> = uavreg::learn::ddpg::seeded(9, || {
+        (0..50)
+            .map(|_| {
+                let f = (Kind::Float, tch::Device::Cpu);
+                (Tensor::randn([32, 4], f), Tensor::randn([32, 2], f))
+            })
+            .collect()
+    });
+    for (x, y) in &data {
+        ours.backward_step(&(net1.forward(x) - y).square().mean(Kind::Float));
+        theirs.backward_step(&(net2.forward(x) - y).square().mean(Kind::Float));
+    }
+    let (a, b) = (vs1.variables(), vs2.variables());
+    let mut worst = 0.0f64;
+    for (name, t) in &a {
+        let d = (t - &b[name]).abs().max().double_value(&[]);
+        worst = worst.max(d);
+    }
+    assert!(worst < 1e-6, "largest difference {worst}");
+    // And it did move them.
+    let (v0, _) = make();
+    let moved = (&a["a.weight"] - &v0.variables()["a.weight"])
+        .abs()
+        .max()
+        .double_value(&[]);
+    assert!(moved > 1e-3, "{moved}");
+}
+
+/// Plain TD3 on one-uav (noise per episode, so the schedule is checked too),
+/// `episodes` in all, checkpointing into `plan` when given.
+fn resumable(episodes: u64) -> TrainConfig {
+    small(TrainConfig {
+        algorithm: Algorithm::Ddpg,
+        td3: true,
+        episodes,
+        max_minutes: 10.0,
+        demo_episodes: 0,
+        bc_updates: 0,
+        noise_per_episode: true,
+        noise_decay: 0.9,
+        eval_every: 3,
+        patience: 0,
+        ..TrainConfig::default()
+    })
+}
+
+#[test]
+fn a_plain_run_resumed_from_its_checkpoint_ends_as_the_uninterrupted_one() {
+    use uavreg::learn::checkpoint::{self, Plan};
+    let s = scenario("tests/data/one-uav.toml");
+    let stop = AtomicBool::new(false);
+    let whole = host::run(&s.config, &resumable(9), &stop, &mut |_| {}).unwrap();
+    assert_eq!(whole.log.len(), 9);
+    // The same run stopped after 4 episodes, checkpointed, and resumed.
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = dir.path().join("run.ckpt");
+    let plan = Plan {
+        dir: ckpt.clone(),
+        every_s: 1e9,
+        command: serde_json::json!({"note": "kept as given"}),
+        scenario_sha256: "x".into(),
+    };
+    let first = host::run_with(
+        &s.config,
+        &resumable(4),
+        &stop,
+        &mut |_| {},
+        Some(plan),
+        None,
+    )
+    .unwrap();
+    assert_eq!(first.log.len(), 4);
+    let saved = checkpoint::read(&ckpt).unwrap();
+    assert_eq!(saved.state.command["note"], "kept as given");
+    assert_eq!(saved.state.book.log.len(), 4);
+    let mut seen = Vec::new();
+    let rest = host::run_with(
+        &s.config,
+        &resumable(9),
+        &stop,
+        &mut |e| seen.push(e.episode),
+        None,
+        Some(saved),
+    )
+    .unwrap();
+    assert_eq!(seen, vec![5, 6, 7, 8, 9], "the episode count goes on");
+    assert_eq!(rest.updates, whole.updates);
+    assert_eq!(rest.steps, whole.steps);
+    for (a, b) in rest.log.iter().zip(&whole.log) {
+        assert_eq!(
+            (a.reward, a.noise_variance, a.updates, a.test_score),
+            (b.reward, b.noise_variance, b.updates, b.test_score),
+            "episode {}",
+            a.episode
+        );
+    }
+    assert_eq!(rest.last, whole.last, "the same final actor, bit for bit");
+    // Noise per episode: episode k (1-based) ran at 0.6 · 0.9^(k−1).
+    for e in &whole.log {
+        let want = 0.6 * 0.9f64.powi(e.episode as i32 - 1);
+        assert!((e.noise_variance - want).abs() < 1e-12, "{e:?}");
+    }
+}
+
+#[test]
+fn a_checkpoint_that_does_not_fit_is_refused_in_one_line() {
+    use uavreg::learn::checkpoint::{self, Plan};
+    let s = scenario("tests/data/one-uav.toml");
+    let stop = AtomicBool::new(false);
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = dir.path().join("run.ckpt");
+    let plan = Plan {
+        dir: ckpt.clone(),
+        every_s: 1e9,
+        command: serde_json::Value::Null,
+        scenario_sha256: "x".into(),
+    };
+    host::run_with(
+        &s.config,
+        &resumable(2),
+        &stop,
+        &mut |_| {},
+        Some(plan),
+        None,
+    )
+    .unwrap();
+    // Other widths: the learner's tensors do not fit.
+    let other = TrainConfig {
+        hidden: vec![32, 32],
+        ..resumable(4)
+    };
+    let e = host::run_with(
+        &s.config,
+        &other,
+        &stop,
+        &mut |_| {},
+        None,
+        Some(checkpoint::read(&ckpt).unwrap()),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.starts_with("checkpoint: ") && e.contains("shape"), "{e}");
+    assert!(!e.contains('\n'), "{e}");
+    // A truncated tensors file is an error naming it, not a panic.
+    let t = ckpt.join("tensors.safetensors");
+    let bytes = std::fs::read(&t).unwrap();
+    std::fs::write(&t, &bytes[..bytes.len() / 2]).unwrap();
+    let e = checkpoint::read(&ckpt).unwrap_err().to_string();
+    assert!(e.contains("tensors.safetensors"), "{e}");
+    std::fs::write(ckpt.join("state.json"), b"{").unwrap();
+    let e = checkpoint::read(&ckpt).unwrap_err().to_string();
+    assert!(e.contains("state.json"), "{e}");
+}
+
+#[test]
+fn a_training_killed_at_a_random_episode_and_resumed_writes_the_same_policy() {
+    // `uavreg train` (plain DDPG) checkpointing after every episode, killed
+    // with SIGKILL once its checkpoint holds a random number of episodes,
+    // then `train --resume`: the policy is the uninterrupted run's, byte
+    // for byte, and so is its log but for the wall times.
+    let dir = tempfile::tempdir().unwrap();
+    let train = |out: &str| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_uavreg"));
+        c.current_dir(env!("CARGO_MANIFEST_DIR"))
+            .args(["train", "--scenario", "tests/data/one-uav.toml", "--out"])
+            .arg(dir.path().join(out).join("p"))
+            .args(["--algorithm", "ddpg", "--episodes", "40", "--seed", "2"])
+            .args(["--checkpoint-minutes", "0.000001"]);
+        for s in [
+            "demo_episodes=0",
+            "bc_updates=0",
+            "search_generations=0",
+            "hidden=[64, 64]",
+            "batch=64",
+            "warmup=64",
+            "patience=0",
+        ] {
+            c.args(["--set", s]);
+        }
+        c
+    };
+    let whole = train("whole").output().unwrap();
+    assert!(
+        whole.status.success(),
+        "{}",
+        String::from_utf8_lossy(&whole.stderr)
+    );
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos() as usize;
+    let kill_at = 3 + nanos % 30;
+    let mut child = train("cut")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let ckpt = dir.path().join("cut/p.ckpt");
+    let episodes = || {
+        let text = std::fs::read(ckpt.join("state.json")).ok()?;
+        let v: serde_json::Value = serde_json::from_slice(&text).ok()?;
+        v["book"]["log"].as_array().map(Vec::len)
+    };
+    let t0 = std::time::Instant::now();
+    while episodes().unwrap_or(0) < kill_at && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let at = episodes().expect("a checkpoint");
+    assert!(
+        (kill_at..40).contains(&at),
+        "killed at {at} of 40 (aimed at {kill_at})"
+    );
+    let resumed = std::process::Command::new(env!("CARGO_BIN_EXE_uavreg"))
+        .args(["train", "--resume"])
+        .arg(&ckpt)
+        .output()
+        .unwrap();
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    let bytes = |run: &str| std::fs::read(dir.path().join(run).join("p.safetensors")).unwrap();
+    assert!(
+        bytes("whole") == bytes("cut"),
+        "resumed at episode {at}: another policy"
+    );
+    let log = |run: &str| -> Vec<String> {
+        std::fs::read_to_string(dir.path().join(run).join("p.log.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut f: Vec<&str> = l.split(',').collect();
+                f.remove(8); // elapsed_s
+                f.join(",")
+            })
+            .collect()
+    };
+    assert_eq!(log("whole"), log("cut"), "resumed at episode {at}");
+    // The resumed run's sidecar gives the command that started it.
+    let sidecar = std::fs::read_to_string(dir.path().join("cut/p.toml")).unwrap();
+    assert!(sidecar.contains("--episodes 40 --seed 2"), "{sidecar}");
 }

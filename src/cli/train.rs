@@ -1,5 +1,7 @@
 //! `uavreg train --scenario FILE --out policies/NAME [--workers K]
-//! [--episodes N] [--seed S] [--algorithm apc|ddpg] [--paper] [--set k=v …]`.
+//! [--episodes N] [--seed S] [--algorithm apc|ddpg] [--paper] [--set k=v …]
+//! [--checkpoint-minutes M]`, or `uavreg train --resume policies/NAME.ckpt
+//! [--episodes N] [--set max_minutes=M]` to go on from a checkpoint.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -9,21 +11,24 @@ use std::sync::{Arc, OnceLock};
 use anyhow::{Context, Result, anyhow};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::learn::checkpoint::{self, Plan, Saved};
 use crate::learn::config::TrainConfig;
 use crate::learn::search::{SearchOutcome, SearchSettings, search};
 use crate::learn::{export, host};
-use crate::policy::{ActorWeights, Artifacts, Normalization};
+use crate::policy::{ActorWeights, Artifacts, Normalization, sha256_hex};
 use crate::scenario::Scenario;
 
-/// Options of `train`.
-#[derive(Debug, clap::Args)]
+/// Options of `train`. The same options, saved in a checkpoint, let
+/// `--resume` go on with the run as it was started.
+#[derive(Debug, clap::Args, serde::Serialize, serde::Deserialize)]
 pub struct Args {
     /// Scenario file (TOML); its `[train]` table overrides the defaults.
-    #[arg(long)]
-    pub scenario: PathBuf,
-    /// Output: writes OUT.toml (sidecar), OUT.safetensors and OUT.log.csv.
-    #[arg(long)]
-    pub out: PathBuf,
+    #[arg(long, required_unless_present = "resume")]
+    pub scenario: Option<PathBuf>,
+    /// Output: writes OUT.toml (sidecar), OUT.safetensors and OUT.log.csv;
+    /// checkpoints go to OUT.ckpt/.
+    #[arg(long, required_unless_present = "resume")]
+    pub out: Option<PathBuf>,
     /// Train on this day of the scenario's family (docs/model.md, "Families
     /// of days"; 0: the file as written). Held-out seeds are refused.
     #[arg(long, default_value_t = 0)]
@@ -31,7 +36,7 @@ pub struct Args {
     /// APC workers (default: one per core).
     #[arg(long)]
     pub workers: Option<usize>,
-    /// Episodes at most.
+    /// Episodes at most (on resuming: a new total).
     #[arg(long)]
     pub episodes: Option<u64>,
     /// Seed.
@@ -44,8 +49,64 @@ pub struct Args {
     #[arg(long)]
     pub paper: bool,
     /// Override any hyper-parameter, e.g. `--set tau=0.005` (repeatable).
+    /// On resuming only `max_minutes` may be set.
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub sets: Vec<String>,
+    /// Minutes between checkpoints of fine-tuning into OUT.ckpt/ (one is
+    /// also written when the run ends or is interrupted); 0: none.
+    #[arg(long, default_value_t = 10.0)]
+    pub checkpoint_minutes: f64,
+    /// Go on from this checkpoint directory (OUT.ckpt), with the options
+    /// the run was started with.
+    #[arg(long, conflicts_with_all = ["scenario", "out", "draw", "workers", "seed", "algorithm", "paper"])]
+    #[serde(skip)]
+    pub resume: Option<PathBuf>,
+}
+
+impl Args {
+    /// The scenario file (clap requires it unless resuming, and a resumed
+    /// run's saved options hold it).
+    fn scenario(&self) -> Result<&PathBuf> {
+        self.scenario
+            .as_ref()
+            .ok_or_else(|| anyhow!("--scenario is required"))
+    }
+
+    /// The output name.
+    fn out(&self) -> Result<&PathBuf> {
+        self.out
+            .as_ref()
+            .ok_or_else(|| anyhow!("--out is required"))
+    }
+}
+
+/// The options a checkpoint was started with, and the checkpoint, when
+/// `a` resumes one; with `--episodes` and `--set max_minutes=` of `a`.
+fn resumed(a: Args) -> Result<(Args, Option<Saved>)> {
+    let Some(dir) = a.resume.clone() else {
+        return Ok((a, None));
+    };
+    let saved = checkpoint::read(&dir).map_err(|e| anyhow!("--resume: {e}"))?;
+    let mut b: Args = serde_json::from_value(saved.state.command.clone()).map_err(|e| {
+        anyhow!(
+            "--resume {}: the saved options do not parse: {e}",
+            dir.display()
+        )
+    })?;
+    for s in &a.sets {
+        if !s.trim_start().starts_with("max_minutes") {
+            return Err(anyhow!(
+                "--resume: only --set max_minutes=M may change ({s:?} would make another run)"
+            ));
+        }
+    }
+    b.sets.extend(a.sets);
+    if a.episodes.is_some() {
+        b.episodes = a.episodes;
+    }
+    b.checkpoint_minutes = a.checkpoint_minutes;
+    b.resume = Some(dir);
+    Ok((b, Some(saved)))
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -84,6 +145,7 @@ pub fn config(a: &Args, scenario: &Scenario) -> Result<TrainConfig> {
 
 /// Trains, shows progress, writes the policy and its log.
 pub fn run(a: Args) -> Result<()> {
+    let (a, saved) = resumed(a)?;
     if a.draw >= crate::heldout::HELD_OUT_FIRST {
         return Err(anyhow!(
             "--draw {}: seeds from {} on are held-out days, which no training uses",
@@ -91,8 +153,31 @@ pub fn run(a: Args) -> Result<()> {
             crate::heldout::HELD_OUT_FIRST
         ));
     }
-    let scenario = super::load_draw(&a.scenario, a.draw)?;
-    let cfg = config(&a, &scenario)?;
+    let scenario_path = a.scenario()?.clone();
+    let scenario = super::load_draw(&scenario_path, a.draw)?;
+    let scenario_sha256 = sha256_hex(
+        &std::fs::read(&scenario_path)
+            .with_context(|| format!("{}: cannot read", scenario_path.display()))?,
+    );
+    let cfg = match &saved {
+        Some(s) => {
+            if s.state.scenario_sha256 != scenario_sha256 {
+                return Err(anyhow!(
+                    "--resume: {} changed since the checkpoint was written; resuming would train on another scenario",
+                    scenario_path.display()
+                ));
+            }
+            let mut sets = a.sets.clone();
+            if let Some(e) = a.episodes {
+                sets.push(format!("episodes={e}"));
+            }
+            s.state
+                .config
+                .with_overrides(&sets)
+                .map_err(|e| anyhow!("--resume: {e}"))?
+        }
+        None => config(&a, &scenario)?,
+    };
     HANDLER.get_or_init(|| {
         let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
     });
@@ -104,7 +189,7 @@ pub fn run(a: Args) -> Result<()> {
         .expect("valid template")
         .progress_chars("=> "),
     );
-    let files = Artifacts::at(&a.out).ok_or_else(|| anyhow!("--out: needs a file name"))?;
+    let files = Artifacts::at(a.out()?).ok_or_else(|| anyhow!("--out: needs a file name"))?;
     let name = files.name().to_string();
     let sidecar = files.sidecar();
     let log_path = files.training_log();
@@ -112,12 +197,25 @@ pub fn run(a: Args) -> Result<()> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("{}: cannot create", dir.display()))?;
     }
-    // The log is written as episodes finish, so an interrupted run keeps it.
+    // The log is written as episodes finish, so an interrupted run keeps it;
+    // a resumed one starts it again with the checkpoint's episodes.
     let mut log = std::io::BufWriter::new(
         std::fs::File::create(&log_path)
             .with_context(|| format!("{}: cannot create", log_path.display()))?,
     );
     writeln!(log, "{}", export::LOG_HEADER)?;
+    if let Some(s) = &saved {
+        for e in &s.state.book.log {
+            writeln!(log, "{}", export::log_row(e))?;
+        }
+        log.flush()?;
+    }
+    let plan = (a.checkpoint_minutes > 0.0).then(|| Plan {
+        dir: a.resume.clone().unwrap_or_else(|| files.checkpoint()),
+        every_s: a.checkpoint_minutes * 60.0,
+        command: serde_json::to_value(&a).unwrap_or_default(),
+        scenario_sha256,
+    });
     let mut log_error = None;
     let mut best = f64::NEG_INFINITY;
     let mut progress = |e: &host::EpisodeLog| {
@@ -134,7 +232,7 @@ pub fn run(a: Args) -> Result<()> {
         ));
     };
     let config = Arc::clone(&scenario.config);
-    let result = host::run(&config, &cfg, &STOP, &mut progress)?;
+    let result = host::run_with(&config, &cfg, &STOP, &mut progress, plan, saved)?;
     bar.finish_and_clear();
     if let Some(err) = log_error {
         return Err(anyhow!("{}: cannot write: {err}", log_path.display()));
@@ -161,7 +259,7 @@ pub fn run(a: Args) -> Result<()> {
         (start, None)
     };
     let chosen = export::evaluate(&scenario, &cfg, weights, summary);
-    let command = command_line(&a, &cfg);
+    let command = command_line(&a, &cfg)?;
     let meta = export::policy_meta(
         &name,
         &scenario,
@@ -202,11 +300,11 @@ pub fn run(a: Args) -> Result<()> {
 
 /// The command that reproduces this run, for the sidecar: the flags given,
 /// the seed, and every `--set` in order.
-fn command_line(a: &Args, cfg: &TrainConfig) -> String {
+fn command_line(a: &Args, cfg: &TrainConfig) -> Result<String> {
     let mut command = format!(
         "uavreg train --scenario {} --out {}",
-        a.scenario.display(),
-        a.out.display(),
+        a.scenario()?.display(),
+        a.out()?.display(),
     );
     for (flag, given) in [
         ("--draw", (a.draw != 0).then(|| a.draw.to_string())),
@@ -225,7 +323,7 @@ fn command_line(a: &Args, cfg: &TrainConfig) -> String {
     for s in &a.sets {
         command += &format!(" --set {}", shell_word(s));
     }
-    command
+    Ok(command)
 }
 
 /// `s` as one shell word: as it is when it holds only characters a shell
@@ -251,9 +349,10 @@ fn direct_search(
     start: &ActorWeights,
     trained_s: f64,
 ) -> Result<SearchOutcome> {
-    let path = Artifacts::at(&a.out)
+    let out = a.out()?;
+    let path = Artifacts::at(out)
         .map(|f| f.search_log())
-        .unwrap_or_else(|| a.out.with_file_name("policy.search.csv"));
+        .unwrap_or_else(|| out.with_file_name("policy.search.csv"));
     let mut log = std::io::BufWriter::new(
         std::fs::File::create(&path)
             .with_context(|| format!("{}: cannot create", path.display()))?,

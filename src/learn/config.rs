@@ -54,8 +54,16 @@ pub struct TrainConfig {
     pub gamma: f64,
     /// Initial variance of the Gaussian exploration noise (paper: 0.6).
     pub noise_variance: f64,
-    /// Per-step decay factor of the noise variance (paper: 0.9995).
+    /// Decay factor of the noise variance, per step or per episode
+    /// (`noise_per_episode`) (paper: 0.9995).
     pub noise_decay: f64,
+    /// Whether the noise decays once per episode (the host's episode count
+    /// sets each episode's variance) rather than once per step. The paper
+    /// says "decaying variance over time steps", but ×0.9995 per 100-step
+    /// episode leaves σ² ≈ 0 after about 140 episodes of its 10,000; per
+    /// episode it leaves σ² = 0.6 · 0.9995^10000 ≈ 0.004, the reading the
+    /// paper's budget implies (`paper()`: true; default: false).
+    pub noise_per_episode: bool,
     /// Floor of the noise variance (paper: none, 0).
     pub noise_min_variance: f64,
     /// Replay capacity; the paper keeps every experience.
@@ -167,6 +175,7 @@ impl TrainConfig {
             gamma: 0.9,
             noise_variance: 0.6,
             noise_decay: 0.9995,
+            noise_per_episode: true,
             noise_min_variance: 0.0,
             buffer: 2_000_000,
             warmup: 512,
@@ -399,6 +408,7 @@ impl Default for TrainConfig {
             bc_l2: 0.0,
             bc_weight: 2.0,
             episodes: 0,
+            noise_per_episode: false,
             search_generations: 10_000,
             ..Self::paper()
         }

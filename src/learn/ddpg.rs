@@ -4,7 +4,17 @@
 //! smoothing and delayed actor updates. The imitation term of the warm start
 //! can stay in the actor's loss, decayed and Q-filtered.
 
-use tch::{Device, Kind, Tensor, nn, nn::OptimizerConfig};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use tch::{Device, Kind, Tensor, nn};
+
+use std::collections::HashMap;
+
+use serde::{Deserialize, Serialize};
+
+use super::adam::Adam;
+use super::rng_state::RngState;
 
 use super::config::TrainConfig;
 use super::error::TrainError;
@@ -33,6 +43,31 @@ fn set_flush_to_zero() {
     tch::set_num_threads(1);
 }
 
+/// Runs `f` with torch's global generator seeded by `seed`, holding it
+/// alone: networks are initialised from that one generator, and two learners
+/// made at once on two threads (parallel tests, two runs in one process)
+/// would otherwise take each other's draws.
+pub fn seeded<T>(seed: u64, f: impl FnOnce() -> T) -> T {
+    static TORCH_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _held = TORCH_RNG
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    tch::manual_seed(seed as i64);
+    f()
+}
+
+/// A learner's counters and random stream, as a checkpoint keeps them
+/// beside its tensors.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LearnerState {
+    /// Gradient updates made.
+    pub updates: u64,
+    /// Each Adam's step count: actor, critic (and TD3's second critic).
+    pub adam_steps: Vec<i64>,
+    /// The target noise's stream.
+    pub rng: RngState,
+}
+
 /// Losses of one update.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Losses {
@@ -52,8 +87,11 @@ pub struct Learner {
     critic: CriticNet,
     actor_t: ActorNet,
     critic_t: CriticNet,
-    actor_opt: nn::Optimizer,
-    critic_opt: nn::Optimizer,
+    actor_opt: Adam,
+    critic_opt: Adam,
+    /// TD3's target-smoothing noise, drawn here rather than from torch's
+    /// generator so that a checkpoint can hold its state.
+    rng: ChaCha8Rng,
     /// TD3's second critic: its store, network, target and optimiser.
     twin: Option<Twin>,
     tau: f64,
@@ -83,7 +121,7 @@ struct Twin {
     t_vs: nn::VarStore,
     net: CriticNet,
     t_net: CriticNet,
-    opt: nn::Optimizer,
+    opt: Adam,
 }
 
 fn soft_update(target: &mut nn::VarStore, source: &nn::VarStore, tau: f64) {
@@ -99,7 +137,10 @@ fn soft_update(target: &mut nn::VarStore, source: &nn::VarStore, tau: f64) {
 impl Learner {
     /// Fresh networks for `sdim` → `adim`, seeded by `cfg.seed`.
     pub fn new(cfg: &TrainConfig, sdim: usize, adim: usize) -> Result<Self, TrainError> {
-        tch::manual_seed(cfg.seed as i64);
+        seeded(cfg.seed, || Self::build(cfg, sdim, adim))
+    }
+
+    fn build(cfg: &TrainConfig, sdim: usize, adim: usize) -> Result<Self, TrainError> {
         set_flush_to_zero();
         let dev = Device::Cpu;
         let actor_vs = nn::VarStore::new(dev);
@@ -112,23 +153,15 @@ impl Learner {
         let critic_t = CriticNet::new(&critic_t_vs.root(), sdim, &cfg.hidden, adim);
         actor_t_vs.copy(&actor_vs).map_err(torch)?;
         critic_t_vs.copy(&critic_vs).map_err(torch)?;
-        let adam = |lr: f64, vs: &nn::VarStore| {
-            nn::Adam {
-                wd: cfg.l2,
-                ..Default::default()
-            }
-            .build(vs, lr)
-            .map_err(torch)
-        };
-        let actor_opt = adam(cfg.actor_lr, &actor_vs)?;
-        let critic_opt = adam(cfg.critic_lr, &critic_vs)?;
+        let actor_opt = Adam::new(&actor_vs, cfg.actor_lr, cfg.l2);
+        let critic_opt = Adam::new(&critic_vs, cfg.critic_lr, cfg.l2);
         let twin = if cfg.td3 {
             let vs = nn::VarStore::new(dev);
             let mut t_vs = nn::VarStore::new(dev);
             let net = CriticNet::new(&vs.root(), sdim, &cfg.hidden, adim);
             let t_net = CriticNet::new(&t_vs.root(), sdim, &cfg.hidden, adim);
             t_vs.copy(&vs).map_err(torch)?;
-            let opt = adam(cfg.critic_lr, &vs)?;
+            let opt = Adam::new(&vs, cfg.critic_lr, cfg.l2);
             Some(Twin {
                 vs,
                 t_vs,
@@ -150,6 +183,7 @@ impl Learner {
             critic_t,
             actor_opt,
             critic_opt,
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x7A26),
             twin,
             tau: cfg.tau,
             decoding: cfg.decoding,
@@ -184,17 +218,20 @@ impl Learner {
     /// μ'(s') plus Gaussian noise (sd `target_noise`) clipped to
     /// ±`target_noise_clip`, then clamped to [−1, 1] (target policy
     /// smoothing).
-    pub fn target_action(&self, s2: &Tensor) -> Tensor {
-        tch::no_grad(|| {
-            let a2 = self.actor_t.forward(s2);
-            if self.target_noise > 0.0 {
-                let c = self.target_noise_clip;
-                let eps = (a2.randn_like() * self.target_noise).clamp(-c, c);
-                (a2 + eps).clamp(-1.0, 1.0)
-            } else {
-                a2
-            }
-        })
+    pub fn target_action(&mut self, s2: &Tensor) -> Tensor {
+        let a2 = tch::no_grad(|| self.actor_t.forward(s2));
+        if self.target_noise <= 0.0 {
+            return a2;
+        }
+        let c = self.target_noise_clip;
+        let z: Vec<f32> = (0..a2.numel())
+            .map(|_| {
+                let z: f64 = StandardNormal.sample(&mut self.rng);
+                (z * self.target_noise).clamp(-c, c) as f32
+            })
+            .collect();
+        let eps = Tensor::from_slice(&z).view(a2.size().as_slice());
+        (a2 + eps).clamp(-1.0, 1.0)
     }
 
     /// Each target critic's Q'(s, a), [B, 1] each: one under DDPG, two
@@ -212,7 +249,7 @@ impl Learner {
     /// The TD target y = r + discount·min_j Q'_j(s', ã'), ã' =
     /// [`Learner::target_action`], for rewards `r`, bootstrap factors `disc`
     /// and next states `s2` ([B, 1], [B, 1], [B, sdim]).
-    pub fn td_target(&self, r: &Tensor, disc: &Tensor, s2: &Tensor) -> Tensor {
+    pub fn td_target(&mut self, r: &Tensor, disc: &Tensor, s2: &Tensor) -> Tensor {
         let a2 = self.target_action(s2);
         let q = self
             .target_critics(s2, &a2)
@@ -392,6 +429,106 @@ impl Learner {
                 .forward(&Tensor::from_slice(s).view([n, self.sdim]))
         });
         Vec::<f32>::try_from(t.flatten(0, -1)).expect("f32 output")
+    }
+
+    /// The whole state a checkpoint needs: the counters and the target
+    /// noise's stream, and every network's, target's and Adam moment's
+    /// tensors by name.
+    pub fn state(&self) -> (LearnerState, Vec<(String, Tensor)>) {
+        let mut tensors = Vec::new();
+        let mut stores = vec![
+            ("actor", &self.actor_vs),
+            ("actor_t", &self.actor_t_vs),
+            ("critic", &self.critic_vs),
+            ("critic_t", &self.critic_t_vs),
+        ];
+        if let Some(t) = &self.twin {
+            stores.push(("twin", &t.vs));
+            stores.push(("twin_t", &t.t_vs));
+        }
+        for (prefix, vs) in stores {
+            for (name, t) in vs.variables() {
+                tensors.push((format!("{prefix}.{name}"), t));
+            }
+        }
+        let mut steps = Vec::new();
+        let mut opts = vec![
+            ("opt.actor", &self.actor_opt),
+            ("opt.critic", &self.critic_opt),
+        ];
+        if let Some(t) = &self.twin {
+            opts.push(("opt.twin", &t.opt));
+        }
+        for (prefix, opt) in opts {
+            let (step, moments) = opt.state(prefix);
+            steps.push(step);
+            tensors.extend(moments);
+        }
+        let state = LearnerState {
+            updates: self.updates,
+            adam_steps: steps,
+            rng: RngState::of(&self.rng),
+        };
+        (state, tensors)
+    }
+
+    /// Restores what [`Learner::state`] gave, into a learner built with
+    /// the same configuration; the error names what does not fit.
+    pub fn restore(
+        &mut self,
+        state: &LearnerState,
+        saved: &HashMap<String, Tensor>,
+    ) -> Result<(), TrainError> {
+        let bad = |m: String| TrainError::Checkpoint(m);
+        let mut stores = vec![
+            ("actor", &mut self.actor_vs),
+            ("actor_t", &mut self.actor_t_vs),
+            ("critic", &mut self.critic_vs),
+            ("critic_t", &mut self.critic_t_vs),
+        ];
+        if let Some(t) = &mut self.twin {
+            stores.push(("twin", &mut t.vs));
+            stores.push(("twin_t", &mut t.t_vs));
+        }
+        for (prefix, vs) in stores {
+            for (name, mut t) in vs.variables() {
+                let key = format!("{prefix}.{name}");
+                let src = saved
+                    .get(&key)
+                    .ok_or_else(|| bad(format!("no tensor {key}")))?;
+                if src.size() != t.size() {
+                    return Err(bad(format!(
+                        "{key}: shape {:?}, the configuration makes {:?}",
+                        src.size(),
+                        t.size()
+                    )));
+                }
+                tch::no_grad(|| t.copy_(src));
+            }
+        }
+        let mut opts = vec![
+            ("opt.actor", &mut self.actor_opt),
+            ("opt.critic", &mut self.critic_opt),
+        ];
+        if let Some(t) = &mut self.twin {
+            opts.push(("opt.twin", &mut t.opt));
+        }
+        if opts.len() != state.adam_steps.len() {
+            return Err(bad(format!(
+                "{} optimisers saved, the configuration has {}",
+                state.adam_steps.len(),
+                opts.len()
+            )));
+        }
+        for ((prefix, opt), &step) in opts.into_iter().zip(&state.adam_steps) {
+            opt.restore(prefix, step, saved).map_err(bad)?;
+        }
+        self.rng = state
+            .rng
+            .try_rng()
+            .ok_or_else(|| bad("the learner's random stream is malformed".into()))?;
+        self.updates = state.updates;
+        Ok(())
     }
 
     /// The critic's variable store (for checks).

@@ -62,6 +62,9 @@ pub enum TrainError {
     /// libtorch refused an operation.
     #[error("libtorch: {0}")]
     Torch(String),
+    /// A checkpoint that does not fit the run it should resume.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
     /// A file the trainer reads.
     #[error("{file}: {reason}")]
     Io {

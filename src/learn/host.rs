@@ -15,17 +15,20 @@ use std::time::{Duration, Instant};
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use tch::Tensor;
 
+use super::checkpoint::{self, BookState, Plan, RolloutState, RunState, Saved};
 use super::config::{Algorithm, TrainConfig};
 use super::ddpg::Learner;
 use super::error::TrainError;
 use super::replay::{Batch, Replay, n_step};
+use super::rng_state::RngState;
 use super::rollout::{EpisodeData, Noise, Rollout};
 use crate::env::{Env, EnvConfig};
 use crate::policy::{Actor, ActorWeights, Normalization};
 
 /// One finished training episode, as the host logs it.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeLog {
     /// 1-based episode count at the host.
     pub episode: u64,
@@ -85,6 +88,8 @@ pub type Progress<'a> = &'a mut dyn FnMut(&EpisodeLog);
 struct Job {
     actor: Arc<Actor>,
     version: u64,
+    /// The episode's noise variance, when it decays per episode.
+    noise: Option<f64>,
 }
 
 struct Done {
@@ -244,6 +249,15 @@ struct Training {
     demo_batch: Batch,
     demo_rows: Vec<usize>,
     demo_labels: Vec<f32>,
+    /// Where and how often to checkpoint.
+    plan: Option<Plan>,
+    last_checkpoint: Instant,
+    /// The workers' streams and noise of the checkpoint resumed from.
+    resumed: Option<Vec<RolloutState>>,
+    /// Plain DDPG's updates owed at the checkpoint resumed from.
+    resumed_owed: f64,
+    /// Each APC worker's noise variance after its last episode.
+    worker_noise: Vec<f64>,
 }
 
 impl Training {
@@ -278,7 +292,116 @@ impl Training {
             demo_batch: Batch::default(),
             demo_rows: Vec::new(),
             demo_labels: Vec::new(),
+            plan: None,
+            last_checkpoint: Instant::now(),
+            resumed: None,
+            resumed_owed: 0.0,
+            worker_noise: Vec::new(),
         })
+    }
+
+    /// A run restored from `saved` (made by a run of the same `config` and
+    /// `cfg`); fine-tuning goes on from it.
+    fn resume(
+        config: &Arc<EnvConfig>,
+        cfg: &TrainConfig,
+        saved: Saved,
+    ) -> Result<Self, TrainError> {
+        let Saved { state, tensors } = saved;
+        let mut t = Self::new(config, cfg)?;
+        t.learner.restore(&state.learner, &tensors)?;
+        t.learner.set_actor_lr(cfg.actor_lr);
+        t.learner.set_actor_l2(cfg.l2);
+        let n = config.uavs.len();
+        t.replay = checkpoint::replay_from(&tensors, state.replay, config.layout.dim(n), 2 * n)?;
+        t.rng = state
+            .host_rng
+            .try_rng()
+            .ok_or_else(|| TrainError::Checkpoint("the host's stream is malformed".into()))?;
+        if let Some(rows) = state.imitation_rows {
+            let labels = tensors
+                .get("imitation.labels")
+                .ok_or_else(|| TrainError::Checkpoint("no tensor imitation.labels".into()))?;
+            let labels = Vec::<f32>::try_from(labels.flatten(0, -1))
+                .map_err(|e| TrainError::Checkpoint(format!("imitation.labels: {e}")))?;
+            t.imitation = Some((rows, labels));
+        }
+        let b = state.book;
+        for (i, &(merit, version)) in b.candidates.iter().enumerate() {
+            let weights = Arc::new(checkpoint::weights_from(
+                &tensors,
+                &format!("candidate.{i}"),
+            )?);
+            t.book.candidates.push(Candidate {
+                weights,
+                merit,
+                version,
+            });
+        }
+        t.book.log = b.log;
+        t.book.rewards = b.rewards.into();
+        t.book.best_test = b.best_test.unwrap_or(f64::NEG_INFINITY);
+        t.book.since_best = b.since_best;
+        t.book.steps = b.steps;
+        let elapsed = Duration::from_secs_f64(state.elapsed_s.max(0.0));
+        t.book.start = Instant::now()
+            .checked_sub(elapsed)
+            .unwrap_or_else(Instant::now);
+        t.resumed = Some(state.rollouts);
+        t.resumed_owed = state.owed;
+        Ok(t)
+    }
+
+    /// Writes a checkpoint when one is planned and due (or `now`), with
+    /// the workers' `rollouts` and plain DDPG's `owed` updates.
+    fn checkpoint(
+        &mut self,
+        rollouts: Vec<RolloutState>,
+        owed: f64,
+        now: bool,
+    ) -> Result<(), TrainError> {
+        let Some(plan) = &self.plan else {
+            return Ok(());
+        };
+        if !now && self.last_checkpoint.elapsed().as_secs_f64() < plan.every_s {
+            return Ok(());
+        }
+        let (learner, mut tensors) = self.learner.state();
+        tensors.extend(checkpoint::replay_tensors(&self.replay));
+        if let Some((_, labels)) = &self.imitation {
+            tensors.push(("imitation.labels".into(), Tensor::from_slice(labels)));
+        }
+        for (i, c) in self.book.candidates.iter().enumerate() {
+            tensors.extend(checkpoint::weights_tensors(
+                &format!("candidate.{i}"),
+                &c.weights,
+            ));
+        }
+        let b = &self.book;
+        let state = RunState {
+            format: checkpoint::FORMAT.into(),
+            command: plan.command.clone(),
+            scenario_sha256: plan.scenario_sha256.clone(),
+            config: self.cfg.clone(),
+            elapsed_s: b.start.elapsed().as_secs_f64(),
+            learner,
+            host_rng: RngState::of(&self.rng),
+            rollouts,
+            owed,
+            replay: self.replay.meta(),
+            imitation_rows: self.imitation.as_ref().map(|(m, _)| *m),
+            book: BookState {
+                log: b.log.clone(),
+                rewards: b.rewards.iter().copied().collect(),
+                best_test: b.best_test.is_finite().then_some(b.best_test),
+                since_best: b.since_best,
+                steps: b.steps,
+                candidates: b.candidates.iter().map(|c| (c.merit, c.version)).collect(),
+            },
+        };
+        checkpoint::write(&plan.dir, &state, &tensors)?;
+        self.last_checkpoint = Instant::now();
+        Ok(())
     }
 
     fn width(&self) -> usize {
@@ -292,7 +415,14 @@ impl Training {
             self.norm.clone(),
             c.action_space(&self.config),
             c.gamma,
-            Noise::new(c.noise_variance, c.noise_decay, c.noise_min_variance),
+            {
+                let noise = Noise::new(c.noise_variance, c.noise_decay, c.noise_min_variance);
+                if c.noise_per_episode {
+                    noise.per_episode()
+                } else {
+                    noise
+                }
+            },
             seed,
         )
     }
@@ -435,16 +565,33 @@ impl Training {
     }
 
     /// Plain DDPG/TD3: one environment stepped in lockstep with the updates.
+    /// Checkpointed between episodes, it resumes exactly.
     fn plain(&mut self, stop: &AtomicBool, progress: Progress<'_>) -> Result<String, TrainError> {
         let mut rollout = self.rollout(self.cfg.seed);
+        let mut owed = 0.0;
+        if let Some(r) = self.resumed.take().and_then(|r| r.into_iter().next()) {
+            rollout.set_rng(
+                r.rng
+                    .try_rng()
+                    .unwrap_or_else(|| ChaCha8Rng::seed_from_u64(0)),
+            );
+            rollout.noise_mut().set_variance(r.noise_variance);
+            owed = self.resumed_owed;
+        }
         let mut weights = Arc::new(self.learner.actor_weights());
         let mut actor = Actor::new(&weights, &self.norm)?;
-        let mut owed = 0.0;
         let mut episode_start = Arc::clone(&weights);
-        let mut version = 0;
+        let mut version = self.learner.updates();
         let warm = self.cfg.warmup.max(self.cfg.batch);
+        let state = |r: &Rollout| {
+            vec![RolloutState {
+                rng: r.rng_state(),
+                noise_variance: r.noise_variance(),
+            }]
+        };
         loop {
             if let Some(why) = self.out_of_budget(stop) {
+                self.checkpoint(state(&rollout), owed, true)?;
                 return Ok(why);
             }
             let (t, done) = rollout.step(&actor, false);
@@ -476,13 +623,45 @@ impl Training {
                     Some(&episode_start),
                     &mut *progress,
                 );
+                if self.cfg.noise_per_episode {
+                    rollout.noise_mut().at_episode(self.book.log.len() as u64);
+                }
                 episode_start = Arc::clone(&weights);
                 version = self.learner.updates();
                 if converged {
+                    self.checkpoint(state(&rollout), owed, true)?;
                     return Ok("converged".into());
                 }
+                self.checkpoint(state(&rollout), owed, false)?;
             }
         }
+    }
+
+    /// The noise variance of the host's next episode, when it decays per
+    /// episode.
+    fn episode_noise(&self) -> Option<f64> {
+        self.cfg.noise_per_episode.then(|| {
+            let mut n = Noise::new(
+                self.cfg.noise_variance,
+                self.cfg.noise_decay,
+                self.cfg.noise_min_variance,
+            );
+            n.at_episode(self.book.log.len() as u64);
+            n.variance()
+        })
+    }
+
+    /// APC's workers' state for a checkpoint: their noise (their streams
+    /// are not the host's to read; a resumed run starts new ones).
+    fn worker_states(&self) -> Vec<RolloutState> {
+        let fresh = ChaCha8Rng::seed_from_u64(self.cfg.seed ^ self.book.log.len() as u64);
+        self.worker_noise
+            .iter()
+            .map(|&noise_variance| RolloutState {
+                rng: RngState::of(&fresh),
+                noise_variance,
+            })
+            .collect()
     }
 
     /// APC: K worker threads run whole episodes with the newest actor they
@@ -490,6 +669,20 @@ impl Training {
     /// `updates_per_step` updates per collected step.
     fn apc(&mut self, stop: &AtomicBool, progress: Progress<'_>) -> Result<String, TrainError> {
         let k = self.cfg.worker_count();
+        let resumed = self.resumed.take();
+        // A resumed run's workers start new streams (the episode count in
+        // their seed), with the noise they had.
+        let offset = if resumed.is_some() {
+            self.book.log.len() as u64
+        } else {
+            0
+        };
+        self.worker_noise = vec![self.cfg.noise_variance; k];
+        if let Some(r) = &resumed {
+            for (w, s) in r.iter().take(k).enumerate() {
+                self.worker_noise[w] = s.noise_variance;
+            }
+        }
         let (done_tx, done_rx) = mpsc::channel::<Done>();
         let mut job_txs = Vec::new();
         let mut handles = Vec::new();
@@ -501,12 +694,17 @@ impl Training {
                 .cfg
                 .seed
                 .wrapping_mul(1_000_003)
-                .wrapping_add(w as u64 + 1);
+                .wrapping_add(w as u64 + 1)
+                .wrapping_add(offset.wrapping_mul(0x9E37_79B9));
             let mut rollout = self.rollout(seed);
+            rollout.noise_mut().set_variance(self.worker_noise[w]);
             handles.push(std::thread::spawn(move || {
                 // Run whole episodes with the newest actor, hand them over,
                 // wait for fresh parameters.
                 while let Ok(job) = job_rx.recv() {
+                    if let Some(v) = job.noise {
+                        rollout.noise_mut().set_variance(v);
+                    }
                     let data = rollout.episode(&job.actor, false);
                     let done = Done {
                         worker: w,
@@ -529,6 +727,7 @@ impl Training {
             let _ = tx.send(Job {
                 actor: Arc::clone(&actor),
                 version: 0,
+                noise: self.episode_noise(),
             });
         }
         let mut pending: std::collections::VecDeque<usize> = Default::default();
@@ -538,6 +737,7 @@ impl Training {
             if let Some(why) = self.out_of_budget(stop) {
                 break why;
             }
+            let logged = self.book.log.len();
             let allowed = per_step * self.book.steps as f64;
             let train_now = self.replay.len() >= warm && (self.learner.updates() as f64) < allowed;
             // Finished episodes; wait briefly for one when there is nothing
@@ -564,10 +764,14 @@ impl Training {
                     Some(&used[d.worker]),
                     &mut *progress,
                 );
+                self.worker_noise[d.worker] = d.noise_variance;
                 pending.push_back(d.worker);
             }
             if converged {
                 break "converged".to_string();
+            }
+            if self.book.log.len() != logged {
+                self.checkpoint(self.worker_states(), 0.0, false)?;
             }
             let allowed = per_step * self.book.steps as f64;
             let can_train = self.replay.len() >= warm;
@@ -584,6 +788,7 @@ impl Training {
                 let _ = job_txs[w].send(Job {
                     actor: Arc::clone(&actor),
                     version: weights_version,
+                    noise: self.episode_noise(),
                 });
             }
             if can_train && (self.learner.updates() as f64) < allowed {
@@ -594,6 +799,7 @@ impl Training {
         for h in handles {
             let _ = h.join();
         }
+        self.checkpoint(self.worker_states(), 0.0, true)?;
         Ok(stopped)
     }
 
@@ -619,8 +825,27 @@ pub fn run(
     stop: &AtomicBool,
     progress: Progress<'_>,
 ) -> Result<RunResult, TrainError> {
-    let mut t = Training::new(config, cfg)?;
-    if cfg.demo_episodes > 0 {
+    run_with(config, cfg, stop, progress, None, None)
+}
+
+/// [`run`], checkpointing fine-tuning as `plan` says, or going on from the
+/// checkpoint `resume` (no warm start then: it was done before the first
+/// checkpoint). See `learn::checkpoint` for what resumes exactly.
+pub fn run_with(
+    config: &Arc<EnvConfig>,
+    cfg: &TrainConfig,
+    stop: &AtomicBool,
+    progress: Progress<'_>,
+    plan: Option<Plan>,
+    resume: Option<Saved>,
+) -> Result<RunResult, TrainError> {
+    let resuming = resume.is_some();
+    let mut t = match resume {
+        Some(saved) => Training::resume(config, cfg, saved)?,
+        None => Training::new(config, cfg)?,
+    };
+    t.plan = plan;
+    if cfg.demo_episodes > 0 && !resuming {
         t.warm_start(stop)?;
     }
     let stopped = if cfg.episodes == 0 {

@@ -3,7 +3,10 @@
 //!
 //! - [`config`]: every hyper-parameter in one place (always built, so that
 //!   scenario files and policy sidecars can carry them).
-//! - `nets`, `ddpg`: actor and critic in tch, the DDPG update.
+//! - `nets`, `ddpg`, `adam`: actor and critic in tch, the DDPG update, and
+//!   Adam with its moments where a checkpoint can read them.
+//! - `checkpoint`, `rng_state`: a fine-tuning run's whole state on disk, so
+//!   that `train --resume` goes on where it stopped.
 //! - `demo`: planner demonstrations for the warm start.
 //! - `replay`, `rollout`: the replay buffer; a worker's environment + noise.
 //! - `host`: the APC host and workers (Algorithms 1 and 2), or plain DDPG.
@@ -12,6 +15,10 @@
 //! - [`search`]: the direct search on the episode score (no libtorch).
 //! - [`error`]: [`ConfigError`] and [`TrainError`].
 
+#[cfg(feature = "train")]
+pub mod adam;
+#[cfg(feature = "train")]
+pub mod checkpoint;
 pub mod config;
 #[cfg(feature = "train")]
 pub mod ddpg;
@@ -27,6 +34,8 @@ pub mod host;
 pub mod nets;
 #[cfg(feature = "train")]
 pub mod replay;
+#[cfg(feature = "train")]
+pub mod rng_state;
 #[cfg(feature = "train")]
 pub mod rollout;
 pub mod search;

@@ -132,6 +132,66 @@ impl Replay {
         self.next = (self.next + 1) % self.capacity;
     }
 
+    /// Capacity, rows held and the next row written (a checkpoint's).
+    pub fn meta(&self) -> (usize, usize, usize) {
+        (self.capacity, self.len, self.next)
+    }
+
+    /// The rows as flat arrays by name (`s`, `a`, `r`, `s2`, `discount`),
+    /// for a checkpoint.
+    pub fn arrays(&self) -> [(&'static str, &[f32]); 5] {
+        [
+            ("s", &self.s),
+            ("a", &self.a),
+            ("r", &self.r),
+            ("s2", &self.s2),
+            ("discount", &self.discount),
+        ]
+    }
+
+    /// The buffer [`Replay::arrays`] and its ring position describe; the
+    /// error says which array does not hold `len` rows.
+    pub fn from_arrays(
+        capacity: usize,
+        sdim: usize,
+        adim: usize,
+        [s, a, r, s2, discount]: [Vec<f32>; 5],
+        len: usize,
+        next: usize,
+    ) -> Result<Self, String> {
+        let widths = [
+            ("s", &s, sdim),
+            ("a", &a, adim),
+            ("r", &r, 1),
+            ("s2", &s2, sdim),
+        ];
+        for (name, v, w) in widths.into_iter().chain([("discount", &discount, 1)]) {
+            if v.len() != len * w {
+                return Err(format!(
+                    "replay.{name} holds {} values, not {len} rows of {w}",
+                    v.len()
+                ));
+            }
+        }
+        if len > capacity || next >= capacity.max(1) {
+            return Err(format!(
+                "replay: {len} rows, next row {next}, capacity {capacity}"
+            ));
+        }
+        Ok(Self {
+            capacity,
+            sdim,
+            adim,
+            s,
+            a,
+            r,
+            s2,
+            discount,
+            len,
+            next,
+        })
+    }
+
     /// Samples `n` transitions uniformly with replacement into `out`.
     pub fn sample(&self, n: usize, rng: &mut impl Rng, out: &mut Batch) {
         self.sample_first(n, self.len, rng, out, &mut Vec::new());

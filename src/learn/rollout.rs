@@ -7,26 +7,38 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use super::replay::Transition;
+pub use super::rng_state::RngState;
 use crate::env::{ActionSpace, Env};
 use crate::policy::{Actor, Normalization};
 
-/// Zero-mean Gaussian exploration noise whose variance decays per step:
-/// σ²_k = max(σ²_min, σ²_0 · decay^k).
+/// Zero-mean Gaussian exploration noise whose variance decays per step,
+/// σ²_k = max(σ²_min, σ²_0 · decay^k), or per episode
+/// ([`Noise::per_episode`], set by [`Noise::at_episode`]).
 #[derive(Debug, Clone)]
 pub struct Noise {
+    initial: f64,
     variance: f64,
     decay: f64,
     min_variance: f64,
+    per_episode: bool,
 }
 
 impl Noise {
-    /// Noise starting at `variance`.
+    /// Noise starting at `variance`, decaying per step.
     pub fn new(variance: f64, decay: f64, min_variance: f64) -> Self {
         Self {
+            initial: variance,
             variance,
             decay,
             min_variance,
+            per_episode: false,
         }
+    }
+
+    /// The same noise, decaying only through [`Noise::at_episode`].
+    pub fn per_episode(mut self) -> Self {
+        self.per_episode = true;
+        self
     }
 
     /// The current variance.
@@ -34,14 +46,29 @@ impl Noise {
         self.variance
     }
 
-    /// Adds one draw to each component of `a` (clipped to [−1, 1]) and decays.
+    /// Sets the variance to what `k` decays leave: σ²_0 · decay^k, floored
+    /// (a resumed run's state, or per episode the episodes done so far).
+    pub fn at_episode(&mut self, k: u64) {
+        let k = i32::try_from(k).unwrap_or(i32::MAX);
+        self.variance = (self.initial * self.decay.powi(k)).max(self.min_variance);
+    }
+
+    /// Sets the variance as it was (a resumed run's state).
+    pub fn set_variance(&mut self, variance: f64) {
+        self.variance = variance;
+    }
+
+    /// Adds one draw to each component of `a` (clipped to [−1, 1]) and,
+    /// per step, decays.
     pub fn perturb(&mut self, a: &mut [f64], rng: &mut ChaCha8Rng) {
         let sd = self.variance.sqrt();
         for v in a.iter_mut() {
             let z: f64 = StandardNormal.sample(rng);
             *v = (*v + sd * z).clamp(-1.0, 1.0);
         }
-        self.variance = (self.variance * self.decay).max(self.min_variance);
+        if !self.per_episode {
+            self.variance = (self.variance * self.decay).max(self.min_variance);
+        }
     }
 }
 
@@ -104,6 +131,21 @@ impl Rollout {
     /// The noise's current variance.
     pub fn noise_variance(&self) -> f64 {
         self.noise.variance()
+    }
+
+    /// The noise, to set its variance (per episode, or on resuming).
+    pub fn noise_mut(&mut self) -> &mut Noise {
+        &mut self.noise
+    }
+
+    /// The random stream's state: seed, stream and word position.
+    pub fn rng_state(&self) -> RngState {
+        RngState::of(&self.rng)
+    }
+
+    /// Restores the random stream (a resumed run, between episodes).
+    pub fn set_rng(&mut self, rng: ChaCha8Rng) {
+        self.rng = rng;
     }
 
     /// One step with `actor` (plus noise unless `greedy`); returns the

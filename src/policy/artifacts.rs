@@ -86,6 +86,12 @@ impl Artifacts {
         self.file(".log.csv")
     }
 
+    /// `NAME.ckpt/`: a training run's checkpoint (`train --resume`); never
+    /// shipped.
+    pub fn checkpoint(&self) -> PathBuf {
+        self.file(".ckpt")
+    }
+
     /// `NAME.schedule.toml`: a policy schedule.
     pub fn schedule(&self) -> PathBuf {
         self.file(".schedule.toml")

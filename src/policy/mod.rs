@@ -11,5 +11,5 @@ pub mod schedule;
 pub use actor::{Actor, ActorWeights, LayerWeights, Normalization};
 pub use artifacts::Artifacts;
 pub use error::{PolicyError, WeightsError};
-pub use file::{EdgeRule, Policy, PolicyMeta};
+pub use file::{EdgeRule, Policy, PolicyMeta, sha256_hex};
 pub use schedule::{Schedule, ScheduleError, Stage, Until};
