@@ -16,7 +16,12 @@
 #                             and g++, through apt (needs root)
 #   bringup/setup.sh --security also what the `security` build needs: Debian's
 #                             libssl-dev, pkg-config and openssl (apt, as root)
-# Flags combine: bringup/setup.sh --torch --ros-py --fastdds --security
+#   bringup/setup.sh --gym    also Gymnasium (PyPI gymnasium 1.x), the peer
+#                             the trainer's Pendulum-v1 is compared with
+#   bringup/setup.sh --cleanrl also CleanRL's peer runs' Python packages
+#                             (gymnasium 0.29.1, tyro, tensorboard) in the
+#                             torch venv; implies --torch
+# Flags combine: bringup/setup.sh --torch --ros-py --fastdds --security --gym
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 if ! command -v cargo >/dev/null 2>&1; then
@@ -39,13 +44,17 @@ want_torch=false
 want_ros_py=false
 want_fastdds=false
 want_security=false
+want_gym=false
+want_cleanrl=false
 for arg in "$@"; do
   case $arg in
     --torch) want_torch=true ;;
     --ros-py) want_ros_py=true ;;
     --fastdds) want_fastdds=true ;;
     --security) want_security=true ;;
-    *) echo "setup: unknown option $arg (expected --torch, --ros-py, --fastdds, --security)" >&2; exit 2 ;;
+    --gym) want_gym=true ;;
+    --cleanrl) want_cleanrl=true; want_torch=true ;;
+    *) echo "setup: unknown option $arg (expected --torch, --ros-py, --fastdds, --security, --gym, --cleanrl)" >&2; exit 2 ;;
   esac
 done
 if $want_torch; then
@@ -59,6 +68,28 @@ if $want_torch; then
     python3 -m venv "$venv"
     "$venv/bin/pip" install --quiet --disable-pip-version-check "torch==$TORCH_VERSION"
     "$venv/bin/python" -c 'import torch; print("setup: torch", torch.__version__, "ready")' >&2
+  fi
+fi
+if $want_cleanrl; then
+  # CleanRL's single files (vendor/cleanrl) run on gymnasium 0.29's vector
+  # API and numpy 1.x, beside the trainer's torch.
+  venv=$UAVREG_TORCH_VENV
+  if ! "$venv/bin/python" -c 'import gymnasium, tyro, torch.utils.tensorboard; assert gymnasium.__version__ == "0.29.1"' 2>/dev/null; then
+    echo "setup: installing PyPI gymnasium==0.29.1 numpy==1.26.4 tyro==0.9.35 tensorboard==2.20.0 into $venv (once per machine)" >&2
+    "$venv/bin/pip" install --quiet --disable-pip-version-check \
+      "gymnasium==0.29.1" "numpy==1.26.4" "tyro==0.9.35" "tensorboard==2.20.0"
+  fi
+fi
+if $want_gym; then
+  # shellcheck source=gym-env.sh
+  source "$here/gym-env.sh"
+  venv=$UAVREG_GYM_VENV
+  if ! "$venv/bin/python" -c 'import gymnasium, numpy' 2>/dev/null; then
+    echo "setup: installing PyPI gymnasium==$GYMNASIUM_VERSION numpy==$GYM_NUMPY_VERSION into $venv (once per machine)" >&2
+    mkdir -p "$(dirname "$venv")"
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check \
+      "gymnasium==$GYMNASIUM_VERSION" "numpy==$GYM_NUMPY_VERSION"
   fi
 fi
 if $want_ros_py; then

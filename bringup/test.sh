@@ -4,7 +4,7 @@
 # profile, one target directory. .ci/run calls this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash bringup/setup.sh --torch --ros-py --fastdds --security
+bash bringup/setup.sh --torch --ros-py --fastdds --security --gym
 # shellcheck source=ros-py-env.sh
 source bringup/ros-py-env.sh
 # Every peer is set up above: a test whose peer is missing fails here,

@@ -12,6 +12,8 @@ mod bag;
 mod eval;
 mod eval_draws;
 mod optimize;
+#[cfg(feature = "train")]
+mod pendulum;
 mod progress;
 mod report;
 mod ros_nodes;
@@ -66,6 +68,10 @@ pub enum Command {
     /// Train a policy with DDPG in the APC structure (feature `train`).
     #[cfg(feature = "train")]
     Train(train::Args),
+    /// The learner on Gymnasium's Pendulum-v1, as CleanRL runs it (feature
+    /// `train`): the check against a peer.
+    #[cfg(feature = "train")]
+    Pendulum(pendulum::Args),
 }
 
 /// Options of the static-optimum search, shared by `optimize` and `eval`.
@@ -165,5 +171,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Tune(a) => tune::run(a),
         #[cfg(feature = "train")]
         Command::Train(a) => train::run(a),
+        #[cfg(feature = "train")]
+        Command::Pendulum(a) => pendulum::run(a),
     }
 }

@@ -11,6 +11,8 @@
 //! - `replay`, `rollout`: the replay buffer; a worker's environment + noise.
 //! - `host`: the APC host and workers (Algorithms 1 and 2), or plain DDPG.
 //! - `export`: choosing the best agent, evaluating it, writing the policy.
+//! - [`pendulum`], `pendulum_run`: Gymnasium's Pendulum-v1 and DDPG/TD3 on
+//!   it as CleanRL runs them: the learner checked on a task not ours.
 //! - [`family`]: residual policies searched over a family's training days.
 //! - [`search`]: the direct search on the episode score (no libtorch).
 //! - [`error`]: [`ConfigError`] and [`TrainError`].
@@ -32,6 +34,9 @@ pub mod family;
 pub mod host;
 #[cfg(feature = "train")]
 pub mod nets;
+pub mod pendulum;
+#[cfg(feature = "train")]
+pub mod pendulum_run;
 #[cfg(feature = "train")]
 pub mod replay;
 #[cfg(feature = "train")]
