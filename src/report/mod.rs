@@ -5,6 +5,7 @@
 
 mod chain;
 pub mod heldout;
+mod learner;
 pub mod plot;
 
 use std::fmt::Write as _;
@@ -209,6 +210,7 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, ReportError> {
     static_optimum_table(&mut md, &rows);
     ablation(&mut md, &inputs.out);
     network_size(&mut md, &inputs.out);
+    learner::section(&mut md, &inputs.out, &fig)?;
     dynamic_users(&mut md, &rows, &fig)?;
     chain::section(&mut md, inputs, &fig)?;
     shipped(&mut md, &rows, inputs);

@@ -1,0 +1,322 @@
+//! The section "The paper's learner": our DDPG and TD3 against CleanRL's on
+//! Pendulum-v1 (`results/pendulum/`), and the paper's recipe run as the
+//! paper ran it (`results/paper/`): its convergence curves, Table 2 by
+//! learning, the quit and join gains.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::plot::{self, Series};
+use super::{PAPER_STATIC, ReportError, mean_sd, read_csv};
+use crate::heldout::t975;
+use crate::policy::Policy;
+
+/// Episodes whose returns make a Pendulum run's final return.
+const LAST: usize = 10;
+
+/// The runs `DIR/PREFIX-sSEED.EXT`, by seed.
+fn runs(dir: &Path, prefix: &str, ext: &str) -> Vec<(u64, PathBuf)> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut out: Vec<(u64, PathBuf)> = entries
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            let seed = name
+                .strip_prefix(&format!("{prefix}-s"))?
+                .strip_suffix(ext)?
+                .parse()
+                .ok()?;
+            Some((seed, e.path()))
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// A Pendulum run's returns, episode by episode.
+fn returns(path: &Path) -> Vec<f64> {
+    read_csv(path)
+        .unwrap_or_default()
+        .iter()
+        .filter_map(|r| r.get(1)?.parse().ok())
+        .collect()
+}
+
+/// Mean and, with two seeds or more, the 95% t-interval's half-width.
+fn mean_ci(v: &[f64]) -> (f64, f64) {
+    let (m, sd) = mean_sd(v);
+    let half = if v.len() > 1 {
+        t975(v.len() - 1) * sd / (v.len() as f64).sqrt()
+    } else {
+        0.0
+    };
+    (m, half)
+}
+
+/// Per index, the mean over `curves` (those long enough) and its 95% band.
+fn banded(label: &str, curves: &[Vec<(f64, f64)>]) -> Series {
+    let len = curves.iter().map(Vec::len).min().unwrap_or(0);
+    let mut s = Series {
+        label: label.into(),
+        points: Vec::new(),
+        band: Vec::new(),
+    };
+    for i in 0..len {
+        let x = curves[0][i].0;
+        let ys: Vec<f64> = curves.iter().map(|c| c[i].1).collect();
+        let (m, h) = mean_ci(&ys);
+        s.points.push((x, m));
+        if curves.len() > 1 {
+            s.band.push((x, m - h, m + h));
+        }
+    }
+    s
+}
+
+/// The Pendulum check: the table and one figure per algorithm.
+fn pendulum(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
+    let dir = out.join("pendulum");
+    if runs(&dir, "ours-td3", ".csv").is_empty() {
+        return Ok(());
+    }
+    let _ = writeln!(
+        w,
+        "### Checked against a peer: Pendulum-v1\n\nBefore asking whether the paper's recipe learns our task, we check that our learner learns one that is not ours. `learn::pendulum` is Gymnasium's Pendulum-v1, equal to PyPI gymnasium 1.2.3's to the bit over whole episodes of random torques (`tests/pendulum.rs`). `uavreg pendulum` trains our DDPG or TD3 (tch) on it stepped as CleanRL's `ddpg_continuous_action.py` and `td3_continuous_action.py` step it, with CleanRL's hyper-parameters (256-256, Adam 3e-4, batch 256, τ = 0.005, γ = 0.99, exploration sd 0.1 of the torque range, TD3 smoothing 0.2 clipped to 0.5, delay 2); `bringup/peers/cleanrl-pendulum.sh` runs CleanRL's own files (`vendor/cleanrl`, unmodified) with the same steps on the same machine and the same torch. *final return* is the mean return of a run's last {LAST} training episodes; *within CleanRL's band* means our mean over the seeds lies within one standard deviation of CleanRL's. The differences that remain are listed in `src/learn/pendulum_run.rs`.\n\n| algorithm | implementation | seeds | steps | final return (mean ± sd) | within CleanRL's band |\n|---|---|---|---|---|---|"
+    );
+    for algo in ["ddpg", "td3"] {
+        let mut finals = Vec::new();
+        let mut curves = Vec::new();
+        for who in ["ours", "cleanrl"] {
+            let rs: Vec<Vec<f64>> = runs(&dir, &format!("{who}-{algo}"), ".csv")
+                .iter()
+                .map(|(_, p)| returns(p))
+                .filter(|r| !r.is_empty())
+                .collect();
+            let f: Vec<f64> = rs
+                .iter()
+                .map(|r| {
+                    let t = &r[r.len().saturating_sub(LAST)..];
+                    t.iter().sum::<f64>() / t.len() as f64
+                })
+                .collect();
+            curves.push(banded(
+                if who == "ours" {
+                    "ours (tch)"
+                } else {
+                    "CleanRL"
+                },
+                &rs.iter()
+                    .map(|r| {
+                        r.iter()
+                            .enumerate()
+                            .map(|(k, &y)| (200.0 * (k + 1) as f64, y))
+                            .collect()
+                    })
+                    .collect::<Vec<_>>(),
+            ));
+            finals.push((who, f, rs.first().map_or(0, |r| 200 * r.len())));
+        }
+        let (cm, csd) = mean_sd(&finals[1].1);
+        for (who, f, steps) in &finals {
+            if f.is_empty() {
+                continue;
+            }
+            let (m, sd) = mean_sd(f);
+            let verdict = if *who == "ours" && !finals[1].1.is_empty() {
+                if (m - cm).abs() <= csd {
+                    format!("yes ({:+.1} from CleanRL's mean)", m - cm)
+                } else {
+                    format!("**no** ({:+.1} from CleanRL's mean, sd {csd:.1})", m - cm)
+                }
+            } else {
+                "—".into()
+            };
+            let _ = writeln!(
+                w,
+                "| {} | {who} | {} | {steps} | {m:.1} ± {sd:.1} | {verdict} |",
+                algo.to_uppercase(),
+                f.len()
+            );
+        }
+        let name = format!("pendulum-{algo}.svg");
+        plot::lines(
+            &fig.join(&name),
+            &format!(
+                "Pendulum-v1, {}: episode return (mean, 95% band over seeds)",
+                algo.to_uppercase()
+            ),
+            "environment step",
+            "episode return",
+            &curves,
+        )?;
+        let _ = writeln!(w, "\n![Pendulum {algo}](fig/{name})\n");
+    }
+    Ok(())
+}
+
+/// One paper-recipe run: its sidecar and greedy tests (episode, SC).
+struct PaperRun {
+    seed: u64,
+    policy: Policy,
+    tests: Vec<(f64, f64)>,
+}
+
+/// The paper-recipe runs of `scenario` in `dir`.
+fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
+    runs(dir, scenario, ".toml")
+        .into_iter()
+        .filter_map(|(seed, side)| {
+            let policy = Policy::load(&side).ok()?;
+            let log = read_csv(&side.with_extension("log.csv"))?;
+            let num = |r: &Vec<String>, i: usize| r.get(i)?.parse::<f64>().ok();
+            let tests = log
+                .iter()
+                .filter_map(|r| Some((num(r, 0)?, num(r, 9)?)))
+                .collect();
+            Some(PaperRun {
+                seed,
+                policy,
+                tests,
+            })
+        })
+        .collect()
+}
+
+/// The scenarios the paper's recipe is run on, in the paper's order.
+const PAPER_RUNS: [&str; 7] = [
+    "static-n3",
+    "static-n4",
+    "static-n5",
+    "static-n6",
+    "quit-n5",
+    "join-n4",
+    "dyn-n5",
+];
+
+/// The paper's recipe: per run, per scenario's curves, Table 2 by learning.
+fn recipe(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
+    let dir = out.join("paper");
+    let all: Vec<(&str, Vec<PaperRun>)> = PAPER_RUNS
+        .iter()
+        .map(|s| (*s, paper_runs(&dir, s)))
+        .filter(|(_, r)| !r.is_empty())
+        .collect();
+    if all.is_empty() {
+        return Ok(());
+    }
+    let _ = writeln!(
+        w,
+        "### The paper's recipe (PSR-APC)\n\n`uavreg train --paper`: the blind state, polar actions, 400-300 ReLU/tanh, actor and critic lr 1e-4 with L2 1e-4, batch 512, τ = 0.001, γ = 0.9, exploration variance 0.6 decaying ×0.9995 per episode, the terminate edge rule, one update per collected step, and the APC host with one worker per core (2 here), for at most 10,000 episodes. The paper says the noise decays \"over time steps\"; per 100-step episode ×0.9995 a step would leave no noise after about 140 of its 10,000 episodes, so we read it per episode, which leaves σ² = 0.6·0.9995^10000 ≈ 0.004 at the end. The runs' files are in `results/paper/` (sidecar, weights, per-episode log); each sidecar gives its command. *best test* is the best greedy test episode (one every 10 episodes) over the run, as a share of passive reaction's episode score; *settled* the served count the chosen agent settles at.\n\n| scenario | seed | episodes | updates | wall time | best test / passive | settled | optimum | stopped |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    for (s, rs) in &all {
+        for r in rs {
+            let m = &r.policy.meta;
+            let best = r
+                .tests
+                .iter()
+                .map(|t| t.1)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let _ = writeln!(
+                w,
+                "| {s} | {} | {} | {} | {:.1} h | {:.1}% | {:.1} | {} | {} |",
+                r.seed,
+                m.training.episodes,
+                m.training.updates,
+                m.training.wall_time_s / 3600.0,
+                100.0 * best / m.evaluation.passive_score,
+                m.evaluation.settled_served,
+                m.evaluation.optimum,
+                if m.training.episodes >= 10_000 {
+                    "episode budget"
+                } else {
+                    "stopped early"
+                }
+            );
+        }
+    }
+    let _ = writeln!(w);
+    for (s, rs) in &all {
+        let passive = rs[0].policy.meta.evaluation.passive_score;
+        let share = |v: &[(f64, f64)]| -> Vec<(f64, f64)> {
+            v.iter().map(|&(e, y)| (e, 100.0 * y / passive)).collect()
+        };
+        let tests: Vec<Vec<(f64, f64)>> = rs.iter().map(|r| share(&r.tests)).collect();
+        let name = format!("paper-{s}.svg");
+        plot::lines(
+            &fig.join(&name),
+            &format!(
+                "{s}, paper's recipe: greedy test score over training ({} seed{})",
+                rs.len(),
+                if rs.len() == 1 {
+                    ""
+                } else {
+                    "s, mean and 95% band"
+                }
+            ),
+            "episode",
+            "greedy test SC / passive (%)",
+            &[banded("greedy test", &tests)],
+        )?;
+        let _ = writeln!(w, "![{s}: paper's recipe](fig/{name})\n");
+    }
+    let _ = writeln!(
+        w,
+        "The paper's convergence figures (its \"Convergence with 95% credit interval\" for N = 3..6 without dynamics, and for the quit and join cases) show the accumulated US score of the episode, smoothed over the latest 100 episodes, rising and settling in a narrow range within its 10,000 episodes, later for more UAVs. Ours show the greedy test episode's score instead of the noisy training episode's, so that a curve means what the policy would do.\n\n**Table 2 by learning.** The settled served count of each learned static policy, beside the paper's and our optimum. The paper's 56/71/80/88 are what its learned agents served; our σ (the hot spots' spread, docs/model.md) was calibrated so that our *optimum* reproduces them (57/73/81/87), not to what a learner reaches.\n\n| N | paper (learned) | our optimum | paper's recipe here (settled, mean over seeds) |\n|---|---|---|---|"
+    );
+    for (n, paper) in PAPER_STATIC {
+        let name = format!("static-n{n}");
+        let Some((_, rs)) = all.iter().find(|(s, _)| *s == name) else {
+            continue;
+        };
+        let settled: Vec<f64> = rs
+            .iter()
+            .map(|r| r.policy.meta.evaluation.settled_served)
+            .collect();
+        let (m, _) = mean_sd(&settled);
+        let _ = writeln!(
+            w,
+            "| {n} | {paper} | {} | {m:.1} ({} seed{}) |",
+            rs[0].policy.meta.evaluation.optimum,
+            settled.len(),
+            if settled.len() == 1 { "" } else { "s" }
+        );
+    }
+    let _ = writeln!(w);
+    let gains: Vec<String> = all
+        .iter()
+        .filter(|(s, _)| s.starts_with("quit") || s.starts_with("join"))
+        .flat_map(|(s, rs)| {
+            rs.iter().map(move |r| {
+                let g = r.policy.meta.evaluation.gain;
+                format!(
+                    "| {s} | {} | {} |",
+                    r.seed,
+                    g.map_or("—".into(), |g| format!("{:+.2}%", 100.0 * g))
+                )
+            })
+        })
+        .collect();
+    if !gains.is_empty() {
+        let _ = writeln!(
+            w,
+            "**Quit and join.** The transition gain of the paper-recipe policy over passive reaction (measured as in \"UAV quit and join\" above, whose *paper* column gives the paper's).\n\n| scenario | seed | transition gain |\n|---|---|---|\n{}\n",
+            gains.join("\n")
+        );
+    }
+    Ok(())
+}
+
+/// The section.
+pub fn section(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
+    let before = w.len();
+    let _ = writeln!(w, "## The paper's learner\n");
+    let head = w.len();
+    pendulum(w, out, fig)?;
+    recipe(w, out, fig)?;
+    if w.len() == head {
+        w.truncate(before);
+    }
+    Ok(())
+}
