@@ -19,6 +19,11 @@ pub struct ReadError(pub String);
 /// The bytes of the regular file `path`, at most `limit` of them.
 pub fn read_limited(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
     let io = |e: std::io::Error| ReadError(format!("cannot read: {e}"));
+    // Checked before opening too: opening a FIFO blocks until a writer
+    // comes, which may be never.
+    if !std::fs::metadata(path).map_err(io)?.is_file() {
+        return Err(ReadError("cannot read: not a regular file".into()));
+    }
     let file = std::fs::File::open(path).map_err(io)?;
     let meta = file.metadata().map_err(io)?;
     if !meta.is_file() {
@@ -58,5 +63,23 @@ mod tests {
         assert!(read_limited(&big, 10).unwrap_err().0.contains("100 bytes"));
         assert_eq!(read_limited(&big, 100).unwrap().len(), 100);
         assert!(read_limited(&dir.path().join("none"), 10).is_err());
+    }
+
+    #[test]
+    fn a_fifo_is_refused_without_waiting_for_a_writer() {
+        let dir = tempfile::tempdir().unwrap();
+        let fifo = dir.path().join("weights.safetensors");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap();
+        assert!(made.success());
+        let (tx, rx) = std::sync::mpsc::channel();
+        let path = fifo.clone();
+        std::thread::spawn(move || tx.send(read_limited(&path, 10)).unwrap());
+        let got = rx
+            .recv_timeout(std::time::Duration::from_secs(5))
+            .expect("read_limited hung on a FIFO");
+        assert!(got.unwrap_err().0.contains("not a regular file"));
     }
 }

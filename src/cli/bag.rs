@@ -24,17 +24,21 @@ pub enum Action {
     Repair {
         /// The recording's folder.
         dir: PathBuf,
+        /// Write the repaired recording into this new folder (another disk)
+        /// and leave DIR as it is.
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
 /// Runs `bag`.
 pub fn run(a: Args) -> Result<()> {
     match a.action {
-        Action::Repair { dir } => {
-            let r = repair(&dir)?;
+        Action::Repair { dir, out } => {
+            let r = repair(&dir, out.as_deref())?;
             println!(
                 "{}: {} messages{}",
-                dir.display(),
+                out.as_deref().unwrap_or(&dir).display(),
                 r.messages,
                 if r.was_cut {
                     " kept; the cut end was dropped"

@@ -315,7 +315,15 @@ mod tests {
         let mcap_path = bag.join("cut_0.mcap");
         let cut = std::fs::read(&mcap_path).unwrap();
         assert!(mcap::read::footer(&cut).is_err(), "the file is cut");
-        let r = crate::ros::bag::repair::repair(&bag).unwrap();
+        // Repaired into another folder: the cut one is left as it is.
+        let elsewhere = dir.path().join("repaired");
+        let r = crate::ros::bag::repair::repair(&bag, Some(&elsewhere)).unwrap();
+        assert_eq!((r.messages, r.was_cut), (6, true));
+        assert_eq!(std::fs::read(&mcap_path).unwrap(), cut);
+        let copy = std::fs::read(elsewhere.join("cut_0.mcap")).unwrap();
+        assert_eq!(mcap::MessageStream::new(&copy).unwrap().count(), 6);
+        assert!(elsewhere.join("metadata.yaml").exists());
+        let r = crate::ros::bag::repair::repair(&bag, None).unwrap();
         assert_eq!(r.messages, 6);
         assert!(r.was_cut);
         let whole = std::fs::read(&mcap_path).unwrap();
@@ -324,7 +332,7 @@ mod tests {
         let meta = std::fs::read_to_string(bag.join("metadata.yaml")).unwrap();
         assert!(meta.contains("message_count: 6"), "{meta}");
         // Repairing a whole recording keeps it as it is.
-        let r = crate::ros::bag::repair::repair(&bag).unwrap();
+        let r = crate::ros::bag::repair::repair(&bag, None).unwrap();
         assert_eq!((r.messages, r.was_cut), (6, false));
     }
 

@@ -4,7 +4,7 @@
 //! closes a chunk every epoch); the rest of the cut file is dropped.
 
 use std::collections::BTreeMap;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, Write};
 use std::path::Path;
 
 use mcap::read::{MessageStream, Options};
@@ -44,28 +44,104 @@ fn mcap_file(dir: &Path) -> Result<String, BagError> {
     }
 }
 
+/// What a rewrite read: the topics with their counts, the first and last
+/// log times, and whether the input was cut.
+struct Rewritten {
+    topics: Vec<Topic>,
+    first_ns: Option<u64>,
+    last_ns: u64,
+    was_cut: bool,
+}
+
 /// Rewrites the recording in `dir` with every message that can be read, and
-/// its `metadata.yaml` to match.
-pub fn repair(dir: &Path) -> Result<Repaired, BagError> {
+/// its `metadata.yaml` to match; or, with `out`, writes the repaired
+/// recording into the new folder `out` and leaves `dir` as it is. A write
+/// that fails (a full disk) changes nothing and says so in one line.
+pub fn repair(dir: &Path, out: Option<&Path>) -> Result<Repaired, BagError> {
     let name = mcap_file(dir)?;
     let path = dir.join(&name);
     let bytes = crate::files::read_limited(&path, 64 << 30)
         .map_err(|e| BagError::new(path.display(), e))?;
-    let stream = MessageStream::new_with_options(&bytes, Options::IgnoreEndMagic.into())
-        .map_err(|e| BagError::new(path.display(), format!("not an MCAP file: {e}")))?;
-    let tmp = dir.join(format!(".{name}.repair"));
+    let target = out.unwrap_or(dir);
+    if let Some(o) = out {
+        std::fs::create_dir(o)
+            .map_err(|e| BagError::new(o.display(), format!("cannot create: {e}")))?;
+    }
+    let tmp = target.join(format!(".{name}.repair"));
     let _ = std::fs::remove_file(&tmp);
+    let file = BufWriter::new(create_new(&tmp)?);
+    let r = match rewrite(&bytes, file) {
+        Ok(r) => r,
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(BagError::new(
+                tmp.display(),
+                format!(
+                    "{e}; nothing was changed{}",
+                    if out.is_none() {
+                        " (with --out DIR the repair goes to another disk)"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+    };
+    let dest = target.join(&name);
+    std::fs::rename(&tmp, &dest)
+        .map_err(|e| BagError::new(dest.display(), format!("cannot replace: {e}")))?;
+    write_metadata(target, &name, &r.topics, r.first_ns, r.last_ns)?;
+    Ok(Repaired {
+        messages: r.topics.iter().map(|t| t.count).sum(),
+        was_cut: r.was_cut,
+    })
+}
+
+/// Copies every readable message of the MCAP `bytes` into a new MCAP on
+/// `w`. On an error the half-written MCAP writer is forgotten, not dropped:
+/// its drop would finish the file, and mcap panics finishing after a failed
+/// write.
+fn rewrite<W: Write + Seek>(bytes: &[u8], w: W) -> Result<Rewritten, String> {
+    let stream = MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
+        .map_err(|e| format!("not an MCAP file: {e}"))?;
     let mut out = mcap::WriteOptions::new()
         .profile("ros2")
         .library("uavreg")
         .compression(None)
-        .create(BufWriter::new(create_new(&tmp)?))
-        .map_err(|e| BagError::new(tmp.display(), e))?;
+        .create(w)
+        .map_err(|e| with_sources(&e))?;
+    let copied = copy(stream, &mut out).and_then(|r| out.finish().map(|_| r));
+    match copied {
+        Ok(r) => Ok(r),
+        Err(e) => {
+            std::mem::forget(out);
+            Err(with_sources(&e))
+        }
+    }
+}
+
+/// `e` and its sources, `: `-joined (mcap's I/O error hides the OS's
+/// reason, such as "No space left on device", in its source).
+fn with_sources(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut next = e.source();
+    while let Some(c) = next {
+        s += &format!(": {c}");
+        next = c.source();
+    }
+    s
+}
+
+/// The messages of `stream` into `out`, up to the first that cannot be
+/// read.
+fn copy<W: Write + Seek>(
+    stream: MessageStream<'_>,
+    out: &mut mcap::Writer<W>,
+) -> Result<Rewritten, mcap::McapError> {
     let mut topics: Vec<Topic> = Vec::new();
     let mut channels: BTreeMap<u16, usize> = BTreeMap::new();
     let mut schemas: BTreeMap<String, u16> = BTreeMap::new();
     let (mut first_ns, mut last_ns, mut was_cut) = (None, 0u64, false);
-    let werr = |e: mcap::McapError| BagError::new(tmp.display(), e);
     for m in stream {
         let Ok(m) = m else {
             was_cut = true;
@@ -79,9 +155,7 @@ pub fn repair(dir: &Path) -> Result<Repaired, BagError> {
                         let id = match schemas.get(&sc.name) {
                             Some(&id) => id,
                             None => {
-                                let id = out
-                                    .add_schema(&sc.name, &sc.encoding, &sc.data)
-                                    .map_err(werr)?;
+                                let id = out.add_schema(&sc.name, &sc.encoding, &sc.data)?;
                                 schemas.insert(sc.name.clone(), id);
                                 id
                             }
@@ -90,14 +164,12 @@ pub fn repair(dir: &Path) -> Result<Repaired, BagError> {
                     }
                     None => (String::new(), 0),
                 };
-                let id = out
-                    .add_channel(
-                        schema_id,
-                        &m.channel.topic,
-                        &m.channel.message_encoding,
-                        &m.channel.metadata,
-                    )
-                    .map_err(werr)?;
+                let id = out.add_channel(
+                    schema_id,
+                    &m.channel.topic,
+                    &m.channel.message_encoding,
+                    &m.channel.metadata,
+                )?;
                 let best_effort = m
                     .channel
                     .metadata
@@ -120,18 +192,87 @@ pub fn repair(dir: &Path) -> Result<Repaired, BagError> {
             log_time: m.log_time,
             publish_time: m.publish_time,
         };
-        out.write_to_known_channel(&header, &m.data).map_err(werr)?;
+        out.write_to_known_channel(&header, &m.data)?;
         topics[k].count += 1;
         first_ns = Some(first_ns.map_or(m.log_time, |f: u64| f.min(m.log_time)));
         last_ns = last_ns.max(m.log_time);
     }
-    out.finish().map_err(werr)?;
-    drop(out);
-    std::fs::rename(&tmp, &path)
-        .map_err(|e| BagError::new(path.display(), format!("cannot replace: {e}")))?;
-    write_metadata(dir, &name, &topics, first_ns, last_ns)?;
-    Ok(Repaired {
-        messages: topics.iter().map(|t| t.count).sum(),
+    Ok(Rewritten {
+        topics,
+        first_ns,
+        last_ns,
         was_cut,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A writer with `room` bytes left, then "No space left on device".
+    struct Full {
+        inner: std::io::Cursor<Vec<u8>>,
+        room: usize,
+    }
+
+    impl Write for Full {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if buf.len() > self.room {
+                return Err(std::io::Error::from_raw_os_error(28)); // ENOSPC
+            }
+            self.room -= buf.len();
+            self.inner.write(buf)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    impl Seek for Full {
+        fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+            self.inner.seek(pos)
+        }
+    }
+
+    /// A small MCAP of `n` messages on one channel.
+    fn mcap_of(n: u64) -> Vec<u8> {
+        let mut buf = std::io::Cursor::new(Vec::new());
+        {
+            let mut w = mcap::WriteOptions::new().create(&mut buf).unwrap();
+            let ch = w
+                .add_channel(0, "/fleet/status", "cdr", &BTreeMap::new())
+                .unwrap();
+            for k in 0..n {
+                let h = mcap::records::MessageHeader {
+                    channel_id: ch,
+                    sequence: k as u32,
+                    log_time: k,
+                    publish_time: k,
+                };
+                w.write_to_known_channel(&h, &[7u8; 64]).unwrap();
+            }
+            w.finish().unwrap();
+        }
+        buf.into_inner()
+    }
+
+    #[test]
+    fn a_full_disk_is_an_error_not_a_panic() {
+        let bytes = mcap_of(200);
+        for room in [0, 10, 100, 1_000, 5_000] {
+            let full = Full {
+                inner: std::io::Cursor::new(Vec::new()),
+                room,
+            };
+            let e = rewrite(&bytes, full).err().expect("no room");
+            assert!(e.contains("No space left on device"), "{room}: {e}");
+            assert!(!e.contains('\n'));
+        }
+        let roomy = Full {
+            inner: std::io::Cursor::new(Vec::new()),
+            room: usize::MAX,
+        };
+        let r = rewrite(&bytes, roomy).unwrap();
+        assert_eq!((r.topics[0].count, r.was_cut), (200, false));
+    }
 }

@@ -16,7 +16,7 @@
 use std::path::Path;
 
 use ros2_client::ParameterValue;
-use yaml_rust2::{Yaml, YamlLoader};
+use yaml_rust2::{Event, Yaml, YamlLoader};
 
 use crate::ros::error::ArgsError;
 
@@ -24,8 +24,32 @@ use crate::ros::error::ArgsError;
 pub fn read(file: &Path, fqn: &str) -> Result<Vec<(String, ParameterValue)>, ArgsError> {
     let name = file.display().to_string();
     let bad = |reason: String| ArgsError::new(&name, format!("--params-file {name}: {reason}"));
-    let text = crate::files::read_text(file, crate::files::MAX_TEXT).map_err(|e| bad(e.0))?;
+    let text = crate::files::read_text(file, MAX_PARAMS_FILE).map_err(|e| bad(e.0))?;
     parse(&text, fqn).map_err(|e| bad(e.0))
+}
+
+/// The largest parameter file read, bytes (`ros2 param dump` of a node
+/// writes a few kB).
+pub const MAX_PARAMS_FILE: u64 = 1 << 20;
+
+/// Refuses YAML aliases (`*name`) before anything is built: rcl's parser
+/// refuses them too ("Will not support aliasing"), and expanded they make
+/// a 580-byte file into gigabytes (an alias bomb).
+fn no_aliases(text: &str) -> Result<(), ParamsError> {
+    let mut parser = yaml_rust2::parser::Parser::new_from_str(text);
+    loop {
+        match parser.next_token() {
+            Ok((Event::StreamEnd, _)) => return Ok(()),
+            Ok((Event::Alias(_), mark)) => {
+                return Err(ParamsError(format!(
+                    "line {}: YAML aliases (*name) are not supported, as rcl does not support them",
+                    mark.line()
+                )));
+            }
+            Ok(_) => {}
+            Err(e) => return Err(ParamsError(format!("not YAML: {e}"))),
+        }
+    }
 }
 
 /// What is wrong with a parameter file's content (the file is named by the
@@ -40,6 +64,7 @@ pub fn parse(text: &str, fqn: &str) -> Result<Vec<(String, ParameterValue)>, Par
 }
 
 fn parse_docs(text: &str, fqn: &str) -> Result<Vec<(String, ParameterValue)>, ParamsError> {
+    no_aliases(text)?;
     let docs =
         YamlLoader::load_from_str(text).map_err(|e| ParamsError(format!("not YAML: {e}")))?;
     let mut out = Vec::new();
@@ -185,6 +210,34 @@ fn array(name: &str, items: &[Yaml]) -> Result<ParameterValue, ParamsError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_alias_bomb_is_refused_before_it_expands() {
+        // Nine levels of nine aliases: 9^9 strings if expanded.
+        let mut y = String::from("a0: &a0 [\"lol\"]\n");
+        for k in 1..10 {
+            let refs: Vec<String> = (0..9).map(|_| format!("*a{}", k - 1)).collect();
+            y += &format!("a{k}: &a{k} [{}]\n", refs.join(", "));
+        }
+        let text = format!("/**:\n  ros__parameters:\n    x: 1\n{y}");
+        assert!(text.len() < 1000);
+        let t0 = std::time::Instant::now();
+        let e = parse(&text, "/ground_control").unwrap_err().0;
+        assert!(e.contains("aliases") && e.contains("line"), "{e}");
+        assert!(t0.elapsed().as_secs() < 2);
+        // An anchor alone is harmless and stays readable.
+        let ok = "/**:\n  ros__parameters: &p\n    stale_after: 4\n";
+        assert_eq!(parse(ok, "/ground_control").unwrap().len(), 1);
+    }
+
+    #[test]
+    fn a_params_file_over_a_mebibyte_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let big = dir.path().join("p.yaml");
+        std::fs::write(&big, "#".repeat(2 << 20)).unwrap();
+        let e = read(&big, "/ground_control").unwrap_err().to_string();
+        assert!(e.contains("more than the 1048576"), "{e}");
+    }
 
     #[test]
     fn patterns_match_as_rcl_does() {
