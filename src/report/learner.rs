@@ -156,32 +156,48 @@ fn pendulum(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
     Ok(())
 }
 
-/// One paper-recipe run: its sidecar and greedy tests (episode, SC).
+/// One paper-recipe run: its greedy tests (episode, SC), the last episode
+/// logged, and its sidecar once it has finished.
 struct PaperRun {
     seed: u64,
-    policy: Policy,
+    policy: Option<Policy>,
     tests: Vec<(f64, f64)>,
+    logged: (u64, u64, f64),
 }
 
-/// The paper-recipe runs of `scenario` in `dir`.
+/// The paper-recipe runs of `scenario` in `dir`, finished or in progress
+/// (a log without a sidecar yet).
 fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
-    runs(dir, scenario, ".toml")
+    runs(dir, scenario, ".log.csv")
         .into_iter()
-        .filter_map(|(seed, side)| {
-            let policy = Policy::load(&side).ok()?;
-            let log = read_csv(&side.with_extension("log.csv"))?;
+        .filter_map(|(seed, log_path)| {
+            let log = read_csv(&log_path)?;
             let num = |r: &Vec<String>, i: usize| r.get(i)?.parse::<f64>().ok();
             let tests = log
                 .iter()
                 .filter_map(|r| Some((num(r, 0)?, num(r, 9)?)))
                 .collect();
+            let last = log.last()?;
+            let logged = (num(last, 0)? as u64, num(last, 7)? as u64, num(last, 8)?);
+            let side = dir.join(format!("{scenario}-s{seed}.toml"));
             Some(PaperRun {
                 seed,
-                policy,
+                policy: Policy::load(&side).ok(),
                 tests,
+                logged,
             })
         })
         .collect()
+}
+
+/// Passive reaction's episode score on the scenario file `name`.
+fn passive_score(scenarios: &Path, name: &str) -> Result<f64, ReportError> {
+    use crate::control::passive::Passive;
+    let s = crate::scenario::Scenario::load(&scenarios.join(format!("{name}.toml")))?;
+    let mut env = crate::env::Env::new(std::sync::Arc::clone(&s.config));
+    let ep = crate::episode::run_episode(&mut env, &mut Passive::default());
+    let p = &s.config.params;
+    Ok(crate::measure::episode_score(&ep.served, p.beta, p.horizon))
 }
 
 /// The scenarios the paper's recipe is run on, in the paper's order.
@@ -196,49 +212,53 @@ const PAPER_RUNS: [&str; 7] = [
 ];
 
 /// The paper's recipe: per run, per scenario's curves, Table 2 by learning.
-fn recipe(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
+fn recipe(w: &mut String, scenarios: &Path, out: &Path, fig: &Path) -> Result<(), ReportError> {
     let dir = out.join("paper");
-    let all: Vec<(&str, Vec<PaperRun>)> = PAPER_RUNS
-        .iter()
-        .map(|s| (*s, paper_runs(&dir, s)))
-        .filter(|(_, r)| !r.is_empty())
-        .collect();
+    let mut all: Vec<(&str, f64, Vec<PaperRun>)> = Vec::new();
+    for s in PAPER_RUNS {
+        let rs = paper_runs(&dir, s);
+        if !rs.is_empty() {
+            all.push((s, passive_score(scenarios, s)?, rs));
+        }
+    }
     if all.is_empty() {
         return Ok(());
     }
     let _ = writeln!(
         w,
-        "### The paper's recipe (PSR-APC)\n\n`uavreg train --paper`: the blind state, polar actions, 400-300 ReLU/tanh, actor and critic lr 1e-4 with L2 1e-4, batch 512, τ = 0.001, γ = 0.9, exploration variance 0.6 decaying ×0.9995 per episode, the terminate edge rule, one update per collected step, and the APC host with one worker per core (2 here), for at most 10,000 episodes. The paper says the noise decays \"over time steps\"; per 100-step episode ×0.9995 a step would leave no noise after about 140 of its 10,000 episodes, so we read it per episode, which leaves σ² = 0.6·0.9995^10000 ≈ 0.004 at the end. The runs' files are in `results/paper/` (sidecar, weights, per-episode log); each sidecar gives its command. *best test* is the best greedy test episode (one every 10 episodes) over the run, as a share of passive reaction's episode score; *settled* the served count the chosen agent settles at.\n\n| scenario | seed | episodes | updates | wall time | best test / passive | settled | optimum | stopped |\n|---|---|---|---|---|---|---|---|---|"
+        "### The paper's recipe (PSR-APC)\n\n`uavreg train --paper`: the blind state, polar actions, 400-300 ReLU/tanh, actor and critic lr 1e-4 with L2 1e-4, batch 512, τ = 0.001, γ = 0.9, exploration variance 0.6 decaying ×0.9995 per episode, the terminate edge rule, one update per collected step, and the APC host with one worker per core (2 here), for at most 10,000 episodes. The paper says the noise decays \"over time steps\"; per 100-step episode ×0.9995 a step would leave no noise after about 140 of its 10,000 episodes, so we read it per episode, which leaves σ² = 0.6·0.9995^10000 ≈ 0.004 at the end. The runs' files are in `results/paper/` (per-episode log; sidecar and weights once a run has finished, each sidecar giving its command). A run still going is shown as far as it got: they take hours here and resume from their checkpoints (`train --resume`) across sessions. *best test* is the best greedy test episode (one every 10 episodes) so far, as a share of passive reaction's episode score; *settled* the served count the chosen agent settles at.\n\n| scenario | seed | episodes | updates | wall time | best test / passive | settled | optimum | state |\n|---|---|---|---|---|---|---|---|---|"
     );
-    for (s, rs) in &all {
+    for (s, passive, rs) in &all {
         for r in rs {
-            let m = &r.policy.meta;
             let best = r
                 .tests
                 .iter()
                 .map(|t| t.1)
                 .fold(f64::NEG_INFINITY, f64::max);
+            let (episodes, updates, wall) = r.logged;
+            let (settled, optimum, state) = match &r.policy {
+                Some(p) => (
+                    format!("{:.1}", p.meta.evaluation.settled_served),
+                    p.meta.evaluation.optimum.to_string(),
+                    "finished".to_string(),
+                ),
+                None => (
+                    "—".into(),
+                    "—".into(),
+                    format!("running ({episodes} of 10,000)"),
+                ),
+            };
             let _ = writeln!(
                 w,
-                "| {s} | {} | {} | {} | {:.1} h | {:.1}% | {:.1} | {} | {} |",
+                "| {s} | {} | {episodes} | {updates} | {:.1} h | {:.1}% | {settled} | {optimum} | {state} |",
                 r.seed,
-                m.training.episodes,
-                m.training.updates,
-                m.training.wall_time_s / 3600.0,
-                100.0 * best / m.evaluation.passive_score,
-                m.evaluation.settled_served,
-                m.evaluation.optimum,
-                if m.training.episodes >= 10_000 {
-                    "episode budget"
-                } else {
-                    "stopped early"
-                }
+                wall / 3600.0,
+                100.0 * best / passive,
             );
         }
     }
     let _ = writeln!(w);
-    for (s, rs) in &all {
-        let passive = rs[0].policy.meta.evaluation.passive_score;
+    for (s, passive, rs) in &all {
         let share = |v: &[(f64, f64)]| -> Vec<(f64, f64)> {
             v.iter().map(|&(e, y)| (e, 100.0 * y / passive)).collect()
         };
@@ -263,22 +283,28 @@ fn recipe(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
     }
     let _ = writeln!(
         w,
-        "The paper's convergence figures (its \"Convergence with 95% credit interval\" for N = 3..6 without dynamics, and for the quit and join cases) show the accumulated US score of the episode, smoothed over the latest 100 episodes, rising and settling in a narrow range within its 10,000 episodes, later for more UAVs. Ours show the greedy test episode's score instead of the noisy training episode's, so that a curve means what the policy would do.\n\n**Table 2 by learning.** The settled served count of each learned static policy, beside the paper's and our optimum. The paper's 56/71/80/88 are what its learned agents served; our σ (the hot spots' spread, docs/model.md) was calibrated so that our *optimum* reproduces them (57/73/81/87), not to what a learner reaches.\n\n| N | paper (learned) | our optimum | paper's recipe here (settled, mean over seeds) |\n|---|---|---|---|"
+        "The paper's convergence figures (its \"Convergence with 95% credit interval\" for N = 3..6 without dynamics, and for the quit and join cases) show the accumulated US score of the episode, smoothed over the latest 100 episodes, rising and settling in a narrow range within its 10,000 episodes, later for more UAVs. Ours show the greedy test episode's score instead of the noisy training episode's, so that a curve means what the policy would do.\n\n**Table 2 by learning.** The settled served count of each learned static policy (finished runs), beside the paper's and our optimum. The paper's 56/71/80/88 are what its learned agents served; our σ (the hot spots' spread, docs/model.md) was calibrated so that our *optimum* reproduces them (57/73/81/87), not to what a learner reaches.\n\n| N | paper (learned) | our optimum | paper's recipe here (settled, mean over finished seeds) |\n|---|---|---|---|"
     );
     for (n, paper) in PAPER_STATIC {
         let name = format!("static-n{n}");
-        let Some((_, rs)) = all.iter().find(|(s, _)| *s == name) else {
+        let finished: Vec<&Policy> = all
+            .iter()
+            .filter(|(s, _, _)| *s == name)
+            .flat_map(|(_, _, rs)| rs.iter().filter_map(|r| r.policy.as_ref()))
+            .collect();
+        let Some(first) = finished.first() else {
+            let _ = writeln!(w, "| {n} | {paper} | — | not finished |");
             continue;
         };
-        let settled: Vec<f64> = rs
+        let settled: Vec<f64> = finished
             .iter()
-            .map(|r| r.policy.meta.evaluation.settled_served)
+            .map(|p| p.meta.evaluation.settled_served)
             .collect();
         let (m, _) = mean_sd(&settled);
         let _ = writeln!(
             w,
             "| {n} | {paper} | {} | {m:.1} ({} seed{}) |",
-            rs[0].policy.meta.evaluation.optimum,
+            first.meta.evaluation.optimum,
             settled.len(),
             if settled.len() == 1 { "" } else { "s" }
         );
@@ -286,22 +312,22 @@ fn recipe(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
     let _ = writeln!(w);
     let gains: Vec<String> = all
         .iter()
-        .filter(|(s, _)| s.starts_with("quit") || s.starts_with("join"))
-        .flat_map(|(s, rs)| {
-            rs.iter().map(move |r| {
-                let g = r.policy.meta.evaluation.gain;
-                format!(
+        .filter(|(s, _, _)| s.starts_with("quit") || s.starts_with("join"))
+        .flat_map(|(s, _, rs)| {
+            rs.iter().filter_map(move |r| {
+                let g = r.policy.as_ref()?.meta.evaluation.gain;
+                Some(format!(
                     "| {s} | {} | {} |",
                     r.seed,
                     g.map_or("—".into(), |g| format!("{:+.2}%", 100.0 * g))
-                )
+                ))
             })
         })
         .collect();
     if !gains.is_empty() {
         let _ = writeln!(
             w,
-            "**Quit and join.** The transition gain of the paper-recipe policy over passive reaction (measured as in \"UAV quit and join\" above, whose *paper* column gives the paper's).\n\n| scenario | seed | transition gain |\n|---|---|---|\n{}\n",
+            "**Quit and join.** The transition gain of the finished paper-recipe policies over passive reaction (measured as in \"UAV quit and join\" above, whose *paper* column gives the paper's).\n\n| scenario | seed | transition gain |\n|---|---|---|\n{}\n",
             gains.join("\n")
         );
     }
@@ -309,12 +335,17 @@ fn recipe(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
 }
 
 /// The section.
-pub fn section(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
+pub fn section(
+    w: &mut String,
+    scenarios: &Path,
+    out: &Path,
+    fig: &Path,
+) -> Result<(), ReportError> {
     let before = w.len();
     let _ = writeln!(w, "## The paper's learner\n");
     let head = w.len();
     pendulum(w, out, fig)?;
-    recipe(w, out, fig)?;
+    recipe(w, scenarios, out, fig)?;
     if w.len() == head {
         w.truncate(before);
     }

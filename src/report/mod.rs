@@ -210,7 +210,7 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, ReportError> {
     static_optimum_table(&mut md, &rows);
     ablation(&mut md, &inputs.out);
     network_size(&mut md, &inputs.out);
-    learner::section(&mut md, &inputs.out, &fig)?;
+    learner::section(&mut md, &inputs.scenarios, &inputs.out, &fig)?;
     dynamic_users(&mut md, &rows, &fig)?;
     chain::section(&mut md, inputs, &fig)?;
     shipped(&mut md, &rows, inputs);

@@ -2,20 +2,20 @@
 //! μ, critic Q, their targets μ', Q', Adam, soft target updates; with `td3`
 //! the TD3 variant (Fujimoto et al. 2018): twin critics, target policy
 //! smoothing and delayed actor updates. The imitation term of the warm start
-//! can stay in the actor's loss, decayed and Q-filtered.
+//! can stay in the actor's loss, decayed and Q-filtered (`imitation`); a
+//! checkpoint reads and restores the whole learner (`state`).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use tch::{Device, Kind, Tensor, nn};
 
-use std::collections::HashMap;
+mod imitation;
+mod state;
 
-use serde::{Deserialize, Serialize};
+pub use state::LearnerState;
 
 use super::adam::Adam;
-use super::rng_state::RngState;
-
 use super::config::TrainConfig;
 use super::error::TrainError;
 use super::nets::{ActorNet, CriticNet};
@@ -54,18 +54,6 @@ pub fn seeded<T>(seed: u64, f: impl FnOnce() -> T) -> T {
         .unwrap_or_else(std::sync::PoisonError::into_inner);
     tch::manual_seed(seed as i64);
     f()
-}
-
-/// A learner's counters and random stream, as a checkpoint keeps them
-/// beside its tensors.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LearnerState {
-    /// Gradient updates made.
-    pub updates: u64,
-    /// Each Adam's step count: actor, critic (and TD3's second critic).
-    pub adam_steps: Vec<i64>,
-    /// The target noise's stream.
-    pub rng: RngState,
 }
 
 /// Losses of one update.
@@ -280,68 +268,6 @@ impl Learner {
         loss.double_value(&[])
     }
 
-    /// The demonstrated actions in actor space for `label` rows ([B, 3N]).
-    fn demo_actions(&self, lab: &Tensor) -> Tensor {
-        let k = self.adim / 2;
-        let (cos_t, sin_t, ad_t) = (
-            lab.narrow(1, 0, k),
-            lab.narrow(1, k, k),
-            lab.narrow(1, 2 * k, k),
-        );
-        match self.decoding {
-            ActionDecoding::Polar => {
-                let alpha = sin_t.atan2(&cos_t).remainder(2.0 * std::f64::consts::PI);
-                Tensor::cat(&[alpha / std::f64::consts::PI - 1.0, ad_t], 1)
-            }
-            ActionDecoding::Cartesian => {
-                let d = (ad_t + 1.0) * 0.5;
-                Tensor::cat(&[&d * cos_t, d * sin_t], 1)
-            }
-        }
-    }
-
-    /// The imitation loss of the actor on demonstrated states `s` ([B, sdim])
-    /// with labels `label` (row-major [B, 3N]: cos α*, sin α* and the distance
-    /// output a_d* = 2d*/d_max − 1 per UAV): (a_d − a_d*)², plus
-    /// d*·|u(α) − u(α*)|² with u the unit vector (no seam at α = 0 ≡ 2π),
-    /// plus, for hover labels only, relu(z_d − Z_HOVER)² on the distance
-    /// output before its tanh. The last term matters: on the tanh output the
-    /// gradient toward −1 vanishes, the actor settled at d ≈ 0.05 per slot and
-    /// crept off the optimum (quit-n5: 81 → 72 served within 3 epochs).
-    ///
-    /// Under the cartesian decoding the label is the point (a_x*, a_y*) =
-    /// d*/d_max·(cos α*, sin α*) and the loss its squared distance from the
-    /// output: hovering is the zero output, nothing saturates. Returns the
-    /// loss per row, [B].
-    fn imitation_loss(&self, s: &Tensor, label: &[f32]) -> Tensor {
-        /// tanh(−4) = −0.99933: d ≤ 3.4e-4 units per slot.
-        const Z_HOVER: f64 = -4.0;
-        let n = s.size()[0];
-        let k = self.adim / 2;
-        let lab = Tensor::from_slice(label).view([n, 3 * k]);
-        let z = self.actor.0.forward_linear(s);
-        let out = z.tanh();
-        if self.decoding == ActionDecoding::Cartesian {
-            let target = self.demo_actions(&lab);
-            return (out - target).square().mean_dim(1, false, Kind::Float);
-        }
-        let alpha = (out.narrow(1, 0, k) + 1.0) * std::f64::consts::PI;
-        let (cos_t, sin_t, ad_t) = (
-            lab.narrow(1, 0, k),
-            lab.narrow(1, k, k),
-            lab.narrow(1, 2 * k, k),
-        );
-        let d_t = (&ad_t + 1.0) * 0.5;
-        let dir = (alpha.cos() - cos_t).square() + (alpha.sin() - sin_t).square();
-        let hover = ad_t.le(-0.999).to_kind(Kind::Float);
-        let saturate = hover * (z.narrow(1, k, k) - Z_HOVER).relu().square();
-        (out.narrow(1, k, k) - &ad_t)
-            .square()
-            .mean_dim(1, false, Kind::Float)
-            + (d_t * dir).mean_dim(1, false, Kind::Float)
-            + saturate.mean_dim(1, false, Kind::Float)
-    }
-
     /// One update on `b`: the critics' TD step; then, past the critic
     /// warm-up and on every `policy_delay`-th update, the actor along
     /// ∇_a Q(s, μ(s)) — plus `weight`·bc_decay^updates × the imitation loss
@@ -429,106 +355,6 @@ impl Learner {
                 .forward(&Tensor::from_slice(s).view([n, self.sdim]))
         });
         Vec::<f32>::try_from(t.flatten(0, -1)).expect("f32 output")
-    }
-
-    /// The whole state a checkpoint needs: the counters and the target
-    /// noise's stream, and every network's, target's and Adam moment's
-    /// tensors by name.
-    pub fn state(&self) -> (LearnerState, Vec<(String, Tensor)>) {
-        let mut tensors = Vec::new();
-        let mut stores = vec![
-            ("actor", &self.actor_vs),
-            ("actor_t", &self.actor_t_vs),
-            ("critic", &self.critic_vs),
-            ("critic_t", &self.critic_t_vs),
-        ];
-        if let Some(t) = &self.twin {
-            stores.push(("twin", &t.vs));
-            stores.push(("twin_t", &t.t_vs));
-        }
-        for (prefix, vs) in stores {
-            for (name, t) in vs.variables() {
-                tensors.push((format!("{prefix}.{name}"), t));
-            }
-        }
-        let mut steps = Vec::new();
-        let mut opts = vec![
-            ("opt.actor", &self.actor_opt),
-            ("opt.critic", &self.critic_opt),
-        ];
-        if let Some(t) = &self.twin {
-            opts.push(("opt.twin", &t.opt));
-        }
-        for (prefix, opt) in opts {
-            let (step, moments) = opt.state(prefix);
-            steps.push(step);
-            tensors.extend(moments);
-        }
-        let state = LearnerState {
-            updates: self.updates,
-            adam_steps: steps,
-            rng: RngState::of(&self.rng),
-        };
-        (state, tensors)
-    }
-
-    /// Restores what [`Learner::state`] gave, into a learner built with
-    /// the same configuration; the error names what does not fit.
-    pub fn restore(
-        &mut self,
-        state: &LearnerState,
-        saved: &HashMap<String, Tensor>,
-    ) -> Result<(), TrainError> {
-        let bad = |m: String| TrainError::Checkpoint(m);
-        let mut stores = vec![
-            ("actor", &mut self.actor_vs),
-            ("actor_t", &mut self.actor_t_vs),
-            ("critic", &mut self.critic_vs),
-            ("critic_t", &mut self.critic_t_vs),
-        ];
-        if let Some(t) = &mut self.twin {
-            stores.push(("twin", &mut t.vs));
-            stores.push(("twin_t", &mut t.t_vs));
-        }
-        for (prefix, vs) in stores {
-            for (name, mut t) in vs.variables() {
-                let key = format!("{prefix}.{name}");
-                let src = saved
-                    .get(&key)
-                    .ok_or_else(|| bad(format!("no tensor {key}")))?;
-                if src.size() != t.size() {
-                    return Err(bad(format!(
-                        "{key}: shape {:?}, the configuration makes {:?}",
-                        src.size(),
-                        t.size()
-                    )));
-                }
-                tch::no_grad(|| t.copy_(src));
-            }
-        }
-        let mut opts = vec![
-            ("opt.actor", &mut self.actor_opt),
-            ("opt.critic", &mut self.critic_opt),
-        ];
-        if let Some(t) = &mut self.twin {
-            opts.push(("opt.twin", &mut t.opt));
-        }
-        if opts.len() != state.adam_steps.len() {
-            return Err(bad(format!(
-                "{} optimisers saved, the configuration has {}",
-                state.adam_steps.len(),
-                opts.len()
-            )));
-        }
-        for ((prefix, opt), &step) in opts.into_iter().zip(&state.adam_steps) {
-            opt.restore(prefix, step, saved).map_err(bad)?;
-        }
-        self.rng = state
-            .rng
-            .try_rng()
-            .ok_or_else(|| bad("the learner's random stream is malformed".into()))?;
-        self.updates = state.updates;
-        Ok(())
     }
 
     /// The critic's variable store (for checks).
