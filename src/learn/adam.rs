@@ -75,23 +75,28 @@ impl Adam {
         self.step += 1;
         let t = self.step as f64;
         let (bc1, bc2) = (1.0 - BETA1.powf(t), 1.0 - BETA2.powf(t));
+        // torch.optim.Adam's single-tensor step, op for op, in place where
+        // torch is: m.lerp_(g, 1 − β₁); v.mul_(β₂).addcmul_(g, g, 1 − β₂);
+        // denom = √v / √(1 − β₂ᵗ) + ε; p.addcdiv_(m, denom, −lr / (1 − β₁ᵗ)).
+        let step_size = self.lr / bc1;
+        let bc2_sqrt = bc2.sqrt();
         tch::no_grad(|| {
             for (_, p, m, v) in &mut self.slots {
                 let g = p.grad();
                 if !g.defined() {
                     continue;
                 }
-                let g = if self.wd != 0.0 {
-                    &g + &*p * self.wd
-                } else {
-                    g
-                };
-                *m *= BETA1;
-                *m += &g * (1.0 - BETA1);
+                let g = if self.wd != 0.0 { &g + &*p * self.wd } else { g };
+                let _ = m.lerp_(&g, 1.0 - BETA1);
                 *v *= BETA2;
-                *v += g.square() * (1.0 - BETA2);
-                let denom = (&*v / bc2).sqrt() + EPS;
-                *p -= &*m / &denom * (self.lr / bc1);
+                let _ = v.addcmul_(&g, &(&g * (1.0 - BETA2)));
+                if step_size == 0.0 {
+                    continue; // lr 0: the moments move, the parameter not
+                }
+                let mut denom = v.sqrt();
+                denom *= -1.0 / (bc2_sqrt * step_size);
+                denom += -EPS / step_size;
+                let _ = p.addcdiv_(m, &denom);
             }
         });
     }
