@@ -86,7 +86,11 @@ impl Adam {
                 if !g.defined() {
                     continue;
                 }
-                let g = if self.wd != 0.0 { &g + &*p * self.wd } else { g };
+                let g = if self.wd != 0.0 {
+                    &g + &*p * self.wd
+                } else {
+                    g
+                };
                 let _ = m.lerp_(&g, 1.0 - BETA1);
                 *v *= BETA2;
                 let _ = v.addcmul_(&g, &(&g * (1.0 - BETA2)));

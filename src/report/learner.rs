@@ -55,8 +55,17 @@ fn mean_ci(v: &[f64]) -> (f64, f64) {
     (m, half)
 }
 
-/// Per index, the mean over `curves` (those long enough) and its 95% band.
-fn banded(label: &str, curves: &[Vec<(f64, f64)>]) -> Series {
+/// The band drawn around a mean over seeds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Band {
+    /// The 95% t-interval of the mean.
+    Ci95,
+    /// The lowest and highest seed.
+    Range,
+}
+
+/// Per index, the mean over `curves` (those long enough) and its band.
+fn banded(label: &str, curves: &[Vec<(f64, f64)>], band: Band) -> Series {
     let len = curves.iter().map(Vec::len).min().unwrap_or(0);
     let mut s = Series {
         label: label.into(),
@@ -69,7 +78,14 @@ fn banded(label: &str, curves: &[Vec<(f64, f64)>]) -> Series {
         let (m, h) = mean_ci(&ys);
         s.points.push((x, m));
         if curves.len() > 1 {
-            s.band.push((x, m - h, m + h));
+            let (lo, hi) = match band {
+                Band::Ci95 => (m - h, m + h),
+                Band::Range => (
+                    ys.iter().copied().fold(f64::INFINITY, f64::min),
+                    ys.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                ),
+            };
+            s.band.push((x, lo, hi));
         }
     }
     s
@@ -85,6 +101,7 @@ fn pendulum(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
         w,
         "### Checked against a peer: Pendulum-v1\n\nBefore asking whether the paper's recipe learns our task, we check that our learner learns one that is not ours. `learn::pendulum` is Gymnasium's Pendulum-v1, equal to PyPI gymnasium 1.2.3's to the bit over whole episodes of random torques (`tests/pendulum.rs`). `uavreg pendulum` trains our DDPG or TD3 (tch) on it stepped as CleanRL's `ddpg_continuous_action.py` and `td3_continuous_action.py` step it, with CleanRL's hyper-parameters (256-256, Adam 3e-4, batch 256, τ = 0.005, γ = 0.99, exploration sd 0.1 of the torque range, TD3 smoothing 0.2 clipped to 0.5, delay 2); `bringup/peers/cleanrl-pendulum.sh` runs CleanRL's own files (`vendor/cleanrl`, unmodified) with the same steps on the same machine and the same torch. *final return* is the mean return of a run's last {LAST} training episodes; *within CleanRL's band* means our mean over the seeds lies within one standard deviation of CleanRL's. The differences that remain are listed in `src/learn/pendulum_run.rs`.\n\n| algorithm | implementation | seeds | steps | final return (mean ± sd) | within CleanRL's band |\n|---|---|---|---|---|---|"
     );
+    let mut figures = Vec::new();
     for algo in ["ddpg", "td3"] {
         let mut finals = Vec::new();
         let mut curves = Vec::new();
@@ -115,6 +132,7 @@ fn pendulum(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
                             .collect()
                     })
                     .collect::<Vec<_>>(),
+                Band::Range,
             ));
             finals.push((who, f, rs.first().map_or(0, |r| 200 * r.len())));
         }
@@ -144,15 +162,16 @@ fn pendulum(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
         plot::lines(
             &fig.join(&name),
             &format!(
-                "Pendulum-v1, {}: episode return (mean, 95% band over seeds)",
+                "Pendulum-v1, {}: episode return (mean; band: lowest to highest seed)",
                 algo.to_uppercase()
             ),
             "environment step",
             "episode return",
             &curves,
         )?;
-        let _ = writeln!(w, "\n![Pendulum {algo}](fig/{name})\n");
+        figures.push(format!("![Pendulum {algo}](fig/{name})"));
     }
+    let _ = writeln!(w, "\n{}\n", figures.join("\n\n"));
     Ok(())
 }
 
@@ -188,6 +207,22 @@ fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
             })
         })
         .collect()
+}
+
+/// The static optimum's served count on the scenario file `name`.
+fn static_optimum_of(scenarios: &Path, name: &str) -> Result<usize, ReportError> {
+    use crate::control::optimum::{SearchConfig, static_optimum};
+    let s = crate::scenario::Scenario::load(&scenarios.join(format!("{name}.toml")))?;
+    let c = &s.config;
+    Ok(static_optimum(
+        &crate::model::AccessModel::new(&c.params),
+        c.crowd.initial(),
+        c.uavs.len(),
+        c.params.area_side,
+        &SearchConfig::default(),
+        None,
+    )
+    .served)
 }
 
 /// Passive reaction's episode score on the scenario file `name`.
@@ -226,7 +261,7 @@ fn recipe(w: &mut String, scenarios: &Path, out: &Path, fig: &Path) -> Result<()
     }
     let _ = writeln!(
         w,
-        "### The paper's recipe (PSR-APC)\n\n`uavreg train --paper`: the blind state, polar actions, 400-300 ReLU/tanh, actor and critic lr 1e-4 with L2 1e-4, batch 512, τ = 0.001, γ = 0.9, exploration variance 0.6 decaying ×0.9995 per episode, the terminate edge rule, one update per collected step, and the APC host with one worker per core (2 here), for at most 10,000 episodes. The paper says the noise decays \"over time steps\"; per 100-step episode ×0.9995 a step would leave no noise after about 140 of its 10,000 episodes, so we read it per episode, which leaves σ² = 0.6·0.9995^10000 ≈ 0.004 at the end. The runs' files are in `results/paper/` (per-episode log; sidecar and weights once a run has finished, each sidecar giving its command). A run still going is shown as far as it got: they take hours here and resume from their checkpoints (`train --resume`) across sessions. *best test* is the best greedy test episode (one every 10 episodes) so far, as a share of passive reaction's episode score; *settled* the served count the chosen agent settles at.\n\n| scenario | seed | episodes | updates | wall time | best test / passive | settled | optimum | state |\n|---|---|---|---|---|---|---|---|---|"
+        "### The paper's recipe (PSR-APC)\n\n`uavreg train --paper`: the blind state, polar actions, 400-300 ReLU/tanh, actor and critic lr 1e-4 with L2 1e-4, batch 512, τ = 0.001, γ = 0.9, exploration variance 0.6 decaying ×0.9995 per episode, the terminate edge rule, one update per collected step, and the APC host with one worker per core (2 here), for at most 10,000 episodes. The paper says the noise decays \"over time steps\"; per 100-step episode ×0.9995 a step would leave no noise after about 140 of its 10,000 episodes, so we read it per episode, which leaves σ² = 0.6·0.9995^10000 ≈ 0.004 at the end. The runs' files are in `results/paper/` (per-episode log; sidecar and weights once a run has finished, each sidecar giving its command). A run still going is shown as far as it got: they take hours here and resume from their checkpoints (`train --resume`) across sessions. *best test* is the best greedy test episode (one every 10 episodes) so far, as a share of passive reaction's episode score; *settled* the served count the chosen agent settles at; the wall time is elapsed time on the shared 2-core machine, pauses included.\n\n| scenario | seed | episodes | updates | wall time | best test / passive | settled | optimum | state |\n|---|---|---|---|---|---|---|---|---|"
     );
     for (s, passive, rs) in &all {
         for r in rs {
@@ -277,7 +312,7 @@ fn recipe(w: &mut String, scenarios: &Path, out: &Path, fig: &Path) -> Result<()
             ),
             "episode",
             "greedy test SC / passive (%)",
-            &[banded("greedy test", &tests)],
+            &[banded("greedy test", &tests, Band::Ci95)],
         )?;
         let _ = writeln!(w, "![{s}: paper's recipe](fig/{name})\n");
     }
@@ -292,22 +327,23 @@ fn recipe(w: &mut String, scenarios: &Path, out: &Path, fig: &Path) -> Result<()
             .filter(|(s, _, _)| *s == name)
             .flat_map(|(_, _, rs)| rs.iter().filter_map(|r| r.policy.as_ref()))
             .collect();
-        let Some(first) = finished.first() else {
-            let _ = writeln!(w, "| {n} | {paper} | — | not finished |");
-            continue;
+        let optimum = static_optimum_of(scenarios, &name)?;
+        let here = if finished.is_empty() {
+            let running = all.iter().any(|(s, _, _)| *s == name);
+            (if running { "running" } else { "not run yet" }).to_string()
+        } else {
+            let settled: Vec<f64> = finished
+                .iter()
+                .map(|p| p.meta.evaluation.settled_served)
+                .collect();
+            let (m, _) = mean_sd(&settled);
+            format!(
+                "{m:.1} ({} seed{})",
+                settled.len(),
+                if settled.len() == 1 { "" } else { "s" }
+            )
         };
-        let settled: Vec<f64> = finished
-            .iter()
-            .map(|p| p.meta.evaluation.settled_served)
-            .collect();
-        let (m, _) = mean_sd(&settled);
-        let _ = writeln!(
-            w,
-            "| {n} | {paper} | {} | {m:.1} ({} seed{}) |",
-            first.meta.evaluation.optimum,
-            settled.len(),
-            if settled.len() == 1 { "" } else { "s" }
-        );
+        let _ = writeln!(w, "| {n} | {paper} | {optimum} | {here} |");
     }
     let _ = writeln!(w);
     let gains: Vec<String> = all

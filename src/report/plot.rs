@@ -63,7 +63,13 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
-fn range(series: &[Series], f: impl Fn(&(f64, f64)) -> f64) -> (f64, f64) {
+/// The span of the series along one axis: `f` picks a point's coordinate,
+/// `fb` a band entry's (low, high) on that axis.
+fn range(
+    series: &[Series],
+    f: impl Fn(&(f64, f64)) -> f64,
+    fb: impl Fn(&(f64, f64, f64)) -> (f64, f64),
+) -> (f64, f64) {
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for s in series {
@@ -72,8 +78,9 @@ fn range(series: &[Series], f: impl Fn(&(f64, f64)) -> f64) -> (f64, f64) {
             hi = hi.max(f(p));
         }
         for b in &s.band {
-            lo = lo.min(b.1);
-            hi = hi.max(b.2);
+            let (l, h) = fb(b);
+            lo = lo.min(l);
+            hi = hi.max(h);
         }
     }
     if !lo.is_finite() {
@@ -117,8 +124,8 @@ pub fn lines_marked(
 ) -> Result<(), PlotError> {
     let root = SVGBackend::new(path, (720, 380)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| PlotError::new(path, e))?;
-    let (x0, x1) = range(series, |p| p.0);
-    let (y0, y1) = range(series, |p| p.1);
+    let (x0, x1) = range(series, |p| p.0, |b| (b.0, b.0));
+    let (y0, y1) = range(series, |p| p.1, |b| (b.1, b.2));
     let pad = 0.05 * (y1 - y0);
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 18))
