@@ -387,3 +387,56 @@ pub fn section(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Writes a Pendulum run whose 75 episodes all return `r`.
+    fn run(dir: &Path, name: &str, r: f64) {
+        let rows: String = (0..75)
+            .map(|k| format!("{},{r}\n", 200 * k + 199))
+            .collect();
+        std::fs::write(
+            dir.join(name),
+            format!("global_step,episodic_return\n{rows}"),
+        )
+        .unwrap();
+    }
+
+    #[test]
+    fn the_pendulum_verdict_follows_cleanrls_band() {
+        let out = tempfile::tempdir().unwrap();
+        let fig = out.path().join("fig");
+        std::fs::create_dir_all(&fig).unwrap();
+        let dir = out.path().join("pendulum");
+        std::fs::create_dir_all(&dir).unwrap();
+        // CleanRL: −150, −200, −250 (sd 50). Ours: DDPG at −190 (inside),
+        // TD3 at −300 (outside).
+        for (s, r) in [(1, -150.0), (2, -200.0), (3, -250.0)] {
+            run(&dir, &format!("cleanrl-ddpg-s{s}.csv"), r);
+            run(&dir, &format!("cleanrl-td3-s{s}.csv"), r);
+            run(&dir, &format!("ours-ddpg-s{s}.csv"), -190.0);
+            run(&dir, &format!("ours-td3-s{s}.csv"), -300.0);
+        }
+        let mut w = String::new();
+        pendulum(&mut w, out.path(), &fig).unwrap();
+        let row = |algo: &str| {
+            w.lines()
+                .find(|l| l.starts_with(&format!("| {algo} | ours |")))
+                .unwrap()
+                .to_string()
+        };
+        assert!(row("DDPG").contains("| yes (+10.0"), "{w}");
+        assert!(row("TD3").contains("**no** (-100.0"), "{w}");
+        assert!(
+            w.contains("| DDPG | cleanrl | 3 | 15000 | -200.0 ± 50.0 |"),
+            "{w}"
+        );
+        assert!(fig.join("pendulum-td3.svg").exists());
+        // No runs: no section.
+        let mut none = String::new();
+        section(&mut none, out.path(), &out.path().join("nothing"), &fig).unwrap();
+        assert!(none.is_empty());
+    }
+}
