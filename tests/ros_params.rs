@@ -212,3 +212,100 @@ fn parameter_services_answer_an_rmw_cyclonedds_client() {
     assert_eq!(d[2]["name"], "policy");
     assert_eq!(d[2]["read_only"], true);
 }
+
+#[test]
+fn an_epoch_period_set_during_a_run_waits_for_the_next_run() {
+    // A stranger's one set_parameters of epoch_period in the middle of a
+    // run used to change the epoch numbers of the run's stamps under it,
+    // and the run was lost. Now the run goes on with its period, every UAV
+    // commanded in every epoch, and the new value waits for the next run.
+    let domain = common::unique_domain(2);
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(common::file("bringup/scenarios/quit-n5.toml")).unwrap();
+    let fast = dir.path().join("fast.toml");
+    std::fs::write(
+        &fast,
+        format!("{base}\n[params]\nslot_s = 0.25\nmax_move_time_s = 0.225\nspeed_kmh = 2000.0\nhorizon = 8\n"),
+    )
+    .unwrap();
+    let gc = common::uavreg(
+        domain,
+        &[
+            "ground-control",
+            "--policy",
+            common::BLIND_QUIT_N5,
+            "--epoch-period",
+            "0.25",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let ctx = Context::with_options(ContextOptions::new().domain_id(domain)).unwrap();
+    let mut node = ctx
+        .new_node(NodeName::new("/", "stranger").unwrap(), NodeOptions::new())
+        .unwrap();
+    let spinner = node.spinner().unwrap();
+    std::thread::spawn(move || futures::executor::block_on(spinner.spin()));
+    let qos = QosProfile::publisher_default().history(History::KeepLast { depth: 1 });
+    let set = node
+        .create_client::<SetParametersRequest, SetParametersResponse>(
+            ServiceMapping::Enhanced,
+            &Name::new("/ground_control", "set_parameters").unwrap(),
+            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+            qos.clone(),
+            qos,
+        )
+        .unwrap();
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        tokio::time::timeout(Duration::from_secs(20), set.wait_for_service(&node))
+            .await
+            .expect("the service appears");
+    });
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            common::s(&fast),
+            "--lockstep",
+            "false",
+            "--json",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    // Into the run (8 epochs of 0.25 s), then the change.
+    std::thread::sleep(Duration::from_millis(1000));
+    let r = rt.block_on(call(
+        &node,
+        &set,
+        SetParametersRequest {
+            parameter: vec![
+                Parameter {
+                    name: "epoch_period".into(),
+                    value: ParameterValue::Double(0.5),
+                }
+                .into(),
+            ],
+        },
+    ));
+    assert!(r.results[0].successful, "{}", r.results[0].reason);
+    let (ok, out, err) = common::finish(fleet, Duration::from_secs(60));
+    common::signal(&gc, 2);
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+    assert!(ok, "{err}");
+    assert!(gc_ok, "{gc_err}");
+    let run: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let commands: Vec<usize> = serde_json::from_value(run["commands"].clone()).unwrap();
+    assert_eq!(commands, vec![5; 8], "{err}\n{gc_err}");
+    assert!(
+        gc_err.contains("take effect when the next run starts"),
+        "{gc_err}"
+    );
+}

@@ -416,6 +416,8 @@ struct Control<'a> {
     /// Epochs with some state in, and when the first one came.
     pending: BTreeMap<u32, Instant>,
     checked_fleet: bool,
+    /// Whether the deferral of a changed run constant was said this run.
+    deferred_said: bool,
     /// The writer of the last `/fleet/status`.
     fleet_writer: Option<ros2_client::gid::Gid>,
     /// The readings dropped as back in time since the last one that was
@@ -704,10 +706,51 @@ impl Control<'_> {
         true
     }
 
+    /// Applies `epoch_period` and `battery_capacity` as set through the
+    /// parameter services, between runs only: changed in the middle of a
+    /// run, the epoch numbers of its stamps or the E of its states would
+    /// jump, and the run would be lost (a stranger's one `set_parameters`
+    /// ended a run). A value set during a run takes effect when the next run
+    /// starts, and says so once.
+    fn apply_run_constants(&mut self) {
+        let node = &self.ros.node;
+        let period = gc::EPOCH_PERIOD
+            .read(node)
+            .filter(|&t| t != self.decider.config().epoch_period);
+        let capacity = gc::BATTERY_CAPACITY
+            .read(node)
+            .filter(|&e| e != self.decider.config().battery_capacity);
+        if period.is_none() && capacity.is_none() {
+            self.deferred_said = false;
+            return;
+        }
+        if let Some(e) = self.decider.decided() {
+            if !self.deferred_said {
+                self.deferred_said = true;
+                self.ros.warn(&format!(
+                    "epoch_period / battery_capacity changed during a run (epoch {e} decided): they take effect when the next run starts"
+                ));
+            }
+            return;
+        }
+        if let Some(t) = period
+            && self.decider.set_epoch_period(t).is_ok()
+        {
+            self.ros.info(&format!("epoch_period = {t} s"));
+        }
+        if let Some(e) = capacity
+            && self.decider.set_battery_capacity(e).is_ok()
+        {
+            self.ros.info(&format!("battery_capacity = {e} unit·s"));
+        }
+        self.deferred_said = false;
+    }
+
     /// Forgets the run (time went back: a restarted simulation) and says why.
     fn new_run(&mut self, why: &str) {
         self.ros.warn(&format!("{why}: a new run, starting over"));
         self.decider.restart();
+        self.apply_run_constants();
         self.pending.clear();
         self.checked_fleet = false;
         // The readings held back were the new run's first ones.
@@ -719,18 +762,8 @@ impl Control<'_> {
     /// Applies parameters set through the services, then decides the newest
     /// epoch that waited past the decision timeout.
     fn on_tick(&mut self) {
+        self.apply_run_constants();
         let node = &self.ros.node;
-        if let Some(t) = gc::EPOCH_PERIOD.read(node)
-            && t != self.decider.config().epoch_period
-            && self.decider.set_epoch_period(t).is_ok()
-        {
-            self.ros.info(&format!("epoch_period = {t} s"));
-        }
-        if let Some(e) = gc::BATTERY_CAPACITY.read(node)
-            && e != self.decider.config().battery_capacity
-        {
-            let _ = self.decider.set_battery_capacity(e);
-        }
         self.decider.set_stale_after(stale_after(node));
         let timeout = gc::DECISION_TIMEOUT
             .read(node)
@@ -799,6 +832,7 @@ pub fn run(
         decider,
         pending: BTreeMap::new(),
         checked_fleet: false,
+        deferred_said: false,
         fleet_writer: None,
         held_back: Vec::new(),
         report: GroundControlReport::default(),
