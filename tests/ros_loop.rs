@@ -1039,7 +1039,10 @@ fn ground_control_stops_when_the_fleet_is_not_the_policys() {
     let (ok, _, err) = common::finish(gc, Duration::from_secs(30));
     // Its controller gone, lockstep fleet_sim stops with one line.
     let (fleet_ok, _, fleet_err) = common::finish(fleet, Duration::from_secs(30));
-    assert!(!fleet_ok, "fleet_sim kept running without a controller");
+    assert!(
+        !fleet_ok,
+        "fleet_sim kept running without a controller:\n{fleet_err}\nground_control:\n{err}"
+    );
     assert!(
         fleet_err
             .lines()
