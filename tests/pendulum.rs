@@ -2,44 +2,19 @@
 //! random torques (some past the ±2 limit) from random states, through the
 //! 200-step time limit.
 
+mod common;
+
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 
 use rand::{Rng, SeedableRng};
 use serde_json::Value;
 use uavreg::learn::pendulum::{MAX_STEPS, Pendulum};
 
-/// The interpreter with gymnasium: `UAVREG_GYM_PYTHON` (bringup/gym-env.sh),
-/// or the venv `bringup/setup.sh --gym` makes on first use.
-fn gym_python() -> PathBuf {
-    if let Ok(p) = std::env::var("UAVREG_GYM_PYTHON")
-        && Path::new(&p).exists()
-    {
-        return PathBuf::from(p);
-    }
-    let out = Command::new("bash")
-        .arg("-c")
-        .arg(
-            "exec 9>\"${TMPDIR:-/tmp}/uavreg-gym.lock\" && flock 9 && \
-             bash bringup/setup.sh --gym >&2 && \
-             source bringup/gym-env.sh && printf %s \"$UAVREG_GYM_PYTHON\"",
-        )
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("bash");
-    let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).to_string());
-    assert!(
-        out.status.success() && p.exists(),
-        "bringup/setup.sh --gym: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    p
-}
-
 #[test]
 fn our_pendulum_steps_as_gymnasiums() {
-    let python = gym_python();
+    let python = common::peer_python("UAVREG_GYM_PYTHON", "--gym", "gym-env.sh");
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     for case in 0..4 {
         let start = Pendulum::reset(&mut rng);

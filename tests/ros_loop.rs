@@ -472,7 +472,7 @@ fn a_recording_cut_by_kill_9_is_read_back_after_a_repair() {
     let bag = dir.path().join("killed");
     // Real time with 0.1 s epochs and no controller: the run is still going
     // when it is killed.
-    let fast = quit_n5_with(dir.path(), "fast.toml", FAST);
+    let fast = common::quit_n5_with(dir.path(), "fast.toml", FAST);
     let fleet = common::uavreg(
         domain,
         &[
@@ -571,15 +571,6 @@ fn run_peer(domain: u16, plan: &Value) -> (std::process::Output, Option<Value>) 
         .ok()
         .map(|t| serde_json::from_str(&t).unwrap());
     (py, got)
-}
-
-/// quit-n5 with `params` added as its `[params]` table, written in `dir`.
-fn quit_n5_with(dir: &std::path::Path, name: &str, params: &str) -> std::path::PathBuf {
-    let base = std::fs::read_to_string(common::file(SCENARIO)).unwrap();
-    assert!(!base.contains("[params]"));
-    let path = dir.join(name);
-    std::fs::write(&path, format!("{base}\n[params]\n{params}")).unwrap();
-    path
 }
 
 /// quit-n5 with 0.1 s epochs, for runs on the wall clock.
@@ -868,7 +859,7 @@ fn a_second_ground_control_is_ignored_and_reported() {
 fn a_second_fleet_sim_on_the_domain_stops_in_one_line() {
     let domain = common::unique_domain(12);
     let dir = tempfile::tempdir().unwrap();
-    let fast = quit_n5_with(dir.path(), "fast.toml", FAST);
+    let fast = common::quit_n5_with(dir.path(), "fast.toml", FAST);
     let fleet = |wait: &str| {
         common::uavreg(
             domain,
@@ -907,7 +898,7 @@ fn a_second_fleet_sim_on_the_domain_stops_in_one_line() {
 fn fleet_sim_stops_soon_after_its_controller_is_killed() {
     let domain = common::unique_domain(13);
     let dir = tempfile::tempdir().unwrap();
-    let long = quit_n5_with(dir.path(), "long.toml", "horizon = 5000\n");
+    let long = common::quit_n5_with(dir.path(), "long.toml", "horizon = 5000\n");
     let gc = common::uavreg(
         domain,
         &[
@@ -1065,7 +1056,7 @@ fn real_time_mode_steps_on_the_wall_clock() {
     // 0.4 s) takes longer than such an epoch.
     let domain = common::unique_domain(4);
     let dir = tempfile::tempdir().unwrap();
-    let fast = quit_n5_with(
+    let fast = common::quit_n5_with(
         dir.path(),
         "fast.toml",
         "slot_s = 0.25\nmax_move_time_s = 0.225\nspeed_kmh = 2000.0\nhorizon = 8\n",

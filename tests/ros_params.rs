@@ -30,6 +30,21 @@ async fn call<Req: Message + 'static, Resp: Message + 'static>(
         .expect("a response")
 }
 
+/// A client of ground_control's `set_parameters`, as `ros2 param set` is.
+fn set_client(
+    node: &mut ros2_client::Node,
+    qos: QosProfile,
+) -> Client<SetParametersRequest, SetParametersResponse> {
+    node.create_client::<SetParametersRequest, SetParametersResponse>(
+        ServiceMapping::Enhanced,
+        &Name::new("/ground_control", "set_parameters").unwrap(),
+        &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+        qos.clone(),
+        qos,
+    )
+    .unwrap()
+}
+
 #[test]
 fn parameters_are_served_and_settable() {
     let domain = common::unique_domain(0);
@@ -55,15 +70,7 @@ fn parameters_are_served_and_settable() {
             qos.clone(),
         )
         .unwrap();
-    let set = node
-        .create_client::<SetParametersRequest, SetParametersResponse>(
-            ServiceMapping::Enhanced,
-            &Name::new("/ground_control", "set_parameters").unwrap(),
-            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
-            qos.clone(),
-            qos,
-        )
-        .unwrap();
+    let set = set_client(&mut node, qos);
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
@@ -221,13 +228,11 @@ fn an_epoch_period_set_during_a_run_waits_for_the_next_run() {
     // commanded in every epoch, and the new value waits for the next run.
     let domain = common::unique_domain(2);
     let dir = tempfile::tempdir().unwrap();
-    let base = std::fs::read_to_string(common::file("bringup/scenarios/quit-n5.toml")).unwrap();
-    let fast = dir.path().join("fast.toml");
-    std::fs::write(
-        &fast,
-        format!("{base}\n[params]\nslot_s = 0.25\nmax_move_time_s = 0.225\nspeed_kmh = 2000.0\nhorizon = 8\n"),
-    )
-    .unwrap();
+    let fast = common::quit_n5_with(
+        dir.path(),
+        "fast.toml",
+        "slot_s = 0.25\nmax_move_time_s = 0.225\nspeed_kmh = 2000.0\nhorizon = 8\n",
+    );
     let gc = common::uavreg(
         domain,
         &[
@@ -248,15 +253,7 @@ fn an_epoch_period_set_during_a_run_waits_for_the_next_run() {
     let spinner = node.spinner().unwrap();
     std::thread::spawn(move || futures::executor::block_on(spinner.spin()));
     let qos = QosProfile::publisher_default().history(History::KeepLast { depth: 1 });
-    let set = node
-        .create_client::<SetParametersRequest, SetParametersResponse>(
-            ServiceMapping::Enhanced,
-            &Name::new("/ground_control", "set_parameters").unwrap(),
-            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
-            qos.clone(),
-            qos,
-        )
-        .unwrap();
+    let set = set_client(&mut node, qos);
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()

@@ -7,7 +7,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::plot::{self, Series};
-use super::{PAPER_STATIC, ReportError, mean_sd, read_csv};
+use super::{PAPER_STATIC, ReportError, Row, mean_sd, read_csv};
 use crate::heldout::t975;
 use crate::policy::Policy;
 
@@ -209,32 +209,6 @@ fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
         .collect()
 }
 
-/// The static optimum's served count on the scenario file `name`.
-fn static_optimum_of(scenarios: &Path, name: &str) -> Result<usize, ReportError> {
-    use crate::control::optimum::{SearchConfig, static_optimum};
-    let s = crate::scenario::Scenario::load(&scenarios.join(format!("{name}.toml")))?;
-    let c = &s.config;
-    Ok(static_optimum(
-        &crate::model::AccessModel::new(&c.params),
-        c.crowd.initial(),
-        c.uavs.len(),
-        c.params.area_side,
-        &SearchConfig::default(),
-        None,
-    )
-    .served)
-}
-
-/// Passive reaction's episode score on the scenario file `name`.
-fn passive_score(scenarios: &Path, name: &str) -> Result<f64, ReportError> {
-    use crate::control::passive::Passive;
-    let s = crate::scenario::Scenario::load(&scenarios.join(format!("{name}.toml")))?;
-    let mut env = crate::env::Env::new(std::sync::Arc::clone(&s.config));
-    let ep = crate::episode::run_episode(&mut env, &mut Passive::default());
-    let p = &s.config.params;
-    Ok(crate::measure::episode_score(&ep.served, p.beta, p.horizon))
-}
-
 /// The scenarios the paper's recipe is run on, in the paper's order.
 const PAPER_RUNS: [&str; 7] = [
     "static-n3",
@@ -247,13 +221,14 @@ const PAPER_RUNS: [&str; 7] = [
 ];
 
 /// The paper's recipe: per run, per scenario's curves, Table 2 by learning.
-fn recipe(w: &mut String, scenarios: &Path, out: &Path, fig: &Path) -> Result<(), ReportError> {
+fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), ReportError> {
     let dir = out.join("paper");
+    let row = |name: &str| rows.iter().find(|r| r.entry.name == name);
     let mut all: Vec<(&str, f64, Vec<PaperRun>)> = Vec::new();
     for s in PAPER_RUNS {
         let rs = paper_runs(&dir, s);
-        if !rs.is_empty() {
-            all.push((s, passive_score(scenarios, s)?, rs));
+        if let Some(r) = row(s).filter(|_| !rs.is_empty()) {
+            all.push((s, r.sc(&r.passive), rs));
         }
     }
     if all.is_empty() {
@@ -327,7 +302,9 @@ fn recipe(w: &mut String, scenarios: &Path, out: &Path, fig: &Path) -> Result<()
             .filter(|(s, _, _)| *s == name)
             .flat_map(|(_, _, rs)| rs.iter().filter_map(|r| r.policy.as_ref()))
             .collect();
-        let optimum = static_optimum_of(scenarios, &name)?;
+        let Some(optimum) = row(&name).map(Row::static_optimum) else {
+            continue;
+        };
         let here = if finished.is_empty() {
             let running = all.iter().any(|(s, _, _)| *s == name);
             (if running { "running" } else { "not run yet" }).to_string()
@@ -371,17 +348,12 @@ fn recipe(w: &mut String, scenarios: &Path, out: &Path, fig: &Path) -> Result<()
 }
 
 /// The section.
-pub fn section(
-    w: &mut String,
-    scenarios: &Path,
-    out: &Path,
-    fig: &Path,
-) -> Result<(), ReportError> {
+pub fn section(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), ReportError> {
     let before = w.len();
     let _ = writeln!(w, "## The paper's learner\n");
     let head = w.len();
     pendulum(w, out, fig)?;
-    recipe(w, scenarios, out, fig)?;
+    recipe(w, rows, out, fig)?;
     if w.len() == head {
         w.truncate(before);
     }
@@ -436,7 +408,7 @@ mod tests {
         assert!(fig.join("pendulum-td3.svg").exists());
         // No runs: no section.
         let mut none = String::new();
-        section(&mut none, out.path(), &out.path().join("nothing"), &fig).unwrap();
+        section(&mut none, &[], &out.path().join("nothing"), &fig).unwrap();
         assert!(none.is_empty());
     }
 }

@@ -116,6 +116,20 @@ impl Row {
 
     /// The static optima of the UAVs serving before and after the change
     /// (for the largest possible gain).
+    /// The static optimum's served count of the fleet at the start.
+    fn static_optimum(&self) -> usize {
+        let c = &self.scenario.config;
+        static_optimum(
+            &AccessModel::new(&c.params),
+            c.crowd.initial(),
+            c.uavs.len(),
+            c.params.area_side,
+            &SearchConfig::default(),
+            None,
+        )
+        .served
+    }
+
     fn optima_around_change(&self) -> (usize, usize) {
         let c = &self.scenario.config;
         let p = &c.params;
@@ -210,7 +224,7 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, ReportError> {
     static_optimum_table(&mut md, &rows);
     ablation(&mut md, &inputs.out);
     network_size(&mut md, &inputs.out);
-    learner::section(&mut md, &inputs.scenarios, &inputs.out, &fig)?;
+    learner::section(&mut md, &rows, &inputs.out, &fig)?;
     dynamic_users(&mut md, &rows, &fig)?;
     chain::section(&mut md, inputs, &fig)?;
     shipped(&mut md, &rows, inputs);
@@ -340,16 +354,7 @@ fn static_optimum_table(w: &mut String, rows: &[Row]) {
         let Some(r) = rows.iter().find(|r| r.entry.name == format!("static-n{n}")) else {
             continue;
         };
-        let c = &r.scenario.config;
-        let opt = static_optimum(
-            &AccessModel::new(&c.params),
-            c.crowd.initial(),
-            n,
-            c.params.area_side,
-            &SearchConfig::default(),
-            None,
-        )
-        .served;
+        let opt = r.static_optimum();
         let (pol, ratio) = r
             .policy
             .as_ref()

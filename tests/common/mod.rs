@@ -1,4 +1,4 @@
-//! Shared by the ROS tests: the Python peers' interpreter, unique DDS
+//! Shared by the tests: the Python peers' interpreters, unique DDS
 //! domains, and running `uavreg` as a child process.
 #![allow(dead_code)]
 
@@ -14,36 +14,40 @@ pub fn root() -> PathBuf {
 /// `UAVREG_ROS_PYTHON` (set by bringup/ros-py-env.sh) or the default venv,
 /// which `bringup/setup.sh --ros-py` makes when it is not there yet.
 pub fn ros_python() -> PathBuf {
-    if let Ok(p) = std::env::var("UAVREG_ROS_PYTHON")
+    static READY: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    READY
+        .get_or_init(|| peer_python("UAVREG_ROS_PYTHON", "--ros-py", "ros-py-env.sh"))
+        .clone()
+}
+
+/// A Python peer's interpreter: `$var` when it names one, else the venv
+/// that `bringup/setup.sh FLAG` makes (once per machine: a venv and pip, no
+/// root; one test binary at a time, setup.sh checking what is there first)
+/// and `bringup/ENV_SCRIPT` names.
+pub fn peer_python(var: &str, flag: &str, env_script: &str) -> PathBuf {
+    if let Ok(p) = std::env::var(var)
         && !p.is_empty()
         && Path::new(&p).exists()
     {
         return PathBuf::from(p);
     }
-    // Set up once per machine (a venv and pip, no root), one test binary
-    // at a time: bringup/setup.sh checks what is there first.
-    static READY: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
-    READY
-        .get_or_init(|| {
-            let out = Command::new("bash")
-                .arg("-c")
-                .arg(
-                    "exec 9>\"${TMPDIR:-/tmp}/uavreg-ros-py.lock\" && flock 9 && \
-                     bash bringup/setup.sh --ros-py >&2 && \
-                     source bringup/ros-py-env.sh && printf %s \"$UAVREG_ROS_PYTHON\"",
-                )
-                .current_dir(root())
-                .output()
-                .expect("bash");
-            let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).to_string());
-            assert!(
-                out.status.success() && p.exists(),
-                "bringup/setup.sh --ros-py: {}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-            p
-        })
-        .clone()
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            "exec 9>\"${{TMPDIR:-/tmp}}/uavreg{flag}.lock\" && flock 9 && \
+             bash bringup/setup.sh {flag} >&2 && \
+             source bringup/{env_script} && printf %s \"${var}\""
+        ))
+        .current_dir(root())
+        .output()
+        .expect("bash");
+    let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).to_string());
+    assert!(
+        out.status.success() && p.exists(),
+        "bringup/setup.sh {flag}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    p
 }
 
 /// A DDS domain no other test uses at the same time: `slot` (0..20) tells
@@ -78,6 +82,15 @@ pub fn quit_n5_control(domain: u16, extra: &[&str]) -> Command {
     ];
     args.extend_from_slice(extra);
     uavreg(domain, &args)
+}
+
+/// quit-n5 with `params` as its `[params]` table, written to `dir/name`.
+pub fn quit_n5_with(dir: &Path, name: &str, params: &str) -> PathBuf {
+    let base = std::fs::read_to_string(file("bringup/scenarios/quit-n5.toml")).unwrap();
+    assert!(!base.contains("[params]"));
+    let path = dir.join(name);
+    std::fs::write(&path, format!("{base}\n[params]\n{params}")).unwrap();
+    path
 }
 
 /// A blind quit-n5 policy (the paper's state only, no users): the one

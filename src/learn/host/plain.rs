@@ -3,9 +3,6 @@
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
-
 use super::{Progress, Training};
 use crate::learn::checkpoint::RolloutState;
 use crate::learn::error::TrainError;
@@ -24,11 +21,10 @@ impl Training {
         let mut rollout = self.rollout(self.cfg.seed);
         let mut owed = 0.0;
         if let Some(r) = self.resumed.take().and_then(|r| r.into_iter().next()) {
-            rollout.set_rng(
-                r.rng
-                    .try_rng()
-                    .unwrap_or_else(|| ChaCha8Rng::seed_from_u64(0)),
-            );
+            let rng = r.rng.try_rng().ok_or_else(|| {
+                TrainError::Checkpoint("the worker's random stream is malformed".into())
+            })?;
+            rollout.set_rng(rng);
             rollout.noise_mut().set_variance(r.noise_variance);
             owed = self.resumed_owed;
         }
