@@ -579,4 +579,18 @@ fn a_training_killed_at_a_random_episode_and_resumed_writes_the_same_policy() {
     // The resumed run's sidecar gives the command that started it.
     let sidecar = std::fs::read_to_string(dir.path().join("cut/p.toml")).unwrap();
     assert!(sidecar.contains("--episodes 40 --seed 2"), "{sidecar}");
+    // Only where the run stops may change on resuming; anything else would
+    // make another run, and is refused in one line.
+    let refused = std::process::Command::new(env!("CARGO_BIN_EXE_uavreg"))
+        .args(["train", "--resume"])
+        .arg(&ckpt)
+        .args(["--set", "gamma=0.5"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && err.contains("only --set max_minutes=M and --set patience=P"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
 }

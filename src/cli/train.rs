@@ -81,7 +81,9 @@ impl Args {
 }
 
 /// The options a checkpoint was started with, and the checkpoint, when
-/// `a` resumes one; with `--episodes` and `--set max_minutes=` of `a`.
+/// `a` resumes one; with `--episodes`, `--set max_minutes=` and `--set
+/// patience=` of `a`. Those three only say where the run stops: up to that
+/// point the resumed run is the one it continues (`since_best` is saved).
 fn resumed(a: Args) -> Result<(Args, Option<Saved>)> {
     let Some(dir) = a.resume.clone() else {
         return Ok((a, None));
@@ -94,9 +96,10 @@ fn resumed(a: Args) -> Result<(Args, Option<Saved>)> {
         )
     })?;
     for s in &a.sets {
-        if !s.trim_start().starts_with("max_minutes") {
+        let name = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
+        if name != "max_minutes" && name != "patience" {
             return Err(anyhow!(
-                "--resume: only --set max_minutes=M may change ({s:?} would make another run)"
+                "--resume: only --set max_minutes=M and --set patience=P may change ({s:?} would make another run)"
             ));
         }
     }
