@@ -16,12 +16,16 @@
 #                             and g++, through apt (needs root)
 #   bringup/setup.sh --security also what the `security` build needs: Debian's
 #                             libssl-dev, pkg-config and openssl (apt, as root)
+#   bringup/setup.sh --rclpy  also the rclpy peer: a real ROS 2 Jazzy client
+#                             (PyPI's ros-jazzy-* wheels, pinned in
+#                             peers/rclpy-requirements.txt) in a venv there,
+#                             and uavreg_msgs' bindings built from msg/
 #   bringup/setup.sh --gym    also Gymnasium (PyPI gymnasium 1.x), the peer
 #                             the trainer's Pendulum-v1 is compared with
 #   bringup/setup.sh --cleanrl also CleanRL's peer runs' Python packages
 #                             (gymnasium 0.29.1, tyro, tensorboard) in the
 #                             torch venv; implies --torch
-# Flags combine: bringup/setup.sh --torch --ros-py --fastdds --security --gym
+# Flags combine: bringup/setup.sh --torch --ros-py --rclpy --fastdds --security --gym
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 if ! command -v cargo >/dev/null 2>&1; then
@@ -42,6 +46,7 @@ for component in rustfmt clippy; do
 done
 want_torch=false
 want_ros_py=false
+want_rclpy=false
 want_fastdds=false
 want_security=false
 want_gym=false
@@ -50,11 +55,12 @@ for arg in "$@"; do
   case $arg in
     --torch) want_torch=true ;;
     --ros-py) want_ros_py=true ;;
+    --rclpy) want_rclpy=true ;;
     --fastdds) want_fastdds=true ;;
     --security) want_security=true ;;
     --gym) want_gym=true ;;
     --cleanrl) want_cleanrl=true; want_torch=true ;;
-    *) echo "setup: unknown option $arg (expected --torch, --ros-py, --fastdds, --security, --gym, --cleanrl)" >&2; exit 2 ;;
+    *) echo "setup: unknown option $arg (expected --torch, --ros-py, --rclpy, --fastdds, --security, --gym, --cleanrl)" >&2; exit 2 ;;
   esac
 done
 if $want_torch; then
@@ -102,6 +108,24 @@ if $want_ros_py; then
     python3 -m venv "$venv"
     "$venv/bin/pip" install --quiet --disable-pip-version-check \
       "cyclonedds==$CYCLONEDDS_VERSION" "rosbags==$ROSBAGS_VERSION" "catkin_pkg==$CATKIN_PKG_VERSION"
+  fi
+fi
+if $want_rclpy; then
+  # shellcheck source=rclpy-env.sh
+  source "$here/rclpy-env.sh"
+  venv=$UAVREG_RCLPY_VENV
+  if ! "$venv/bin/python" -c 'import rclpy, catkin_pkg, rosidl_generator_py' 2>/dev/null; then
+    if ! command -v python3.11 >/dev/null 2>&1; then
+      echo "setup: the rclpy peer needs python3.11 (PyPI's ros-jazzy-* wheels are cp311 only)" >&2
+      exit 1
+    fi
+    echo "setup: installing PyPI's ros-jazzy-rclpy==$RCLPY_VERSION and the rosidl generators into $venv (about 360 MB, once per machine)" >&2
+    mkdir -p "$(dirname "$venv")"
+    python3.11 -m venv "$venv"
+    "$venv/bin/pip" install --quiet --disable-pip-version-check -r "$here/peers/rclpy-requirements.txt"
+  fi
+  if ! [ -x "$UAVREG_RCLPY_PYTHON" ]; then
+    bash "$here/peers/rclpy-msgs.sh" "$venv" "$UAVREG_RCLPY_MSGS"
   fi
 fi
 if $want_fastdds; then

@@ -4,9 +4,11 @@
 # profile, one target directory. .ci/run calls this.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash bringup/setup.sh --torch --ros-py --fastdds --security --gym
+bash bringup/setup.sh --torch --ros-py --rclpy --fastdds --security --gym
 # shellcheck source=ros-py-env.sh
 source bringup/ros-py-env.sh
+# shellcheck source=rclpy-env.sh
+source bringup/rclpy-env.sh
 # Every peer is set up above: a test whose peer is missing fails here,
 # where the light `cargo test --release` would skip it.
 export UAVREG_REQUIRE_PEERS=1

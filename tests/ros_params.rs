@@ -177,47 +177,7 @@ fn parameter_services_answer_an_rmw_cyclonedds_client() {
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
     let _ = std::fs::remove_file(&out);
-    let names: Vec<&str> = r["list"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap())
-        .collect();
-    let mut want = uavreg::ros::rcl::params::names(uavreg::ros::rcl::params::GROUND_CONTROL);
-    want.push("use_sim_time");
-    want.sort();
-    want.dedup();
-    assert_eq!(names, want);
-    // get: a double, a string, a string array, and NOT_SET for a stranger.
-    assert_eq!(r["get"][0]["type"], 3);
-    assert_eq!(r["get"][0]["double"], 2.0);
-    assert_eq!(r["get"][1]["string"], "policies/quit-n5.toml");
-    assert_eq!(r["get"][2]["string_array"].as_array().unwrap().len(), 5);
-    assert_eq!(r["get"][3]["type"], 0);
-    // set: a good value taken; a wrong type, a read-only parameter and a
-    // value out of range refused, each with its reason.
-    let set = r["set"].as_array().unwrap();
-    assert_eq!(set[0]["ok"], true, "{set:?}");
-    for (i, why) in [(1, "epoch_period"), (2, "read-only"), (3, "[0, 3600]")] {
-        assert_eq!(set[i]["ok"], false, "{set:?}");
-        assert!(set[i]["reason"].as_str().unwrap().contains(why), "{set:?}");
-    }
-    assert_eq!(r["after"][0]["integer"], 5);
-    // describe: the table's description, range and read-only flag.
-    let d = r["describe"].as_array().unwrap();
-    let spec =
-        |n| uavreg::ros::rcl::params::find(uavreg::ros::rcl::params::GROUND_CONTROL, n).unwrap();
-    assert!(
-        d[0]["description"]
-            .as_str()
-            .unwrap()
-            .starts_with(spec("decision_timeout").description)
-    );
-    assert_eq!(d[0]["float_range"], serde_json::json!([[0.0, 3600.0]]));
-    assert_eq!(d[0]["read_only"], false);
-    assert_eq!(d[1]["int_range"], serde_json::json!([[1, 1_000_000]]));
-    assert_eq!(d[2]["name"], "policy");
-    assert_eq!(d[2]["read_only"], true);
+    common::check_param_replies(&r);
 }
 
 #[test]

@@ -275,6 +275,9 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
     if let Some(v) = get(fs::COMMAND_TIMEOUT, &ros)? {
         o.command_timeout = v;
     }
+    if let Some(v) = get(fs::DISCOVERY_SETTLE, &ros)? {
+        o.discovery_settle = v;
+    }
     let record: Option<String> = get(fs::RECORD, &ros)?;
     o.record = record.filter(|r| !r.is_empty()).map(PathBuf::from);
     if let Some(v) = get(fs::ON_CONTROLLER_LOST, &ros)? {

@@ -205,3 +205,78 @@ pub fn end_loop(fleet: Child, gc: Child, limit: std::time::Duration) -> LoopEnd 
         gc_err,
     }
 }
+
+/// The rclpy peer's interpreter (`tests/py/rclpy_peer.py`): from
+/// `UAVREG_RCLPY_PYTHON` (set by bringup/rclpy-env.sh) or the wrapper that
+/// `bringup/setup.sh --rclpy` makes when it is not there yet.
+pub fn rclpy_python() -> PathBuf {
+    static READY: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    READY
+        .get_or_init(|| peer_python("UAVREG_RCLPY_PYTHON", "--rclpy", "rclpy-env.sh"))
+        .clone()
+}
+
+/// `tests/py/rclpy_peer.py ARGS` on `domain`, stdout and stderr piped.
+pub fn rclpy_peer(domain: u16, args: &[&std::ffi::OsStr]) -> Command {
+    let mut c = Command::new(rclpy_python());
+    c.arg(file("tests/py/rclpy_peer.py"))
+        .args(args)
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// What `ros2 param list/get/set/describe` of /ground_control (serving the
+/// quit-n5 policy or the blind one) must have answered: `r` as
+/// `tests/py/param_client.py` (Cyclone DDS) and `tests/py/rclpy_peer.py
+/// graph` (rclpy) write it.
+pub fn check_param_replies(r: &serde_json::Value) {
+    let names: Vec<&str> = r["list"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    let mut want = uavreg::ros::rcl::params::names(uavreg::ros::rcl::params::GROUND_CONTROL);
+    want.push("use_sim_time");
+    want.sort();
+    want.dedup();
+    assert_eq!(names, want);
+    // get: a double, a string, a string array, and NOT_SET for a stranger.
+    assert_eq!(r["get"][0]["type"], 3);
+    assert_eq!(r["get"][0]["double"], 2.0);
+    assert!(
+        r["get"][1]["string"]
+            .as_str()
+            .unwrap()
+            .ends_with("quit-n5.toml")
+    );
+    assert_eq!(r["get"][2]["string_array"].as_array().unwrap().len(), 5);
+    assert_eq!(r["get"][3]["type"], 0);
+    // set: a good value taken; a wrong type, a read-only parameter and a
+    // value out of range refused, each with its reason.
+    let set = r["set"].as_array().unwrap();
+    assert_eq!(set[0]["ok"], true, "{set:?}");
+    for (i, why) in [(1, "epoch_period"), (2, "read-only"), (3, "[0, 3600]")] {
+        assert_eq!(set[i]["ok"], false, "{set:?}");
+        assert!(set[i]["reason"].as_str().unwrap().contains(why), "{set:?}");
+    }
+    assert_eq!(r["after"][0]["integer"], 5);
+    // describe: the table's description, range and read-only flag.
+    let d = r["describe"].as_array().unwrap();
+    let spec =
+        |n| uavreg::ros::rcl::params::find(uavreg::ros::rcl::params::GROUND_CONTROL, n).unwrap();
+    assert!(
+        d[0]["description"]
+            .as_str()
+            .unwrap()
+            .starts_with(spec("decision_timeout").description)
+    );
+    assert_eq!(d[0]["float_range"], serde_json::json!([[0.0, 3600.0]]));
+    assert_eq!(d[0]["read_only"], false);
+    assert_eq!(d[1]["int_range"], serde_json::json!([[1, 1_000_000]]));
+    assert_eq!(d[2]["name"], "policy");
+    assert_eq!(d[2]["read_only"], true);
+}

@@ -49,6 +49,10 @@ pub struct FleetSimOptions {
     pub lockstep: bool,
     /// `command_timeout`: lockstep's longest wait for the commands, s (5).
     pub command_timeout: f64,
+    /// `discovery_settle`: in lockstep, epoch 0 comes no sooner than this
+    /// many seconds after the node started (2.5), so that readers already on
+    /// the graph are matched first.
+    pub discovery_settle: f64,
     /// `record`: rosbag2 MCAP folder to write; `None` = no recording.
     pub record: Option<PathBuf>,
     /// `on_controller_lost`: what a lockstep run does when its controller
@@ -71,6 +75,7 @@ impl FleetSimOptions {
             use_sim_time: true,
             lockstep: true,
             command_timeout: 5.0,
+            discovery_settle: 2.5,
             record: None,
             on_controller_lost: OnLost::Stop,
             wait_for_control: 30.0,
@@ -138,6 +143,10 @@ fn declared(opts: &FleetSimOptions) -> Vec<Parameter> {
         p(
             fs::COMMAND_TIMEOUT.name(),
             opts.command_timeout.to_parameter(),
+        ),
+        p(
+            fs::DISCOVERY_SETTLE.name(),
+            opts.discovery_settle.to_parameter(),
         ),
         p(fs::RECORD.name(), record.unwrap_or_default().to_parameter()),
         p(
@@ -236,6 +245,24 @@ impl Endpoints {
                 .all(|p| p.get_subscription_count(node) > 0)
     }
 
+    /// Readers matched on the UAVs' state topics, all UAVs together.
+    fn state_readers(&self, node: &ros2_client::Node) -> usize {
+        self.poses
+            .iter()
+            .map(|p| p.get_subscription_count(node))
+            .chain(
+                self.batteries
+                    .iter()
+                    .map(|p| p.get_subscription_count(node)),
+            )
+            .chain(
+                self.altitudes
+                    .iter()
+                    .map(|p| p.get_subscription_count(node)),
+            )
+            .sum()
+    }
+
     /// Whether no controller writes on any cmd topic any more.
     fn abandoned(&self, node: &ros2_client::Node) -> bool {
         self.cmds.iter().all(|s| s.get_publisher_count(node) == 0)
@@ -305,6 +332,8 @@ struct Sim<'a> {
     holding: bool,
     /// Commands for this epoch from participants other than the controller.
     others: Vec<(Writer, usize, MoveCommand)>,
+    /// When the node (its DDS participant) came up.
+    started: Instant,
 }
 
 impl Sim<'_> {
@@ -477,17 +506,27 @@ fn alone(ros: &RosNode, io: &Endpoints) -> Result<(), RosError> {
     Ok(())
 }
 
-/// Waits for ground_control before epoch 0 (at most `wait_for_control` s);
+/// Waits for ground_control before epoch 0 (at most `wait_for_control` s),
+/// and then, in lockstep, until `discovery_settle` s after the node started;
 /// `Some(why)` when a signal came first.
+///
+/// The settling is for the readers that were on the graph before us: an
+/// rclpy `echo` started first is matched by our writers 0.1 to 1.2 s after
+/// we start (two clusters, about 0.75 s apart, whose cause we have not
+/// found; RustDDS peers within 0.1 s), and a lockstep run reaches its last
+/// epoch in well under a second. Without it such an echo lost the run's first epochs, or all of
+/// them (docs/ros.md, "Discovery before the run").
 async fn wait_for_control<S>(
     ros: &RosNode,
     io: &Endpoints,
-    wait: f64,
+    opts: &FleetSimOptions,
+    started: Instant,
     signal: &mut S,
 ) -> Result<Option<String>, RosError>
 where
     S: std::future::Future<Output = Result<&'static str, RosError>> + Unpin,
 {
+    let wait = opts.wait_for_control;
     let t0 = Instant::now();
     // Give the spinner a moment to register our own readers and writers
     // (asked before that, ros2-client logs them as unknown).
@@ -496,6 +535,26 @@ where
         if io.controlled(&ros.node) {
             // Let the other side finish matching our writers too.
             tokio::time::sleep(Duration::from_millis(300)).await;
+            if opts.lockstep {
+                let settle = Duration::from_secs_f64(opts.discovery_settle);
+                let mut readers = io.state_readers(&ros.node);
+                let mut last_match = started.elapsed();
+                while started.elapsed() < settle {
+                    tokio::select! {
+                        _ = tokio::time::sleep(Duration::from_millis(10)) => {}
+                        s = &mut *signal => return Ok(Some(signalled(s))),
+                    }
+                    let now = io.state_readers(&ros.node);
+                    if now != readers {
+                        (readers, last_match) = (now, started.elapsed());
+                    }
+                }
+                ros.info(&format!(
+                    "epoch 0 at {:.3} s: {readers} readers matched on the state topics, the last at {:.3} s",
+                    started.elapsed().as_secs_f64(),
+                    last_match.as_secs_f64()
+                ));
+            }
             return alone(ros, io).map(|()| None);
         }
         if t0.elapsed().as_secs_f64() > wait {
@@ -515,8 +574,7 @@ where
 async fn episode(sim: &mut Sim<'_>) -> Outcome {
     let signal = shutdown_signal();
     tokio::pin!(signal);
-    if let Some(why) =
-        wait_for_control(sim.ros, sim.io, sim.opts.wait_for_control, &mut signal).await?
+    if let Some(why) = wait_for_control(sim.ros, sim.io, sim.opts, sim.started, &mut signal).await?
     {
         return Ok(why);
     }
@@ -746,6 +804,7 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         None => None,
     };
     let mut ros = opts.identity.start(declared(&opts), params::FLEET_SIM)?;
+    let started = Instant::now();
     let naming = opts.identity.naming();
     let io = Endpoints::open(&mut ros, &naming, &names, opts.use_sim_time)?;
     let constants = FleetConstants::of(
@@ -789,6 +848,7 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         silent: 0,
         holding: false,
         others: Vec::new(),
+        started,
     };
     let outcome = runtime().and_then(|rt| rt.block_on(episode(&mut sim)));
     // The recording is finished whatever ended the run.

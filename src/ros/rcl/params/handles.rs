@@ -155,6 +155,8 @@ pub mod fs {
     pub const LOCKSTEP: Param<bool> = Param::of(T, "lockstep");
     /// `command_timeout`, s.
     pub const COMMAND_TIMEOUT: Param<f64> = Param::of(T, "command_timeout");
+    /// `discovery_settle`.
+    pub const DISCOVERY_SETTLE: Param<f64> = Param::of(T, "discovery_settle");
     /// `record`.
     pub const RECORD: Param<String> = Param::of(T, "record");
     /// `on_controller_lost`.

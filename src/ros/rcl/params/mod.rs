@@ -274,6 +274,15 @@ pub const FLEET_SIM: &[ParamSpec] = &[
         false,
     ),
     spec(
+        "discovery_settle",
+        Kind::Double,
+        Default::Double(2.5),
+        "s",
+        "Lockstep: epoch 0 comes no sooner than this after the node started, so that the readers already on the graph (an echo started first) are matched before the run; 0: as soon as the controller is.",
+        Range::Double(0.0, 60.0),
+        true,
+    ),
+    spec(
         "record",
         Kind::String,
         Default::Str(""),

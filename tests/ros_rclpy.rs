@@ -1,0 +1,351 @@
+//! A real ROS 2 client beside the loop: rclpy 7.1.6 (Jazzy) on
+//! rmw_fastrtps_cpp (Fast DDS 2.14.5), from PyPI's ros-jazzy-* wheels, with
+//! uavreg_msgs' bindings built from `msg/` by rosidl (`bringup/setup.sh
+//! --rclpy`). `tests/py/rclpy_peer.py` does what `ros2 topic echo`, `ros2
+//! node info`, `ros2 topic info -v`, `ros2 service list -t` and `ros2 param`
+//! do, and plays the fleet. Each test runs on its own DDS domain.
+
+mod common;
+
+use std::collections::BTreeSet;
+use std::ffi::OsStr;
+use std::io::BufRead;
+use std::time::Duration;
+
+use serde_json::Value;
+use uavreg::control::trained::PolicyController;
+use uavreg::env::Env;
+use uavreg::episode::run_episode;
+use uavreg::policy::Policy;
+use uavreg::scenario::Scenario;
+
+const SCENARIO: &str = "bringup/scenarios/quit-n5.toml";
+const POLICY: &str = "policies/quit-n5.toml";
+
+/// How far fleet_sim's UAVs may end from the in-process run's, in metres.
+/// ground_control reads E from `BatteryState.percentage`, a float32 on the
+/// wire, so the policy's state differs from the in-process one in the 7th
+/// digit and its moves by up to about 1e-4 m; the served users do not
+/// differ (docs/ros.md, "What the loop adds").
+const POSITION_TOLERANCE_M: f64 = 1e-2;
+
+/// Reads `path` as JSON.
+fn json(path: &std::path::Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The epochs a topic's rows carry (the first element of each), once each.
+fn epochs(rows: &Value, scale: u64) -> BTreeSet<u64> {
+    rows.as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r[0].as_u64().unwrap() / scale)
+        .collect()
+}
+
+#[test]
+fn an_rclpy_echo_started_first_gets_every_epoch_of_the_run() {
+    let domain = common::unique_domain(0);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("echo.json");
+    let mut echo = common::rclpy_peer(
+        domain,
+        &[
+            OsStr::new("echo"),
+            out.as_os_str(),
+            OsStr::new("--uavs"),
+            OsStr::new("5"),
+            OsStr::new("--timeout"),
+            OsStr::new("120"),
+        ],
+    )
+    .spawn()
+    .unwrap();
+    // As a user does: the echo is up before the run starts.
+    let mut line = String::new();
+    std::io::BufReader::new(echo.stdout.as_mut().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    assert_eq!(line.trim(), "ready");
+    let gc = common::quit_n5_control(domain, &["--use-sim-time"])
+        .spawn()
+        .unwrap();
+    // ground_control is up and matched with the echo before fleet_sim
+    // starts, so fleet_sim finds its controller at once: only the discovery
+    // settling keeps epoch 0 from going out before fleet_sim's writers
+    // match the echo (with --discovery-settle 0 the echo lost epoch 0's
+    // altitudes in 3 of 4 such runs).
+    std::thread::sleep(Duration::from_secs(2));
+    let fleet = common::uavreg(
+        domain,
+        &["fleet-sim", "--scenario", SCENARIO, "--json", "--quiet"],
+    )
+    .spawn()
+    .unwrap();
+    let end = common::end_loop(fleet, gc, Duration::from_secs(120));
+    assert!(end.ok, "fleet-sim failed:\n{}", end.err);
+    let (echo_ok, _, echo_err) = common::finish(echo, Duration::from_secs(60));
+    assert!(echo_ok, "{echo_err}");
+    let got = json(&out);
+    let g = &got["got"];
+    let all: BTreeSet<u64> = (0..=100).collect();
+    for k in 1..=5 {
+        // Stamps are the epoch's start on simulated time: 10 s an epoch.
+        for leaf in ["pose", "battery"] {
+            assert_eq!(
+                epochs(&g[format!("/uav{k}/{leaf}")], 10),
+                all,
+                "/uav{k}/{leaf}"
+            );
+        }
+        let cmd = epochs(&g[format!("/uav{k}/cmd")], 1);
+        assert!((0..100).all(|t| cmd.contains(&t)), "/uav{k}/cmd: {cmd:?}");
+        // Unstamped, never resent: exactly one per epoch.
+        assert_eq!(got["counts"][format!("/uav{k}/altitude")], 101);
+    }
+    let status: Vec<&Value> = g["/fleet/status"].as_array().unwrap().iter().collect();
+    let status_epochs: BTreeSet<u64> = status
+        .iter()
+        .map(|s| s["epoch"].as_u64().unwrap())
+        .collect();
+    assert_eq!(status_epochs, all);
+    assert!(got["counts"]["/users"].as_u64().unwrap() >= 101);
+    assert!(got["counts"]["/clock"].as_u64().unwrap() > 0);
+
+    // What the echo saw is the in-process run: the same served users in
+    // every epoch, the UAVs where the in-process run has them.
+    let s = Scenario::load(&common::file(SCENARIO)).unwrap();
+    let policy = Policy::load(&common::file(POLICY)).unwrap();
+    let mut env = Env::new(s.config.clone());
+    let ep = run_episode(&mut env, &mut PolicyController::new(policy));
+    let mut served = vec![None; 101];
+    for st in &status {
+        served[st["epoch"].as_u64().unwrap() as usize] = st["served"].as_u64();
+    }
+    let want: Vec<Option<u64>> = ep.served.iter().map(|&n| Some(n as u64)).collect();
+    assert_eq!(served, want);
+    let unit = s.config.params.unit_m;
+    let mut worst = 0.0f64;
+    for k in 0..5 {
+        for row in g[format!("/uav{}/pose", k + 1)].as_array().unwrap() {
+            let t = (row[0].as_u64().unwrap() / 10) as usize;
+            let p = ep.frames[t][k].pos;
+            let (x, y) = (row[1].as_f64().unwrap(), row[2].as_f64().unwrap());
+            worst = worst.max((x - p.x * unit).hypot(y - p.y * unit));
+        }
+    }
+    assert!(
+        worst <= POSITION_TOLERANCE_M,
+        "a UAV ended {worst} m from the in-process run"
+    );
+}
+
+/// quit-n5 with 0.2 s epochs on simulated time in real time: both nodes
+/// stay on the graph for some 20 s.
+const SLOW: &str = "slot_s = 0.2\nmax_move_time_s = 0.18\nspeed_kmh = 5000.0\n";
+
+#[test]
+fn rclpy_sees_the_nodes_topics_services_and_parameters_as_ros2_tools_do() {
+    let domain = common::unique_domain(1);
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = common::quit_n5_with(dir.path(), "slow.toml", SLOW);
+    let out = dir.path().join("graph.json");
+    let gc = common::blind_quit_n5_control(domain, &["--use-sim-time", "--epoch-period", "0.2"])
+        .spawn()
+        .unwrap();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            common::s(&scenario),
+            "--lockstep",
+            "false",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let inspector = common::rclpy_peer(domain, &[OsStr::new("graph"), out.as_os_str()])
+        .output()
+        .unwrap();
+    common::signal(&fleet, 2);
+    let _ = common::end_loop(fleet, gc, Duration::from_secs(30));
+    assert!(
+        inspector.status.success(),
+        "{}",
+        String::from_utf8_lossy(&inspector.stderr)
+    );
+    let r = json(&out);
+    // ros2 node list
+    assert_eq!(
+        r["nodes"],
+        serde_json::json!(["/fleet_sim", "/ground_control", "/inspector"])
+    );
+    let pair = |t: &str, ty: &str| serde_json::json!([t, [ty]]);
+    let has = |list: &Value, item: &Value| list.as_array().unwrap().contains(item);
+    // ros2 node info: /clock under the node that reads it (it was shown
+    // under no node), every state and cmd topic, the parameter services.
+    let gc_info = &r["info"]["ground_control"];
+    let fs_info = &r["info"]["fleet_sim"];
+    assert!(has(
+        &gc_info["subscribers"],
+        &pair("/clock", "rosgraph_msgs/msg/Clock")
+    ));
+    assert!(has(
+        &fs_info["publishers"],
+        &pair("/clock", "rosgraph_msgs/msg/Clock")
+    ));
+    for k in 1..=5 {
+        let cmd = pair(&format!("/uav{k}/cmd"), "uavreg_msgs/msg/MoveCommand");
+        assert!(has(&gc_info["publishers"], &cmd), "{gc_info}");
+        assert!(has(&fs_info["subscribers"], &cmd), "{fs_info}");
+        for (leaf, ty) in [
+            ("pose", "geometry_msgs/msg/PoseStamped"),
+            ("battery", "sensor_msgs/msg/BatteryState"),
+            ("altitude", "std_msgs/msg/Float64"),
+        ] {
+            let t = pair(&format!("/uav{k}/{leaf}"), ty);
+            assert!(has(&gc_info["subscribers"], &t), "{gc_info}");
+            assert!(has(&fs_info["publishers"], &t), "{fs_info}");
+        }
+    }
+    assert!(has(
+        &gc_info["subscribers"],
+        &pair("/users", "geometry_msgs/msg/PoseArray")
+    ));
+    for srv in [
+        "describe_parameters",
+        "get_parameter_types",
+        "get_parameters",
+        "list_parameters",
+        "set_parameters",
+        "set_parameters_atomically",
+    ] {
+        for node in ["ground_control", "fleet_sim"] {
+            let ty = format!(
+                "rcl_interfaces/srv/{}",
+                srv.split('_')
+                    .map(|w| w[..1].to_uppercase() + &w[1..])
+                    .collect::<String>()
+            );
+            let s = pair(&format!("/{node}/{srv}"), &ty);
+            assert!(has(&r["info"][node]["services"], &s), "{node}: {s}");
+            // ros2 service list -t
+            assert!(has(&r["services"], &s), "{s}");
+        }
+    }
+    // ros2 topic list -t: one type per topic.
+    for t in r["topics"].as_array().unwrap() {
+        assert_eq!(t[1].as_array().unwrap().len(), 1, "{t}");
+    }
+    // ros2 topic info -v: who, with which QoS.
+    let ti = &r["topic_info"];
+    assert_eq!(
+        ti["/uav1/cmd"]["publishers"],
+        serde_json::json!([[
+            "ground_control",
+            "/",
+            "uavreg_msgs/msg/MoveCommand",
+            "PUBLISHER",
+            "RELIABLE",
+            "VOLATILE"
+        ]])
+    );
+    assert_eq!(
+        ti["/uav1/pose"]["subscribers"],
+        serde_json::json!([[
+            "ground_control",
+            "/",
+            "geometry_msgs/msg/PoseStamped",
+            "SUBSCRIPTION",
+            "BEST_EFFORT",
+            "VOLATILE"
+        ]])
+    );
+    let clock_readers: Vec<&str> = ti["/clock"]["subscribers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e[0].as_str().unwrap())
+        .collect();
+    assert_eq!(clock_readers, vec!["fleet_sim", "ground_control"]);
+    // ros2 param list/get/set/describe, from rclpy's parameter client.
+    common::check_param_replies(&r);
+}
+
+fn peer_state(x: &str, y: f64, pct: f64) -> Value {
+    serde_json::json!({"x": x, "y": y, "z": 300.0, "percentage": pct, "altitude": 300.0})
+}
+
+#[test]
+fn an_rclpy_fleet_is_answered_by_ground_control_every_epoch() {
+    let domain = common::unique_domain(2);
+    let dir = tempfile::tempdir().unwrap();
+    let gc = common::blind_quit_n5_control(domain, &["--decision-timeout", "1.0"])
+        .spawn()
+        .unwrap();
+    let states = vec![
+        peer_state("200", 300.0, 0.175),
+        peer_state("500", 500.0, 1.0),
+        peer_state("700", 200.0, 1.0),
+        peer_state("300", 700.0, 1.0),
+        peer_state("800", 800.0, 1.0),
+    ];
+    let mut moved = states.clone();
+    moved[1] = peer_state("100", 100.0, 0.9);
+    let plan = serde_json::json!({
+        "uavs": ["uav1", "uav2", "uav3", "uav4", "uav5"],
+        "timeout": 30,
+        "epochs": [
+            {"epoch": 0, "states": states},
+            {"epoch": 1, "states": moved},
+            {"epoch": 2, "states": moved},
+        ],
+    });
+    let plan_path = dir.path().join("plan.json");
+    let out = dir.path().join("fleet.json");
+    std::fs::write(&plan_path, plan.to_string()).unwrap();
+    let peer = common::rclpy_peer(
+        domain,
+        &[OsStr::new("fleet"), plan_path.as_os_str(), out.as_os_str()],
+    )
+    .output()
+    .unwrap();
+    common::signal(&gc, 2);
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+    assert!(
+        peer.status.success(),
+        "{}",
+        String::from_utf8_lossy(&peer.stderr)
+    );
+    assert!(gc_ok, "{gc_err}");
+    let got = json(&out);
+    assert_eq!(got["matched"], true, "rclpy never matched ground_control");
+    for k in 1..=5 {
+        let cmds = got["cmds"][format!("uav{k}")].as_array().unwrap();
+        let seen: BTreeSet<u64> = cmds.iter().map(|c| c[0].as_u64().unwrap()).collect();
+        assert_eq!(seen, (0..3).collect(), "uav{k}: {cmds:?}");
+        for c in cmds {
+            let t = c[0].as_u64().unwrap();
+            assert_eq!(c[3].as_u64(), Some(10 * t), "stamp = start of epoch");
+            assert_eq!(c[4], "map");
+            let (dir, dist) = (c[1].as_f64().unwrap(), c[2].as_f64().unwrap());
+            assert!((0.0..std::f64::consts::TAU).contains(&dir), "{c}");
+            assert!(dist >= 0.0 && dist.is_finite(), "{c}");
+        }
+    }
+    // UAV 2 moved between epochs 0 and 1: its command changed.
+    let uav2 = got["cmds"]["uav2"].as_array().unwrap();
+    assert_ne!((&uav2[0][1], &uav2[0][2]), (&uav2[1][1], &uav2[1][2]));
+    // ground_control's /rosout reached rclpy (keep-last, transient local).
+    assert!(
+        got["rosout"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|m| m["name"] == "ground_control"),
+        "{}",
+        got["rosout"]
+    );
+}
