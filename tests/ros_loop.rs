@@ -924,7 +924,9 @@ fn fleet_sim_stops_soon_after_its_controller_is_killed() {
     )
     .spawn()
     .unwrap();
-    std::thread::sleep(Duration::from_millis(1500));
+    // Killed once the run is bound to it: epoch 0 comes some 2.5 s after
+    // fleet_sim starts (`discovery_settle`).
+    std::thread::sleep(Duration::from_millis(4500));
     common::signal(&gc, 9);
     let t0 = Instant::now();
     let (ok, _, err) = common::finish(fleet, Duration::from_secs(30));

@@ -24,9 +24,10 @@ const POLICY: &str = "policies/quit-n5.toml";
 
 /// How far fleet_sim's UAVs may end from the in-process run's, in metres.
 /// ground_control reads E from `BatteryState.percentage`, a float32 on the
-/// wire, so the policy's state differs from the in-process one in the 7th
-/// digit and its moves by up to about 1e-4 m; the served users do not
-/// differ (docs/ros.md, "What the loop adds").
+/// wire, so the policy's state can differ from the in-process one in the 7th
+/// digit (a blind policy's moves by up to 1.1e-4 m; the shipped quit-n5
+/// policy's did not differ in 4 runs); the served users do not differ
+/// (docs/ros.md, "What the loop adds").
 const POSITION_TOLERANCE_M: f64 = 1e-2;
 
 /// Reads `path` as JSON.
