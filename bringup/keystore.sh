@@ -10,7 +10,8 @@
 # The governance encrypts discovery, liveliness and every topic's data and
 # admits no unauthenticated participant; the permissions let only the
 # ground_control enclave publish /uavK/cmd, and only fleet_sim publish the
-# UAV states, /fleet/status, /fleet/constants, /users and /clock.
+# UAV states, /fleet/status, /fleet/constants, /users and /clock; both
+# publish their log and /diagnostics.
 #
 # Usage: bringup/keystore.sh DIR [DOMAIN_MAX]   (domains 0..DOMAIN_MAX, 232)
 # Then run each node with
@@ -81,7 +82,7 @@ EOF
 sign "$dir/enclaves/governance.xml" "$dir/enclaves/governance.p7s"
 
 # The topics every node uses: its log, parameters and graph information.
-common_pub='<topic>rt/rosout</topic><topic>rt/parameter_events</topic><topic>ros_discovery_info</topic><topic>rr/*</topic>'
+common_pub='<topic>rt/rosout</topic><topic>rt/diagnostics</topic><topic>rt/parameter_events</topic><topic>ros_discovery_info</topic><topic>rr/*</topic>'
 common_sub='<topic>rt/parameter_events</topic><topic>ros_discovery_info</topic><topic>rq/*</topic><topic>rt/clock</topic>'
 
 enclave() { # name publish-topics subscribe-topics

@@ -911,7 +911,7 @@ fn fleet_sim_stops_soon_after_its_controller_is_killed() {
     )
     .spawn()
     .unwrap();
-    let fleet = common::uavreg(
+    let mut fleet = common::uavreg(
         domain,
         &[
             "fleet-sim",
@@ -919,18 +919,40 @@ fn fleet_sim_stops_soon_after_its_controller_is_killed() {
             common::s(&long),
             "--command-timeout",
             "0.5",
-            "--quiet",
         ],
     )
     .spawn()
     .unwrap();
-    // Killed once the run is bound to it: epoch 0 comes some 2.5 s after
-    // fleet_sim starts (`discovery_settle`).
-    std::thread::sleep(Duration::from_millis(4500));
+    // Killed once the run is bound to it (fleet_sim says so at info level):
+    // before that, a killed controller that DDS still lists is one fleet_sim
+    // waits for.
+    let (tx, lines) = std::sync::mpsc::channel::<String>();
+    let stderr = fleet.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || {
+        for line in std::io::BufRead::lines(std::io::BufReader::new(stderr)).map_while(Result::ok) {
+            let _ = tx.send(line);
+        }
+    });
+    let mut err = String::new();
+    let bound = loop {
+        match lines.recv_timeout(Duration::from_secs(60)) {
+            Ok(l) => {
+                err.push_str(&l);
+                err.push('\n');
+                if l.contains("bound to the controller") {
+                    break true;
+                }
+            }
+            Err(_) => break false,
+        }
+    };
+    assert!(bound, "fleet_sim never bound a controller: {err}");
     common::signal(&gc, 9);
     let t0 = Instant::now();
-    let (ok, _, err) = common::finish(fleet, Duration::from_secs(30));
+    let (ok, _, _) = common::finish(fleet, Duration::from_secs(30));
     let _ = common::finish(gc, Duration::from_secs(5));
+    reader.join().unwrap();
+    err.extend(lines.try_iter().map(|l| l + "\n"));
     assert!(!ok, "fleet_sim ran on: {err}");
     assert!(err.contains("it is gone; stopping"), "{err}");
     assert!(

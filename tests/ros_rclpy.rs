@@ -111,6 +111,26 @@ fn an_rclpy_echo_started_first_gets_every_epoch_of_the_run() {
         .collect();
     assert_eq!(status_epochs, all);
     assert!(got["counts"]["/users"].as_u64().unwrap() >= 101);
+    // fleet_sim's /diagnostics at the end of the run: bound to its
+    // controller, UAV 1 quit (at epoch 20), the others serving.
+    let d = &g["/diagnostics"];
+    let fleet = newest_status(d, "fleet_sim: fleet").expect("fleet_sim's diagnostics");
+    assert_eq!(fleet["level"], 0, "{fleet}");
+    assert_eq!(fleet["values"]["epoch"], "100", "{fleet}");
+    assert_eq!(fleet["values"]["epochs with commands missing"], "0");
+    let uav1 = newest_status(d, "fleet_sim: uav1").unwrap();
+    assert_eq!(
+        (&uav1["level"], &uav1["values"]["status"]),
+        (&1.into(), &"quit".into())
+    );
+    for k in 2..=5 {
+        let u = newest_status(d, &format!("fleet_sim: uav{k}")).unwrap();
+        assert_eq!(
+            (&u["level"], &u["values"]["status"]),
+            (&0.into(), &"serving".into()),
+            "{u}"
+        );
+    }
     assert!(got["counts"]["/clock"].as_u64().unwrap() > 0);
 
     // What the echo saw is the in-process run: the same served users in
@@ -349,4 +369,108 @@ fn an_rclpy_fleet_is_answered_by_ground_control_every_epoch() {
         "{}",
         got["rosout"]
     );
+}
+
+/// The newest status named `name` among the DiagnosticArrays `arrays`.
+fn newest_status<'a>(arrays: &'a Value, name: &str) -> Option<&'a Value> {
+    arrays
+        .as_array()
+        .unwrap()
+        .iter()
+        .rev()
+        .flat_map(|a| a.as_array().unwrap())
+        .find(|s| s["name"] == name)
+}
+
+#[test]
+fn ground_control_s_diagnostics_say_each_uav_and_the_controller_to_rclpy() {
+    let domain = common::unique_domain(3);
+    let dir = tempfile::tempdir().unwrap();
+    let gc = common::blind_quit_n5_control(domain, &["--decision-timeout", "0.5"])
+        .spawn()
+        .unwrap();
+    // Six epochs: UAV 1's battery falls to E_Thre (150 of 2000) at epoch 2;
+    // UAV 5 says nothing after epoch 0, so it is stale from epoch 3
+    // (`stale_after` 3) and those epochs are decided on the timeout.
+    let good = vec![
+        peer_state("200", 300.0, 0.5),
+        peer_state("500", 500.0, 1.0),
+        peer_state("700", 200.0, 1.0),
+        peer_state("300", 700.0, 1.0),
+        peer_state("800", 800.0, 1.0),
+    ];
+    let mut epochs = vec![serde_json::json!({"epoch": 0, "states": good})];
+    for t in 1..6 {
+        let mut st = good.clone();
+        if t >= 2 {
+            st[0] = peer_state("200", 300.0, 0.07);
+        }
+        st[4] = Value::Null;
+        epochs.push(serde_json::json!({"epoch": t, "states": st}));
+    }
+    let plan = serde_json::json!({
+        "uavs": ["uav1", "uav2", "uav3", "uav4", "uav5"],
+        "timeout": 60,
+        "linger": 1.5,
+        "epochs": epochs,
+    });
+    let plan_path = dir.path().join("plan.json");
+    let out = dir.path().join("fleet.json");
+    std::fs::write(&plan_path, plan.to_string()).unwrap();
+    let peer = common::rclpy_peer(
+        domain,
+        &[OsStr::new("fleet"), plan_path.as_os_str(), out.as_os_str()],
+    )
+    .output()
+    .unwrap();
+    common::signal(&gc, 2);
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+    assert!(
+        peer.status.success(),
+        "{}",
+        String::from_utf8_lossy(&peer.stderr)
+    );
+    assert!(gc_ok, "{gc_err}");
+    let got = json(&out);
+    let d = &got["diagnostics"];
+    // One a second while the peer listened (some 4 s).
+    assert!(d.as_array().unwrap().len() >= 3, "{d}");
+    let level = |name: &str| {
+        newest_status(d, name).unwrap_or_else(|| panic!("no status {name}: {d}"))["level"]
+            .as_u64()
+            .unwrap()
+    };
+    // OK = 0, WARN = 1, ERROR = 2, STALE = 3 (diagnostic_msgs).
+    assert_eq!(level("ground_control: uav1"), 1, "{d}");
+    for k in 2..=4 {
+        assert_eq!(level(&format!("ground_control: uav{k}")), 0, "{d}");
+    }
+    assert_eq!(level("ground_control: uav5"), 3, "{d}");
+    let uav1 = newest_status(d, "ground_control: uav1").unwrap();
+    assert_eq!(uav1["hardware_id"], "uav1");
+    assert_eq!(uav1["values"]["battery E (unit·s)"], "140.0", "{uav1}");
+    let ctl = newest_status(d, "ground_control: controller").unwrap();
+    assert!(
+        ctl["values"]["in charge"]
+            .as_str()
+            .unwrap()
+            .contains("blind-quit-n5"),
+        "{ctl}"
+    );
+    assert_eq!(ctl["values"]["guard"], "off");
+    assert_eq!(ctl["values"]["epochs decided"], "6", "{ctl}");
+    let timeouts: u64 = ctl["values"]["decided on the timeout"]
+        .as_str()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(timeouts >= 1, "{ctl}");
+    // Before its first decision the controller's status was STALE.
+    let first = d.as_array().unwrap().iter().find_map(|a| {
+        a.as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["name"] == "ground_control: controller")
+    });
+    assert_eq!(first.unwrap()["level"], 3, "{d}");
 }

@@ -20,8 +20,10 @@ usage:
       writers to their matching an echo's readers (bringup/peers/discovery-times.sh).
   rclpy_peer.py fleet PLAN.json OUT.json
       Plays the fleet for the epochs of PLAN (tests/py/dds_peer.py's plan
-      and output): each UAV's PoseStamped, BatteryState and Float64, then
-      every /uavK/cmd of that epoch, and /rosout.
+      and output): each UAV's PoseStamped, BatteryState and Float64 (none
+      for a UAV whose state is null), then every /uavK/cmd of that epoch;
+      /rosout and /diagnostics all along, for PLAN's "linger" s more at the
+      end (0.3).
 """
 import json
 import math
@@ -36,6 +38,7 @@ from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile,
                        ReliabilityPolicy)
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PoseArray, PoseStamped
 from rcl_interfaces.msg import Log
 from rosgraph_msgs.msg import Clock
@@ -53,6 +56,17 @@ BEST_EFFORT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
 WRITER = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
                     reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE)
+
+
+def diagnostics_reader(node, into):
+    """`ros2 topic echo /diagnostics`: every DiagnosticArray, each status as
+    {name, level, message, hardware_id, values}."""
+    def row(m):
+        into.append([{"name": s.name, "level": int.from_bytes(s.level, "little")
+                      if isinstance(s.level, bytes) else int(s.level),
+                      "message": s.message, "hardware_id": s.hardware_id,
+                      "values": {kv.key: kv.value for kv in s.values}} for s in m.status])
+    return node.create_subscription(DiagnosticArray, "/diagnostics", row, RELIABLE)
 
 
 def spin_for(node, seconds, done=lambda: False):
@@ -87,6 +101,8 @@ def echo(out, uavs, last_epoch, timeout):
     subs.append(reader("/users", PoseArray, RELIABLE, lambda m: len(m.poses)))
     subs.append(reader("/clock", Clock, BEST_EFFORT,
                        lambda m: m.clock.sec + m.clock.nanosec * 1e-9))
+    got["/diagnostics"] = []
+    diagnostics_reader(node, got["/diagnostics"])
     last = {"epoch": None}
     print("ready", flush=True)
 
@@ -187,8 +203,9 @@ def fleet(plan_path, out):
     w_pose = [node.create_publisher(PoseStamped, f"/{u}/pose", state_qos) for u in uavs]
     w_bat = [node.create_publisher(BatteryState, f"/{u}/battery", state_qos) for u in uavs]
     w_alt = [node.create_publisher(Float64, f"/{u}/altitude", state_qos) for u in uavs]
-    res = {"matched": False, "cmds": {u: [] for u in uavs}, "rosout": [],
+    res = {"matched": False, "cmds": {u: [] for u in uavs}, "rosout": [], "diagnostics": [],
            "type": MoveCommand.__module__.split(".")[0] + "/msg/MoveCommand"}
+    diagnostics_reader(node, res["diagnostics"])
     for k, u in enumerate(uavs):
         node.create_subscription(
             MoveCommand, f"/{u}/cmd",
@@ -216,6 +233,8 @@ def fleet(plan_path, out):
         t = step["epoch"]
         stamp = Time(sec=int(t * 10), nanosec=0)
         for k, s in enumerate(step["states"]):
+            if s is None:  # this UAV says nothing this epoch
+                continue
             p = PoseStamped()
             p.header.stamp = stamp
             p.header.frame_id = "map"
@@ -236,7 +255,8 @@ def fleet(plan_path, out):
             return all(any(c[0] == t for c in res["cmds"][u]) for u in uavs)
 
         spin_for(node, max(0.0, deadline - time.monotonic()), answered)
-    spin_for(node, 0.3)
+    # ground_control's /diagnostics come once a second: wait for one more.
+    spin_for(node, plan.get("linger", 0.3))
     json.dump(res, open(out, "w"))
 
 

@@ -4,6 +4,7 @@
 //! record everything as a rosbag2 MCAP (docs/ros.md).
 
 /// The epoch logic, no DDS.
+mod diagnostics;
 pub mod fleet;
 
 use std::path::PathBuf;
@@ -19,8 +20,8 @@ use crate::ros::bag::BagWriter;
 use crate::ros::error::{ReadError, RosError};
 use crate::ros::fleet_sim::fleet::{CommandOutcome, Fleet, RunSummary};
 use crate::ros::msg::{
-    BatteryState, Clock, FleetConstants, FleetStatus, Float64, Header, MoveCommand, PoseArray,
-    PoseStamped, Time,
+    BatteryState, Clock, DiagnosticArray, FleetConstants, FleetStatus, Float64, Header,
+    MoveCommand, PoseArray, PoseStamped, Time,
 };
 use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::identity::NodeIdentity;
@@ -28,8 +29,8 @@ use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
 use crate::ros::rcl::params::handles::fs;
 use crate::ros::rcl::params::{self, ParamSpec};
 use crate::ros::rcl::topics::{
-    CLOCK, FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, qos_clock, qos_latched,
-    qos_reliable,
+    CLOCK, DIAGNOSTICS, FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, qos_clock,
+    qos_latched, qos_reliable,
 };
 
 /// The node's name.
@@ -167,6 +168,8 @@ struct Endpoints {
     users: ros2_client::Publisher<PoseArray>,
     /// `/fleet/constants`, once per run, latched.
     constants: ros2_client::Publisher<FleetConstants>,
+    /// `/diagnostics`, once a second.
+    diagnostics: ros2_client::Publisher<DiagnosticArray>,
     /// The status topic read back: a writer there besides ours is another
     /// fleet_sim.
     status_in: ros2_client::Subscription<FleetStatus>,
@@ -204,6 +207,7 @@ impl Endpoints {
         let users = ros.publisher::<PoseArray>(&users_name, &qos)?;
         let constants =
             ros.publisher::<FleetConstants>(&naming.topic(FLEET_CONSTANTS)?, &qos_latched())?;
+        let diagnostics = ros.publisher::<DiagnosticArray>(&naming.topic(DIAGNOSTICS)?, &qos)?;
         let clock_name = naming.topic(CLOCK)?;
         let clock = if clock {
             Some(ros.publisher::<Clock>(&clock_name, &qos_clock())?)
@@ -219,6 +223,7 @@ impl Endpoints {
             users,
             constants,
             status_in,
+            diagnostics,
             clock,
             topics,
             status_name: status_name.to_string(),
@@ -334,6 +339,8 @@ struct Sim<'a> {
     others: Vec<(Writer, usize, MoveCommand)>,
     /// When the node (its DDS participant) came up.
     started: Instant,
+    /// When `/diagnostics` was last published.
+    diagnosed: Option<Instant>,
 }
 
 impl Sim<'_> {
@@ -404,6 +411,7 @@ impl Sim<'_> {
         if let Err(e) = io.status.publish(m.status.clone()) {
             ros.warn(&format!("cannot publish {}: {e:?}", io.status_name));
         }
+        self.diagnose();
         if let Some(b) = self.bag.as_mut().filter(|_| !again) {
             b.write(&io.status_name, &m.status, stamp_ns)?;
         }
@@ -629,12 +637,15 @@ where
     let now = sim.ros_epoch();
     let mut resend =
         tokio::time::interval_at(tokio::time::Instant::now() + RESEND_AFTER, RESEND_AFTER);
+    let second = Duration::from_secs(1);
+    let mut diagnose = tokio::time::interval_at(tokio::time::Instant::now() + second, second);
     loop {
         if sim.opts.lockstep && sim.fleet.all_commanded() {
             return Ok(Gathered::Lost(None));
         }
         tokio::select! {
             _ = resend.tick(), if sim.opts.lockstep => sim.publish_epoch(true, true)?,
+            _ = diagnose.tick() => sim.diagnose(),
             got = inputs.next() => match got {
                 None => return Ok(Gathered::Lost(None)),
                 Some((k, Err(e))) => {
@@ -849,8 +860,12 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         holding: false,
         others: Vec::new(),
         started,
+        diagnosed: None,
     };
     let outcome = runtime().and_then(|rt| rt.block_on(episode(&mut sim)));
+    // The run's last word on /diagnostics, however short it was.
+    sim.diagnosed = None;
+    sim.diagnose();
     // The recording is finished whatever ended the run.
     let finished = match sim.bag.take() {
         Some(b) => {

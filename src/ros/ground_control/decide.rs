@@ -187,6 +187,19 @@ pub struct Decision {
     pub warnings: Vec<String>,
 }
 
+/// One UAV as ground_control knows it ([`Decider::health`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UavHealth {
+    /// No good state for `stale_after` epochs: it is commanded to hover.
+    pub stale: bool,
+    /// The epoch of its newest good reading, if any.
+    pub last_epoch: Option<u32>,
+    /// Its battery E (unit·s), from the newest good `BatteryState`.
+    pub energy: Option<f64>,
+    /// Its status (the fleet's lineup, or read from its state).
+    pub status: Status,
+}
+
 /// ground_control's state between messages.
 #[derive(Debug, Clone)]
 pub struct Decider {
@@ -331,6 +344,25 @@ impl Decider {
         } else {
             Status::Waiting
         }
+    }
+
+    /// What ground_control knows of UAV `uav` at `epoch` (for
+    /// `/diagnostics`): stale or not, its newest good reading's epoch, its
+    /// battery and its status.
+    pub fn health(&self, uav: usize, epoch: u32) -> UavHealth {
+        let held = &self.held[uav];
+        UavHealth {
+            stale: self.is_stale(uav, epoch),
+            last_epoch: held.newest_epoch(),
+            energy: held.energy.map(|e| e.1),
+            status: self.status(uav, epoch),
+        }
+    }
+
+    /// Whether the runtime guard has handed the fleet to passive reaction
+    /// (`None`: no guard).
+    pub fn guard_in_charge(&self) -> Option<bool> {
+        self.guard.as_ref().map(GuardCore::passive_in_charge)
     }
 
     /// The settings.

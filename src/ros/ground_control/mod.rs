@@ -4,6 +4,7 @@
 
 /// The epoch logic, no DDS.
 pub mod decide;
+mod diagnostics;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -25,8 +26,8 @@ use crate::ros::ground_control::decide::{
     Back, Decider, DeciderConfig, Decision, Ingest, Reading, epoch_of,
 };
 use crate::ros::msg::{
-    BatteryState, FRAME_ID, FleetConstants, FleetStatus, Float64, MoveCommand, PoseArray,
-    PoseStamped, Time,
+    BatteryState, DiagnosticArray, FRAME_ID, FleetConstants, FleetStatus, Float64, MoveCommand,
+    PoseArray, PoseStamped, Time,
 };
 use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::identity::NodeIdentity;
@@ -34,8 +35,8 @@ use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
 use crate::ros::rcl::params::handles::gc;
 use crate::ros::rcl::params::{self, ParamSpec};
 use crate::ros::rcl::topics::{
-    FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, default_names, qos_latched,
-    qos_reliable, qos_states,
+    DIAGNOSTICS, FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, default_names,
+    qos_latched, qos_reliable, qos_states,
 };
 
 /// The node's name.
@@ -290,6 +291,8 @@ struct Endpoints {
     status: ros2_client::Subscription<FleetStatus>,
     users: ros2_client::Subscription<PoseArray>,
     constants: ros2_client::Subscription<FleetConstants>,
+    /// `/diagnostics`, once a second.
+    diagnostics: ros2_client::Publisher<DiagnosticArray>,
 }
 
 impl Endpoints {
@@ -309,8 +312,10 @@ impl Endpoints {
         let users = ros.subscription::<PoseArray>(&naming.topic(USERS)?, &states)?;
         let constants =
             ros.subscription::<FleetConstants>(&naming.topic(FLEET_CONSTANTS)?, &qos_latched())?;
+        let diagnostics = ros.publisher::<DiagnosticArray>(&naming.topic(DIAGNOSTICS)?, &qos)?;
         Ok(Self {
             constants,
+            diagnostics,
             poses,
             batteries,
             altitudes,
@@ -424,6 +429,10 @@ struct Control<'a> {
     /// not (replayed if they turn out to start a new run).
     held_back: Vec<(usize, Option<Time>, Reading)>,
     report: GroundControlReport,
+    /// `/diagnostics`.
+    diagnostics: &'a ros2_client::Publisher<DiagnosticArray>,
+    /// When `/diagnostics` was last published, and the counts then.
+    diagnosed: (Instant, diagnostics::Since),
 }
 
 impl Control<'_> {
@@ -763,6 +772,15 @@ impl Control<'_> {
     /// epoch that waited past the decision timeout.
     fn on_tick(&mut self) {
         self.apply_run_constants();
+        if self.diagnosed.0.elapsed() >= Duration::from_secs(1) {
+            let mut since = self.diagnosed.1;
+            let d = self.diagnostics(&mut since);
+            self.diagnosed = (Instant::now(), since);
+            if let Err(e) = self.diagnostics.publish(d) {
+                self.ros
+                    .warn(&format!("cannot publish {DIAGNOSTICS}: {e:?}"));
+            }
+        }
         let node = &self.ros.node;
         self.decider.set_stale_after(stale_after(node));
         let timeout = gc::DECISION_TIMEOUT
@@ -836,6 +854,8 @@ pub fn run(
         fleet_writer: None,
         held_back: Vec::new(),
         report: GroundControlReport::default(),
+        diagnostics: &endpoints.diagnostics,
+        diagnosed: (Instant::now(), diagnostics::Since::default()),
     };
     let outcome = runtime().and_then(|rt| {
         rt.block_on(async {

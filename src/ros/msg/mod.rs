@@ -10,6 +10,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::ros::error::CdrError;
 
+mod diagnostics;
+
+pub use diagnostics::{DiagnosticArray, DiagnosticStatus, KeyValue, Level};
+
 /// `builtin_interfaces/msg/Time`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, Serialize, Deserialize)]
 pub struct Time {
@@ -380,13 +384,13 @@ const FLOAT64_MSG: &str = "float64 data\n";
 const CLOCK_MSG: &str = "builtin_interfaces/Time clock\n";
 
 /// `msg/MoveCommand.msg`, the file a ROS 2 user builds.
-pub const MOVE_COMMAND_MSG: &str = include_str!("../../msg/msg/MoveCommand.msg");
+pub const MOVE_COMMAND_MSG: &str = include_str!("../../../msg/msg/MoveCommand.msg");
 /// `msg/FleetConstants.msg`, the file a ROS 2 user builds.
-pub const FLEET_CONSTANTS_MSG: &str = include_str!("../../msg/msg/FleetConstants.msg");
+pub const FLEET_CONSTANTS_MSG: &str = include_str!("../../../msg/msg/FleetConstants.msg");
 /// `msg/FleetStatus.msg`, the file a ROS 2 user builds.
-pub const FLEET_STATUS_MSG: &str = include_str!("../../msg/msg/FleetStatus.msg");
+pub const FLEET_STATUS_MSG: &str = include_str!("../../../msg/msg/FleetStatus.msg");
 
-fn concat(own: &str, deps: &[(&str, &str)]) -> String {
+pub(crate) fn concat(own: &str, deps: &[(&str, &str)]) -> String {
     let mut s = own.to_string();
     for (name, text) in deps {
         if !s.ends_with('\n') {
@@ -401,7 +405,7 @@ fn concat(own: &str, deps: &[(&str, &str)]) -> String {
     s
 }
 
-const DEP_HEADER: [(&str, &str); 2] = [
+pub(crate) const DEP_HEADER: [(&str, &str); 2] = [
     ("std_msgs/Header", HEADER_MSG),
     ("builtin_interfaces/Time", TIME_MSG),
 ];
