@@ -474,3 +474,66 @@ fn ground_control_s_diagnostics_say_each_uav_and_the_controller_to_rclpy() {
     });
     assert_eq!(first.unwrap()["level"], 3, "{d}");
 }
+
+#[test]
+fn states_ahead_of_a_lagging_clock_wait_for_it_instead_of_being_dropped() {
+    // On simulated time with a /clock that lags the states by six epochs
+    // (best effort and read by the spinner thread, it can on a loaded
+    // machine), each epoch's states are held until the clock gets there,
+    // and every epoch is decided on its states, none on the timeout.
+    let domain = common::unique_domain(4);
+    let dir = tempfile::tempdir().unwrap();
+    let gc =
+        common::blind_quit_n5_control(domain, &["--use-sim-time", "--decision-timeout", "5.0"])
+            .spawn()
+            .unwrap();
+    let states = vec![
+        peer_state("200", 300.0, 0.5),
+        peer_state("500", 500.0, 1.0),
+        peer_state("700", 200.0, 1.0),
+        peer_state("300", 700.0, 1.0),
+        peer_state("800", 800.0, 1.0),
+    ];
+    // The first epoch with the clock on time (an unstamped altitude counts
+    // for the newest stamped epoch, and before any there is none).
+    let epochs: Vec<Value> = (10..14)
+        .map(|t| {
+            let before = if t == 10 { t } else { t - 6 };
+            serde_json::json!({"epoch": t, "states": states, "clock": [before, t]})
+        })
+        .collect();
+    let plan = serde_json::json!({
+        "uavs": ["uav1", "uav2", "uav3", "uav4", "uav5"],
+        "timeout": 60,
+        "epochs": epochs,
+    });
+    let plan_path = dir.path().join("plan.json");
+    let out = dir.path().join("fleet.json");
+    std::fs::write(&plan_path, plan.to_string()).unwrap();
+    let peer = common::rclpy_peer(
+        domain,
+        &[OsStr::new("fleet"), plan_path.as_os_str(), out.as_os_str()],
+    )
+    .output()
+    .unwrap();
+    common::signal(&gc, 2);
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+    assert!(
+        peer.status.success(),
+        "{}",
+        String::from_utf8_lossy(&peer.stderr)
+    );
+    assert!(gc_ok, "{gc_err}");
+    let got = json(&out);
+    for k in 1..=5 {
+        let seen: BTreeSet<u64> = got["cmds"][format!("uav{k}")]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c[0].as_u64().unwrap())
+            .collect();
+        assert_eq!(seen, (10..14).collect(), "uav{k}\n{gc_err}");
+    }
+    assert!(!gc_err.contains("ahead of the clock"), "{gc_err}");
+    assert!(!gc_err.contains("on the timeout"), "{gc_err}");
+}

@@ -22,6 +22,8 @@ usage:
       Plays the fleet for the epochs of PLAN (tests/py/dds_peer.py's plan
       and output): each UAV's PoseStamped, BatteryState and Float64 (none
       for a UAV whose state is null), then every /uavK/cmd of that epoch;
+      with "clock": [B, A] in an epoch, /clock at epoch B before its states
+      and at epoch A 0.3 s after them;
       /rosout and /diagnostics all along, for PLAN's "linger" s more at the
       end (0.3).
 """
@@ -203,6 +205,7 @@ def fleet(plan_path, out):
     w_pose = [node.create_publisher(PoseStamped, f"/{u}/pose", state_qos) for u in uavs]
     w_bat = [node.create_publisher(BatteryState, f"/{u}/battery", state_qos) for u in uavs]
     w_alt = [node.create_publisher(Float64, f"/{u}/altitude", state_qos) for u in uavs]
+    w_clock = node.create_publisher(Clock, "/clock", BEST_EFFORT)
     res = {"matched": False, "cmds": {u: [] for u in uavs}, "rosout": [], "diagnostics": [],
            "type": MoveCommand.__module__.split(".")[0] + "/msg/MoveCommand"}
     diagnostics_reader(node, res["diagnostics"])
@@ -229,9 +232,17 @@ def fleet(plan_path, out):
     spin_for(node, max(0.0, deadline - time.monotonic()), matched)
     res["matched"] = matched()
     spin_for(node, 0.3)
+    def clock(epoch):
+        w_clock.publish(Clock(clock=Time(sec=int(epoch * 10), nanosec=0)))
+
     for step in plan["epochs"]:
         t = step["epoch"]
         stamp = Time(sec=int(t * 10), nanosec=0)
+        # "clock": [before, after]: /clock at epoch `before` ahead of the
+        # states, at `after` 0.3 s after them (a /clock that lags).
+        if "clock" in step:
+            clock(step["clock"][0])
+            spin_for(node, 0.05)
         for k, s in enumerate(step["states"]):
             if s is None:  # this UAV says nothing this epoch
                 continue
@@ -250,6 +261,9 @@ def fleet(plan_path, out):
             b.present = True
             w_bat[k].publish(b)
             w_alt[k].publish(Float64(data=num(s["altitude"])))
+        if "clock" in step:
+            spin_for(node, 0.3)
+            clock(step["clock"][1])
 
         def answered():
             return all(any(c[0] == t for c in res["cmds"][u]) for u in uavs)

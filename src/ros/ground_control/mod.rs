@@ -409,6 +409,20 @@ impl Endpoints {
     }
 }
 
+/// How long a message stamped ahead of the node's clock is held for the
+/// clock to get there before it is dropped. `/clock` is best effort and read
+/// by the spinner thread, so on a loaded machine it can lag a lockstep run's
+/// states by several epochs; a forged stamp far ahead is still dropped.
+const AHEAD_WAIT: Duration = Duration::from_secs(2);
+
+/// A message stamped ahead of the clock, held ([`AHEAD_WAIT`]).
+enum Ahead {
+    /// A reading of UAV `k`.
+    Reading(usize, Option<Time>, Reading),
+    /// A `/users` message.
+    Users(Time, Vec<(f64, f64)>),
+}
+
 /// The node's state between messages: the decider, the epochs waiting for
 /// states, and the running report.
 struct Control<'a> {
@@ -429,6 +443,9 @@ struct Control<'a> {
     /// not (replayed if they turn out to start a new run).
     held_back: Vec<(usize, Option<Time>, Reading)>,
     report: GroundControlReport,
+    /// Messages stamped ahead of the clock: when each came, its epoch, the
+    /// message.
+    ahead: Vec<(Instant, u32, Ahead)>,
     /// `/diagnostics`.
     diagnostics: &'a ros2_client::Publisher<DiagnosticArray>,
     /// When `/diagnostics` was last published, and the counts then.
@@ -558,11 +575,8 @@ impl Control<'_> {
             self.refuse("dropped /users: its stamp is not a time");
             return;
         };
-        let latest = self.latest_epoch();
-        if e > latest {
-            self.refuse(&format!(
-                "dropped /users stamped in epoch {e}: ahead of the clock (at most epoch {latest} is taken)"
-            ));
+        if e > self.latest_epoch() {
+            self.hold_ahead(e, Ahead::Users(stamp, users.to_vec()));
             return;
         }
         if !self.decider.set_users(e, users) {
@@ -662,6 +676,50 @@ impl Control<'_> {
         }
     }
 
+    /// Holds a message stamped in epoch `e`, ahead of the clock, until the
+    /// clock gets there or [`AHEAD_WAIT`] passes; dropped at once when as
+    /// many are held as 16 epochs of the whole fleet would send.
+    fn hold_ahead(&mut self, e: u32, msg: Ahead) {
+        if self.ahead.len() >= 16 * (3 * self.names.len() + 1) {
+            self.drop_ahead(e, &msg);
+        } else {
+            self.ahead.push((Instant::now(), e, msg));
+        }
+    }
+
+    /// Drops a message stamped ahead of the clock, with the warning.
+    fn drop_ahead(&mut self, e: u32, msg: &Ahead) {
+        let latest = self.latest_epoch();
+        let what = match msg {
+            Ahead::Reading(k, ..) => format!("a reading of {}", self.names[*k]),
+            Ahead::Users(..) => "/users".to_string(),
+        };
+        self.refuse(&format!(
+            "dropped {what} stamped in epoch {e}: ahead of the clock (at most epoch {latest} is taken)"
+        ));
+    }
+
+    /// Takes the held messages the clock has reached, and drops those
+    /// held for [`AHEAD_WAIT`].
+    fn release_ahead(&mut self) {
+        if self.ahead.is_empty() {
+            return;
+        }
+        let latest = self.latest_epoch();
+        for (since, e, msg) in std::mem::take(&mut self.ahead) {
+            if e <= latest {
+                match msg {
+                    Ahead::Reading(k, stamp, reading) => self.on_reading(k, stamp, reading),
+                    Ahead::Users(stamp, users) => self.on_users(stamp, &users),
+                }
+            } else if since.elapsed() >= AHEAD_WAIT {
+                self.drop_ahead(e, &msg);
+            } else {
+                self.ahead.push((since, e, msg));
+            }
+        }
+    }
+
     /// A reading refused: counted and warned about.
     fn refuse(&mut self, why: &str) {
         self.report.dropped += 1;
@@ -670,9 +728,10 @@ impl Control<'_> {
 
     /// Whether a reading of UAV `k` stamped in epoch `e` is taken. Refused:
     /// an epoch past uint32 (wall-clock stamps in epochs under about 0.42 s:
-    /// MoveCommand.epoch cannot say it); a stamp ahead of the clock (forged,
-    /// or a broken clock: taken, it would move the epoch there and stall the
-    /// run); one back in time (held back: if such readings go on for
+    /// MoveCommand.epoch cannot say it); a stamp ahead of the clock (held
+    /// for [`AHEAD_WAIT`] while the clock may catch up, then dropped: forged,
+    /// or a broken clock, it would move the epoch there and stall the run);
+    /// one back in time (held back: if such readings go on for
     /// `stale_after` epochs, they start a new run).
     fn stamp_taken(&mut self, k: usize, e: u32, stamp: Option<Time>, reading: Reading) -> bool {
         let uav = &self.names[k];
@@ -684,12 +743,8 @@ impl Control<'_> {
             self.refuse(&why);
             return false;
         }
-        let latest = self.latest_epoch();
-        if e > latest {
-            let why = format!(
-                "dropped a reading of {uav} stamped in epoch {e}: ahead of the clock (at most epoch {latest} is taken)"
-            );
-            self.refuse(&why);
+        if e > self.latest_epoch() {
+            self.hold_ahead(e, Ahead::Reading(k, stamp, reading));
             return false;
         }
         let (decided, stale_after) = (
@@ -772,6 +827,7 @@ impl Control<'_> {
     /// epoch that waited past the decision timeout.
     fn on_tick(&mut self) {
         self.apply_run_constants();
+        self.release_ahead();
         if self.diagnosed.0.elapsed() >= Duration::from_secs(1) {
             let mut since = self.diagnosed.1;
             let d = self.diagnostics(&mut since);
@@ -854,6 +910,7 @@ pub fn run(
         fleet_writer: None,
         held_back: Vec::new(),
         report: GroundControlReport::default(),
+        ahead: Vec::new(),
         diagnostics: &endpoints.diagnostics,
         diagnosed: (Instant::now(), diagnostics::Since::default()),
     };
