@@ -537,3 +537,54 @@ fn states_ahead_of_a_lagging_clock_wait_for_it_instead_of_being_dropped() {
     assert!(!gc_err.contains("ahead of the clock"), "{gc_err}");
     assert!(!gc_err.contains("on the timeout"), "{gc_err}");
 }
+
+#[test]
+fn our_type_hashes_equal_rosidl_s_for_every_type_we_put_on_a_topic() {
+    use uavreg::ros::msg::{
+        BatteryState, Clock, DiagnosticArray, FleetConstants, FleetStatus, Float64, MoveCommand,
+        PoseArray, PoseStamped, type_hash,
+    };
+    // rosidl's type descriptions: the wheels' own (VENV/share/PKG/msg/), and
+    // those the bindings build wrote for uavreg_msgs.
+    let py = common::rclpy_python();
+    let bindings = py.parent().unwrap();
+    let venv = bindings.parent().unwrap();
+    let rosidl = |pkg: &str, name: &str| -> String {
+        let path = if pkg == "uavreg_msgs" {
+            bindings.join(format!("share/uavreg_msgs/type_description/{name}.json"))
+        } else {
+            venv.join(format!("share/{pkg}/msg/{name}.json"))
+        };
+        let d = json(&path);
+        let want = format!("{pkg}/msg/{name}");
+        let h = d["type_hashes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|h| h["type_name"] == want.as_str())
+            .unwrap_or_else(|| panic!("{}: no hash of {want}", path.display()));
+        h["hash_string"].as_str().unwrap().to_string()
+    };
+    let ours = [
+        ("std_msgs", "Float64", type_hash::<Float64>()),
+        ("geometry_msgs", "PoseStamped", type_hash::<PoseStamped>()),
+        ("geometry_msgs", "PoseArray", type_hash::<PoseArray>()),
+        ("sensor_msgs", "BatteryState", type_hash::<BatteryState>()),
+        ("rosgraph_msgs", "Clock", type_hash::<Clock>()),
+        (
+            "diagnostic_msgs",
+            "DiagnosticArray",
+            type_hash::<DiagnosticArray>(),
+        ),
+        ("uavreg_msgs", "MoveCommand", type_hash::<MoveCommand>()),
+        ("uavreg_msgs", "FleetStatus", type_hash::<FleetStatus>()),
+        (
+            "uavreg_msgs",
+            "FleetConstants",
+            type_hash::<FleetConstants>(),
+        ),
+    ];
+    for (pkg, name, hash) in ours {
+        assert_eq!(hash, rosidl(pkg, name), "{pkg}/msg/{name}");
+    }
+}

@@ -11,8 +11,10 @@ use serde::{Deserialize, Serialize};
 use crate::ros::error::CdrError;
 
 mod diagnostics;
+mod type_hash;
 
 pub use diagnostics::{DiagnosticArray, DiagnosticStatus, KeyValue, Level};
+pub use type_hash::type_hash;
 
 /// `builtin_interfaces/msg/Time`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, Serialize, Deserialize)]
