@@ -291,6 +291,35 @@ fn rclpy_sees_the_nodes_topics_services_and_parameters_as_ros2_tools_do() {
         .map(|e| e[0].as_str().unwrap())
         .collect();
     assert_eq!(clock_readers, vec!["fleet_sim", "ground_control"]);
+    // ros2 topic info -v's "Topic type hash": every endpoint of ours
+    // announces its type's hash (USER_DATA), and it is the one we compute,
+    // which rclpy's own endpoints (rmw_fastrtps) announce too.
+    let ours: std::collections::HashMap<String, String> = uavreg::ros::msg::announced_type_hashes()
+        .into_iter()
+        .map(|(pkg, name, hash)| (format!("{pkg}/msg/{name}"), hash))
+        .collect();
+    let mut checked = 0;
+    for t in r["topics"].as_array().unwrap() {
+        let (topic, ty) = (t[0].as_str().unwrap(), t[1][0].as_str().unwrap());
+        for e in r["type_hashes"][topic].as_array().unwrap() {
+            let (node, hash) = (e[0].as_str().unwrap(), e[2].as_str().unwrap());
+            if node == "ground_control" || node == "fleet_sim" {
+                assert_eq!(
+                    Some(&hash.to_string()),
+                    ours.get(ty),
+                    "{node} on {topic} ({ty})"
+                );
+                checked += 1;
+            } else if let Some(want) = ours.get(ty) {
+                assert_eq!(hash, want, "rclpy's {node} on {topic} ({ty})");
+            }
+        }
+    }
+    assert!(
+        checked >= 30,
+        "only {checked} endpoints of ours checked: {}",
+        r["type_hashes"]
+    );
     // ros2 param list/get/set/describe, from rclpy's parameter client.
     common::check_param_replies(&r);
 }
@@ -558,7 +587,10 @@ fn our_type_hashes_equal_rosidl_s_for_every_type_we_put_on_a_topic() {
             .unwrap_or_else(|| panic!("{}: no hash of {want}", path.display()));
         h["hash_string"].as_str().unwrap().to_string()
     };
-    let ours = [
+    let ours = uavreg::ros::msg::announced_type_hashes();
+    let mut seen: Vec<String> = ours.iter().map(|(p, n, _)| format!("{p}/{n}")).collect();
+    seen.sort();
+    for want in [
         ("std_msgs", "Float64", type_hash::<Float64>()),
         ("geometry_msgs", "PoseStamped", type_hash::<PoseStamped>()),
         ("geometry_msgs", "PoseArray", type_hash::<PoseArray>()),
@@ -576,7 +608,10 @@ fn our_type_hashes_equal_rosidl_s_for_every_type_we_put_on_a_topic() {
             "FleetConstants",
             type_hash::<FleetConstants>(),
         ),
-    ];
+    ] {
+        assert!(ours.contains(&want), "{}/{} is announced", want.0, want.1);
+    }
+    assert!(seen.contains(&"rcl_interfaces/Log".to_string()), "{seen:?}");
     for (pkg, name, hash) in ours {
         assert_eq!(hash, rosidl(pkg, name), "{pkg}/msg/{name}");
     }

@@ -151,6 +151,17 @@ def graph(out):
     r["topic_info"] = {t: {"publishers": endpoints(node.get_publishers_info_by_topic(t)),
                            "subscribers": endpoints(node.get_subscriptions_info_by_topic(t))}
                        for t in ["/uav1/cmd", "/uav1/pose", "/clock", "/fleet/status"]}
+
+    def hashes(infos):
+        # `ros2 topic info -v` prints this as "Topic type hash".
+        return sorted([i.node_name, i.endpoint_type.name,
+                       f"RIHS{i.topic_type_hash.version:02d}_{i.topic_type_hash.value.hex()}"
+                       if i.topic_type_hash.version >= 0 else "INVALID"]
+                      for i in infos)
+
+    r["type_hashes"] = {t: hashes(node.get_publishers_info_by_topic(t))
+                        + hashes(node.get_subscriptions_info_by_topic(t))
+                        for t, _ in r["topics"]}
     r.update(params(node, "/ground_control"))
     json.dump(r, open(out, "w"))
 

@@ -14,7 +14,7 @@ mod diagnostics;
 mod type_hash;
 
 pub use diagnostics::{DiagnosticArray, DiagnosticStatus, KeyValue, Level};
-pub use type_hash::type_hash;
+pub use type_hash::{announced_type_hashes, type_hash, type_hash_user_data};
 
 /// `builtin_interfaces/msg/Time`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Default, Serialize, Deserialize)]
@@ -334,7 +334,7 @@ pub trait RosMessage: Serialize + for<'de> Deserialize<'de> + Clone + Send + 'st
     }
 }
 
-const TIME_MSG: &str = "int32 sec\nuint32 nanosec\n";
+pub(crate) const TIME_MSG: &str = "int32 sec\nuint32 nanosec\n";
 const HEADER_MSG: &str = "builtin_interfaces/Time stamp\nstring frame_id\n";
 const POINT_MSG: &str = "float64 x\nfloat64 y\nfloat64 z\n";
 const QUATERNION_MSG: &str = "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n";

@@ -8,11 +8,74 @@
 
 use sha2::{Digest, Sha256};
 
-use super::RosMessage;
+use super::diagnostics::DiagnosticArray;
+use super::{
+    BatteryState, Clock, FleetConstants, FleetStatus, Float64, MoveCommand, PoseArray, PoseStamped,
+    RosMessage, TIME_MSG, concat,
+};
 
 /// The type hash of `M`, e.g. `RIHS01_b555ce…` for `uavreg_msgs/msg/MoveCommand`.
 pub fn type_hash<M: RosMessage>() -> String {
     hash_of(M::PACKAGE, M::NAME, &M::definition())
+}
+
+/// `rcl_interfaces/msg/Log` (`/rosout`), constants left out as the hash does.
+const LOG_MSG: &str = "builtin_interfaces/Time stamp\nuint8 level\nstring name\nstring msg\n\
+string file\nstring function\nuint32 line\n";
+/// `rcl_interfaces/msg/ParameterEvent` (`/parameter_events`) and its parts.
+const PARAMETER_EVENT_MSG: &str = "builtin_interfaces/Time stamp\nstring node\n\
+Parameter[] new_parameters\nParameter[] changed_parameters\nParameter[] deleted_parameters\n";
+const PARAMETER_MSG: &str = "string name\nParameterValue value\n";
+const PARAMETER_VALUE_MSG: &str = "uint8 type\nbool bool_value\nint64 integer_value\n\
+float64 double_value\nstring string_value\nbyte[] byte_array_value\nbool[] bool_array_value\n\
+int64[] integer_array_value\nfloat64[] double_array_value\nstring[] string_array_value\n";
+
+/// Every message type our nodes put on a topic, with its hash:
+/// `(package, name, "RIHS01_…")`. The nodes announce each of them in their
+/// endpoints' USER_DATA as `typehash=RIHS01_…;`, as the rmw layers do.
+pub fn announced_type_hashes() -> Vec<(&'static str, &'static str, String)> {
+    fn of<M: RosMessage>() -> (&'static str, &'static str, String) {
+        (M::PACKAGE, M::NAME, type_hash::<M>())
+    }
+    let rcl = |name, definition: String| {
+        (
+            "rcl_interfaces",
+            name,
+            hash_of("rcl_interfaces", name, &definition),
+        )
+    };
+    vec![
+        of::<Float64>(),
+        of::<PoseStamped>(),
+        of::<PoseArray>(),
+        of::<BatteryState>(),
+        of::<Clock>(),
+        of::<DiagnosticArray>(),
+        of::<MoveCommand>(),
+        of::<FleetStatus>(),
+        of::<FleetConstants>(),
+        rcl(
+            "Log",
+            concat(LOG_MSG, &[("builtin_interfaces/Time", TIME_MSG)]),
+        ),
+        rcl(
+            "ParameterEvent",
+            concat(
+                PARAMETER_EVENT_MSG,
+                &[
+                    ("builtin_interfaces/Time", TIME_MSG),
+                    ("rcl_interfaces/Parameter", PARAMETER_MSG),
+                    ("rcl_interfaces/ParameterValue", PARAMETER_VALUE_MSG),
+                ],
+            ),
+        ),
+    ]
+}
+
+/// The USER_DATA an rmw layer announces for a type of this hash:
+/// `typehash=RIHS01_…;` (rmw_dds_common's encoding).
+pub fn type_hash_user_data(hash: &str) -> Vec<u8> {
+    format!("typehash={hash};").into_bytes()
 }
 
 /// One field of a type description.

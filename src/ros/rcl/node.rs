@@ -344,6 +344,13 @@ impl RosNode {
         let participant = participant(domain, enclave)?;
         let context = Context::from_domain_participant(participant.clone())
             .map_err(|e| setup(format!("cannot start DDS on domain {domain}: {e:?}")))?;
+        // REP-2011: every endpoint says its type's hash, as the rmw layers do.
+        for (package, type_name, hash) in crate::ros::msg::announced_type_hashes() {
+            context.announce_user_data(
+                &ros2_client::MessageTypeName::new(package, type_name).dds_msg_type(),
+                crate::ros::msg::type_hash_user_data(&hash),
+            );
+        }
         let node_name = NodeName::new(namespace, name)
             .map_err(|e| setup(format!("bad node name {namespace}/{name}: {e:?}")))?;
         let options = node_options(table, params, validator);
