@@ -132,7 +132,7 @@ fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
     );
     let b: Value = serde_json::from_slice(&py.stdout).unwrap();
     let topics = b["topics"].as_object().unwrap();
-    assert_eq!(topics.len(), 1 + 5 * 4 + 2, "{topics:?}");
+    assert_eq!(topics.len(), 1 + 5 * 4 + 3, "{topics:?}");
     for k in 1..=5 {
         for (leaf, ty, n) in [
             ("pose", "geometry_msgs/msg/PoseStamped", 101),
@@ -150,6 +150,57 @@ fn quit_scenario_replayed_over_dds_equals_the_in_process_run() {
     assert_eq!(topics["/users"]["type"], "geometry_msgs/msg/PoseArray");
     assert_eq!(topics["/users"]["count"], 101);
     assert_eq!(b["decoded"], b["message_count"]);
+    // The markers: every UAV's body, label, disk and track, and the users,
+    // coloured by the UAV serving them: as many as the status says served.
+    assert_eq!(
+        topics["/fleet/markers"]["type"],
+        "visualization_msgs/msg/MarkerArray"
+    );
+    let markers = b["markers"].as_array().unwrap();
+    assert_eq!(markers.len(), 101);
+    for (t, m) in markers.iter().enumerate() {
+        assert_eq!(m["count"], 5 * 4 + 1);
+        assert_eq!(
+            m["ns"],
+            serde_json::json!(["coverage", "labels", "tracks", "uavs", "users"])
+        );
+        assert_eq!(m["frame"], "map");
+        assert_eq!(
+            m["served"].as_u64().unwrap() as usize,
+            served[t],
+            "epoch {t}"
+        );
+    }
+    // Drawn from the recording by our own report code.
+    let svg = bag.parent().unwrap().join("markers.svg");
+    let draw = common::uavreg(
+        0,
+        &[
+            "bag",
+            "draw",
+            common::s(&bag),
+            "--epoch",
+            "30",
+            "--out",
+            common::s(&svg),
+        ],
+    )
+    .output()
+    .unwrap();
+    assert!(
+        draw.status.success(),
+        "{}",
+        String::from_utf8_lossy(&draw.stderr)
+    );
+    let text = std::fs::read_to_string(&svg).unwrap();
+    for k in 1..=5 {
+        assert!(text.contains(&format!("uav{k} (")), "uav{k} labelled");
+    }
+    assert_eq!(
+        text.matches("<circle").count(),
+        100 + 2 * 5 + 4,
+        "users, UAVs, 4 disks"
+    );
     let bag_served: Vec<usize> = b["status"]
         .as_array()
         .unwrap()

@@ -145,6 +145,19 @@ fn an_rclpy_echo_started_first_gets_every_epoch_of_the_run() {
     }
     let want: Vec<Option<u64>> = ep.served.iter().map(|&n| Some(n as u64)).collect();
     assert_eq!(served, want);
+    // /fleet/markers, decoded live: one array an epoch, the users coloured
+    // by the UAV serving them, as many as were served.
+    assert_eq!(epochs(&g["/fleet/markers"], 10), all);
+    for row in g["/fleet/markers"].as_array().unwrap() {
+        let t = (row[0].as_u64().unwrap() / 10) as usize;
+        assert_eq!(row[1], 5 * 4 + 1, "{row}");
+        assert_eq!(
+            row[2],
+            serde_json::json!(["coverage", "labels", "tracks", "uavs", "users"])
+        );
+        assert_eq!(row[3].as_u64().unwrap() as usize, env.users().len());
+        assert_eq!(row[4].as_u64(), Some(ep.served[t] as u64), "epoch {t}");
+    }
     let unit = s.config.params.unit_m;
     let mut worst = 0.0f64;
     for k in 0..5 {
@@ -615,4 +628,164 @@ fn our_type_hashes_equal_rosidl_s_for_every_type_we_put_on_a_topic() {
     for (pkg, name, hash) in ours {
         assert_eq!(hash, rosidl(pkg, name), "{pkg}/msg/{name}");
     }
+}
+
+#[test]
+fn a_lifecycle_manager_in_rclpy_drives_ground_control_through_every_transition() {
+    let domain = common::unique_domain(5);
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = common::quit_n5_with(dir.path(), "slow.toml", SLOW);
+    let out = dir.path().join("lifecycle.json");
+    let report = dir.path().join("report.json");
+    let gc = common::blind_quit_n5_control(
+        domain,
+        &[
+            "--use-sim-time",
+            "--epoch-period",
+            "0.2",
+            "--autostart",
+            "false",
+            "--report-json",
+            common::s(&report),
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let fleet = common::uavreg(
+        domain,
+        &[
+            "fleet-sim",
+            "--scenario",
+            common::s(&scenario),
+            "--lockstep",
+            "false",
+            "--quiet",
+        ],
+    )
+    .spawn()
+    .unwrap();
+    let manager = common::rclpy_peer(
+        domain,
+        &[
+            OsStr::new("lifecycle"),
+            out.as_os_str(),
+            OsStr::new("--uavs"),
+            OsStr::new("5"),
+        ],
+    )
+    .output()
+    .unwrap();
+    // `shutdown` ends ground_control by itself.
+    let (gc_ok, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+    common::signal(&fleet, 2);
+    let _ = common::finish(fleet, Duration::from_secs(20));
+    assert!(
+        manager.status.success(),
+        "{}",
+        String::from_utf8_lossy(&manager.stderr)
+    );
+    assert!(gc_ok, "{gc_err}");
+    assert_eq!(
+        json(&report)["stopped_by"],
+        "lifecycle shutdown",
+        "{gc_err}"
+    );
+    let r = json(&out);
+    // The states and the transition graph are rclpy's own lifecycle node's.
+    assert_eq!(r["ours"], r["reference"]);
+    assert_eq!(r["ours"]["graph"].as_array().unwrap().len(), 25);
+    assert_eq!(r["initial"]["state"], "unconfigured");
+    assert_eq!(
+        r["initial"]["available"],
+        serde_json::json!([[1, "configure"], [5, "shutdown"]])
+    );
+    let steps = r["steps"].as_array().unwrap();
+    let outcome: Vec<(bool, &str)> = steps[..7]
+        .iter()
+        .map(|s| {
+            (
+                s["success"].as_bool().unwrap(),
+                s["state"].as_str().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        outcome,
+        vec![
+            (true, "inactive"),
+            (true, "active"),
+            (true, "inactive"),
+            (false, "inactive"), // deactivate is not a transition of inactive
+            (true, "active"),
+            (true, "inactive"),
+            (true, "unconfigured"),
+        ]
+    );
+    assert_eq!(steps[7]["success"], true, "shutdown");
+    assert_eq!(
+        steps[2]["available"],
+        serde_json::json!([[2, "cleanup"], [3, "activate"], [6, "shutdown"]])
+    );
+    // Commands: none before configure; hovers while inactive; the policy's
+    // moves while active; hovers from the epoch after deactivate; none
+    // after cleanup.
+    let cmds: Vec<(f64, u64, f64)> = r["cmds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            (
+                c[0].as_f64().unwrap(),
+                c[2].as_u64().unwrap(),
+                c[3].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    let t = |i: usize| steps[i]["t"].as_f64().unwrap();
+    let newest = |i: usize| steps[i]["newest_epoch"].as_i64().unwrap();
+    let within = |a: f64, b: f64| cmds.iter().filter(move |c| c.0 > a && c.0 < b);
+    assert_eq!(within(0.0, t(0)).count(), 0, "commands while unconfigured");
+    let inactive: Vec<_> = within(t(0), t(1)).collect();
+    assert!(inactive.len() >= 10, "{} hovers", inactive.len());
+    assert!(inactive.iter().all(|c| c.2 == 0.0), "{inactive:?}");
+    assert!(
+        within(t(1), t(2)).any(|c| c.2 > 0.0),
+        "the active policy moves"
+    );
+    let after = newest(2) + 1;
+    let hovers: Vec<_> = cmds
+        .iter()
+        .filter(|c| c.1 as i64 > after && c.0 < t(4))
+        .collect();
+    assert!(
+        hovers.len() >= 10,
+        "{} hovers after deactivate",
+        hovers.len()
+    );
+    assert!(hovers.iter().all(|c| c.2 == 0.0), "{hovers:?}");
+    let late = cmds.iter().filter(|c| c.1 as i64 > newest(6) + 1).count();
+    assert_eq!(late, 0, "commands after cleanup");
+    // ~/transition_event: each transition and its result, as rcl_lifecycle
+    // names them.
+    let ev = |id: u8, label: &str, from: &str, to: &str| serde_json::json!([id, label, from, to]);
+    let ok = "transition_success";
+    assert_eq!(
+        r["events"],
+        serde_json::json!([
+            ev(1, "configure", "unconfigured", "configuring"),
+            ev(10, ok, "configuring", "inactive"),
+            ev(3, "activate", "inactive", "activating"),
+            ev(30, ok, "activating", "active"),
+            ev(4, "deactivate", "active", "deactivating"),
+            ev(40, ok, "deactivating", "inactive"),
+            ev(3, "activate", "inactive", "activating"),
+            ev(30, ok, "activating", "active"),
+            ev(4, "deactivate", "active", "deactivating"),
+            ev(40, ok, "deactivating", "inactive"),
+            ev(2, "cleanup", "inactive", "cleaningup"),
+            ev(20, ok, "cleaningup", "unconfigured"),
+            ev(5, "shutdown", "unconfigured", "shuttingdown"),
+            ev(50, ok, "shuttingdown", "finalized"),
+        ])
+    );
 }

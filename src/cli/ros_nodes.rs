@@ -242,6 +242,9 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
             epochs: get(gc::GUARD_EPOCHS, &ros)?.unwrap_or(d.epochs),
         });
     }
+    if let Some(v) = get(gc::AUTOSTART, &ros)? {
+        o.autostart = v;
+    }
     o.identity = NodeIdentity::from_args(ground_control::NODE_NAME, &ros, a.quiet);
     middleware_log::install();
     let report = ground_control::run(o, None)?;

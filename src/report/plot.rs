@@ -270,6 +270,96 @@ pub fn trajectories(
     root.present().map_err(|e| PlotError::new(path, e))
 }
 
+/// A point, metres.
+pub type Xy = (f64, f64);
+/// A colour: red, green, blue.
+pub type Rgb = (u8, u8, u8);
+
+/// A fleet drawn from above, metres, each element in its own colour (RGB)
+/// and opacity: what `/fleet/markers` holds for one epoch.
+#[derive(Debug, Clone, Default)]
+pub struct FleetPicture {
+    /// The area drawn: [0, side]².
+    pub side: f64,
+    /// Coverage disks: centre, radius, colour, opacity (0 = not drawn).
+    pub disks: Vec<(Xy, f64, Rgb, f64)>,
+    /// Tracks: points, colour.
+    pub tracks: Vec<(Vec<Xy>, Rgb)>,
+    /// Users: position, colour.
+    pub users: Vec<(Xy, Rgb)>,
+    /// UAVs: position, colour, label.
+    pub uavs: Vec<(Xy, Rgb, String)>,
+}
+
+/// Draws `p` from above: the coverage disks, the tracks, the users and the
+/// UAVs with their labels.
+pub fn fleet_picture(path: &Path, title: &str, p: &FleetPicture) -> Result<(), PlotError> {
+    let err = |e| PlotError::new(path, e);
+    let root = SVGBackend::new(path, (520, 520)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 16))
+        .margin(12)
+        .x_label_area_size(30)
+        .y_label_area_size(40)
+        .build_cartesian_2d(0.0..p.side, 0.0..p.side)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .max_light_lines(0)
+        .bold_line_style(RGBColor(230, 230, 230))
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .x_label_formatter(&|x| tick(*x))
+        .y_label_formatter(&|y| tick(*y))
+        .draw()
+        .map_err(err)?;
+    // A disk's radius in pixels: the plotting area's width over the side.
+    let (w, _) = chart.plotting_area().dim_in_pixel();
+    let px = f64::from(w) / p.side.max(1e-9);
+    let rgb = |(r, g, b): Rgb| RGBColor(r, g, b);
+    chart
+        .draw_series(p.disks.iter().filter(|d| d.3 > 0.0).map(|&(c, r, col, a)| {
+            Circle::new(
+                c,
+                (r * px).round() as i32,
+                rgb(col).mix(a.max(0.15)).filled(),
+            )
+        }))
+        .map_err(err)?;
+    for (points, col) in &p.tracks {
+        chart
+            .draw_series(LineSeries::new(
+                points.iter().copied(),
+                rgb(*col).stroke_width(2),
+            ))
+            .map_err(err)?;
+    }
+    chart
+        .draw_series(
+            p.users
+                .iter()
+                .map(|&(u, col)| Circle::new(u, 2, rgb(col).filled())),
+        )
+        .map_err(err)?;
+    for (at, col, label) in &p.uavs {
+        chart
+            .draw_series([
+                Circle::new(*at, 6, rgb(*col).filled()),
+                Circle::new(*at, 6, BLACK.stroke_width(1)),
+            ])
+            .map_err(err)?;
+        chart
+            .draw_series([Text::new(
+                label.clone(),
+                (at.0 + 0.015 * p.side, at.1 + 0.015 * p.side),
+                ("sans-serif", 12),
+            )])
+            .map_err(err)?;
+    }
+    root.present().map_err(err)
+}
+
 #[cfg(test)]
 mod tests {
     use super::tick;

@@ -12,9 +12,21 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
 
+def markers_row(msg):
+    """One MarkerArray: its namespaces, and the users marker's points and
+    how many of them a UAV's colour marks as served (grey is unserved)."""
+    users = [m for m in msg.markers if m.ns == "users"][0]
+    grey = lambda c: all(abs(v - 0.6) < 1e-6 for v in (c.r, c.g, c.b))
+    return {"count": len(msg.markers),
+            "ns": sorted({m.ns for m in msg.markers}),
+            "users": len(users.points),
+            "served": sum(1 for c in users.colors if not grey(c)),
+            "frame": users.header.frame_id}
+
+
 def main():
     bag = Path(sys.argv[1])
-    out = {"topics": {}, "status": [], "cmds": {}, "poses": {}, "decoded": 0}
+    out = {"topics": {}, "status": [], "cmds": {}, "poses": {}, "markers": [], "decoded": 0}
     ts = get_typestore(Stores.EMPTY)
     with AnyReader([bag], default_typestore=ts) as reader:
         out["message_count"] = reader.message_count
@@ -36,6 +48,8 @@ def main():
                         "stamp_ns": stamp,
                     }
                 )
+            elif conn.topic.endswith("/fleet/markers"):
+                out["markers"].append(markers_row(msg))
             elif conn.topic.endswith("/cmd"):
                 uav = conn.topic.split("/")[-2]
                 out["cmds"].setdefault(uav, []).append(

@@ -18,6 +18,9 @@ usage:
   rclpy_peer.py match --uavs N
       Fast DDS to Fast DDS: prints the seconds from making N UAVs' state
       writers to their matching an echo's readers (bringup/peers/discovery-times.sh).
+  rclpy_peer.py lifecycle OUT.json --uavs N
+      Drives ground_control (started with autostart false) through every
+      lifecycle transition, beside an rclpy LifecycleNode as the reference.
   rclpy_peer.py fleet PLAN.json OUT.json
       Plays the fleet for the epochs of PLAN (tests/py/dds_peer.py's plan
       and output): each UAV's PoseStamped, BatteryState and Float64 (none
@@ -47,6 +50,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import BatteryState
 from std_msgs.msg import Float64
 from uavreg_msgs.msg import FleetStatus, MoveCommand
+from visualization_msgs.msg import MarkerArray
 
 RELIABLE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1000,
                       reliability=ReliabilityPolicy.RELIABLE,
@@ -101,6 +105,13 @@ def echo(out, uavs, last_epoch, timeout):
                        lambda m: {"epoch": m.epoch, "served": m.served_users,
                                   "status": list(m.uav_status)}))
     subs.append(reader("/users", PoseArray, RELIABLE, lambda m: len(m.poses)))
+
+    def markers_row(m):
+        users = [x for x in m.markers if x.ns == "users"][0]
+        served = sum(1 for c in users.colors if not all(abs(v - 0.6) < 1e-6 for v in (c.r, c.g, c.b)))
+        return [m.markers[0].header.stamp.sec, len(m.markers),
+                sorted({x.ns for x in m.markers}), len(users.points), served]
+    subs.append(reader("/fleet/markers", MarkerArray, RELIABLE, markers_row))
     subs.append(reader("/clock", Clock, BEST_EFFORT,
                        lambda m: m.clock.sec + m.clock.nanosec * 1e-9))
     got["/diagnostics"] = []
@@ -300,6 +311,120 @@ def match(uavs):
     print(f"{time.monotonic() - t0:.3f}")
 
 
+def lifecycle(out, uavs):
+    """Drives ground_control's lifecycle as a lifecycle manager would, beside
+    an rclpy LifecycleNode as the reference: every service of both, each
+    transition, `~/transition_event` and the commands between them."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.lifecycle import LifecycleNode
+    from lifecycle_msgs.msg import TransitionEvent
+    from lifecycle_msgs.srv import (ChangeState, GetAvailableStates,
+                                    GetAvailableTransitions, GetState)
+    node = Node("manager")
+    reference = LifecycleNode("reference")
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    ex.add_node(reference)
+    t0 = time.monotonic()
+    cmds, events = [], []
+    for k in range(1, uavs + 1):
+        node.create_subscription(
+            MoveCommand, f"/uav{k}/cmd",
+            lambda m, k=k: cmds.append([time.monotonic() - t0, k, m.epoch, m.distance]), RELIABLE)
+    node.create_subscription(
+        TransitionEvent, "/ground_control/transition_event",
+        lambda m: events.append([m.transition.id, m.transition.label, m.start_state.label,
+                                 m.goal_state.label]), RELIABLE)
+    clients = {}
+
+    def call(target, service, ty, req):
+        key = f"/{target}/{service}"
+        if key not in clients:
+            clients[key] = node.create_client(ty, key)
+            if not clients[key].wait_for_service(timeout_sec=30.0):
+                raise SystemExit(f"lifecycle: {key} not served after 30 s")
+        f = clients[key].call_async(req)
+        ex.spin_until_future_complete(f, timeout_sec=10.0)
+        if not f.done():
+            raise SystemExit(f"lifecycle: {key} did not answer in 10 s")
+        return f.result()
+
+    def describe(target):
+        states = call(target, "get_available_states", GetAvailableStates,
+                      GetAvailableStates.Request())
+        graph = call(target, "get_transition_graph", GetAvailableTransitions,
+                     GetAvailableTransitions.Request())
+        return {"states": [[s.id, s.label] for s in states.available_states],
+                "graph": [[t.transition.id, t.transition.label, t.start_state.label,
+                           t.goal_state.label] for t in graph.available_transitions]}
+
+    def state(target):
+        return call(target, "get_state", GetState, GetState.Request()).current_state.label
+
+    def available(target):
+        r = call(target, "get_available_transitions", GetAvailableTransitions,
+                 GetAvailableTransitions.Request())
+        return [[t.transition.id, t.transition.label] for t in r.available_transitions]
+
+    def wait(seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.01)
+
+    # Every client made and its service found first, then a second for the
+    # servers' reply writers to match the clients' readers: a reply sent
+    # before that is lost (volatile), whatever the DDS.
+    for target in ["ground_control", "reference"]:
+        for service, ty in [("get_available_states", GetAvailableStates),
+                            ("get_transition_graph", GetAvailableTransitions),
+                            ("get_available_transitions", GetAvailableTransitions),
+                            ("get_state", GetState), ("change_state", ChangeState)]:
+            key = f"/{target}/{service}"
+            clients[key] = node.create_client(ty, key)
+            if not clients[key].wait_for_service(timeout_sec=30.0):
+                raise SystemExit(f"lifecycle: {key} not served after 30 s")
+    wait_t = time.monotonic() + 1.0
+    while time.monotonic() < wait_t:
+        ex.spin_once(timeout_sec=0.01)
+    res = {"ours": describe("ground_control"), "reference": describe("reference"),
+           "steps": []}
+    print("ready", flush=True)
+
+    def step(tid, label, ask=True):
+        req = ChangeState.Request()
+        req.transition.id = tid
+        req.transition.label = label
+        ok = call("ground_control", "change_state", ChangeState, req).success
+        t = time.monotonic() - t0
+        newest = max((c[2] for c in cmds), default=-1)
+        res["steps"].append({"asked": [tid, label], "success": ok, "t": t,
+                             "newest_epoch": newest})
+        if ask:  # not after shutdown: the node is gone
+            res["steps"][-1].update(state=state("ground_control"),
+                                    available=available("ground_control"))
+
+    res["initial"] = {"state": state("ground_control"), "available": available("ground_control")}
+    wait(1.5)
+    step(1, "")            # configure
+    wait(1.5)
+    step(0, "activate")    # by label, as `ros2 lifecycle set` may
+    wait(2.0)
+    step(4, "")            # deactivate
+    wait(1.5)
+    step(4, "")            # deactivate again: not a transition of inactive
+    step(3, "")            # activate
+    wait(1.0)
+    step(4, "")            # deactivate
+    step(2, "")            # cleanup
+    wait(1.5)
+    res["end_t"] = time.monotonic() - t0
+    step(5, "", ask=False)  # shutdown (from unconfigured)
+    wait(1.0)
+    res["cmds"] = cmds
+    res["events"] = events
+    json.dump(res, open(out, "w"))
+
+
 def main():
     rclpy.init()
     mode = sys.argv[1]
@@ -313,6 +438,8 @@ def main():
         graph(sys.argv[2])
     elif mode == "match":
         match(int(sys.argv[sys.argv.index("--uavs") + 1]))
+    elif mode == "lifecycle":
+        lifecycle(sys.argv[2], int(sys.argv[sys.argv.index("--uavs") + 1]))
     elif mode == "fleet":
         fleet(sys.argv[2], sys.argv[3])
     else:

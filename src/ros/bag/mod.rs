@@ -13,6 +13,7 @@
 //! replaced by a rename, which replaces a link rather than its target.
 
 /// A recording cut by a crash, made whole.
+pub mod markers;
 pub mod repair;
 
 use std::collections::BTreeMap;

@@ -23,7 +23,7 @@ pub struct Repaired {
 }
 
 /// The recording's MCAP file: the only `*.mcap` in `dir`.
-fn mcap_file(dir: &Path) -> Result<String, BagError> {
+pub(super) fn mcap_file(dir: &Path) -> Result<String, BagError> {
     let entries = std::fs::read_dir(dir)
         .map_err(|e| BagError::new(dir.display(), format!("cannot read: {e}")))?;
     let mut found: Vec<String> = entries

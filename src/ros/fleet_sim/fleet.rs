@@ -8,10 +8,14 @@ use serde::Serialize;
 
 use crate::env::{Env, EnvConfig, Move, Status};
 use crate::measure::episode_score;
+use crate::model::Point as ModelPoint;
+use crate::model::channel::coverage_radius;
+
+use super::markers::{Scene, UavView};
 
 use crate::ros::msg::{
-    BatteryState, Clock, FleetStatus, Float64, Header, MoveCommand, Point, Pose, PoseArray,
-    PoseStamped, Quaternion, Time,
+    BatteryState, Clock, FleetStatus, Float64, Header, MarkerArray, MoveCommand, Point, Pose,
+    PoseArray, PoseStamped, Quaternion, Time,
 };
 use crate::ros::rcl::topics::default_names;
 
@@ -292,5 +296,44 @@ impl Fleet {
     /// The run so far.
     pub fn summary(&self) -> &RunSummary {
         &self.summary
+    }
+
+    /// The epoch's `/fleet/markers` (docs/ros.md), every marker stamped
+    /// `header`.
+    pub fn markers(&mut self, header: Header) -> MarkerArray {
+        let association = self.env.association();
+        let p = self.env.params();
+        let tracks: Vec<Vec<ModelPoint>> = (0..self.names.len())
+            .map(|k| {
+                self.summary
+                    .positions
+                    .iter()
+                    .map(|e| ModelPoint::new(e[k][0], e[k][1]))
+                    .collect()
+            })
+            .collect();
+        let uavs = self
+            .env
+            .uavs()
+            .iter()
+            .zip(&self.names)
+            .zip(&tracks)
+            .map(|((u, name), track)| UavView {
+                name,
+                pos: u.pos,
+                altitude: u.altitude,
+                status: u.status,
+                track,
+            })
+            .collect();
+        Scene {
+            header,
+            unit_m: p.unit_m,
+            coverage: coverage_radius(p.altitude, p.aperture_deg),
+            uavs,
+            users: self.env.users(),
+            association: &association,
+        }
+        .markers()
     }
 }

@@ -6,6 +6,7 @@
 /// The epoch logic, no DDS.
 mod diagnostics;
 pub mod fleet;
+pub mod markers;
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -21,7 +22,7 @@ use crate::ros::error::{ReadError, RosError};
 use crate::ros::fleet_sim::fleet::{CommandOutcome, Fleet, RunSummary};
 use crate::ros::msg::{
     BatteryState, Clock, DiagnosticArray, FleetConstants, FleetStatus, Float64, Header,
-    MoveCommand, PoseArray, PoseStamped, Time,
+    MarkerArray, MoveCommand, PoseArray, PoseStamped, Time,
 };
 use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::identity::NodeIdentity;
@@ -29,8 +30,8 @@ use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
 use crate::ros::rcl::params::handles::fs;
 use crate::ros::rcl::params::{self, ParamSpec};
 use crate::ros::rcl::topics::{
-    CLOCK, DIAGNOSTICS, FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, qos_clock,
-    qos_latched, qos_reliable,
+    CLOCK, DIAGNOSTICS, FLEET_CONSTANTS, FLEET_MARKERS, FLEET_STATUS, Naming, USERS, UavTopics,
+    qos_clock, qos_latched, qos_reliable,
 };
 
 /// The node's name.
@@ -166,6 +167,8 @@ struct Endpoints {
     status: ros2_client::Publisher<FleetStatus>,
     /// `/users`, each epoch's users.
     users: ros2_client::Publisher<PoseArray>,
+    /// `/fleet/markers`, each epoch's fleet drawn.
+    markers: ros2_client::Publisher<MarkerArray>,
     /// `/fleet/constants`, once per run, latched.
     constants: ros2_client::Publisher<FleetConstants>,
     /// `/diagnostics`, once a second.
@@ -177,6 +180,7 @@ struct Endpoints {
     topics: Vec<UavTopics>,
     status_name: String,
     users_name: String,
+    markers_name: String,
     clock_name: String,
 }
 
@@ -205,6 +209,8 @@ impl Endpoints {
         let status_in = ros.subscription::<FleetStatus>(&status_name, &qos)?;
         let users_name = naming.topic(USERS)?;
         let users = ros.publisher::<PoseArray>(&users_name, &qos)?;
+        let markers_name = naming.topic(FLEET_MARKERS)?;
+        let markers = ros.publisher::<MarkerArray>(&markers_name, &qos)?;
         let constants =
             ros.publisher::<FleetConstants>(&naming.topic(FLEET_CONSTANTS)?, &qos_latched())?;
         let diagnostics = ros.publisher::<DiagnosticArray>(&naming.topic(DIAGNOSTICS)?, &qos)?;
@@ -221,6 +227,7 @@ impl Endpoints {
             cmds,
             status,
             users,
+            markers,
             constants,
             status_in,
             diagnostics,
@@ -228,6 +235,7 @@ impl Endpoints {
             topics,
             status_name: status_name.to_string(),
             users_name: users_name.to_string(),
+            markers_name: markers_name.to_string(),
             clock_name: clock_name.to_string(),
         })
     }
@@ -414,6 +422,16 @@ impl Sim<'_> {
         self.diagnose();
         if let Some(b) = self.bag.as_mut().filter(|_| !again) {
             b.write(&io.status_name, &m.status, stamp_ns)?;
+        }
+        // Drawn once per epoch, after what a controller needs.
+        if !resend {
+            let markers = self.fleet.markers(m.status.header.clone());
+            if let Err(e) = io.markers.publish(markers.clone()) {
+                ros.warn(&format!("cannot publish {}: {e:?}", io.markers_name));
+            }
+            if let Some(b) = self.bag.as_mut().filter(|_| !again) {
+                b.write(&io.markers_name, &markers, stamp_ns)?;
+            }
         }
         Ok(())
     }

@@ -630,6 +630,32 @@ impl Decider {
         any
     }
 
+    /// Decides `epoch` as a hover of every UAV (a deactivated controller):
+    /// `None` when `epoch` (or a later one) was decided already.
+    pub fn hover(&mut self, epoch: u32) -> Option<Decision> {
+        if self.decided.is_some_and(|d| d >= epoch) {
+            return None;
+        }
+        self.decided = Some(epoch);
+        let stamp = Time::from_secs(f64::from(epoch) * self.config.epoch_period);
+        let commands = (0..self.held.len())
+            .map(|_| MoveCommand {
+                header: Header::map(stamp),
+                epoch,
+                direction: Move::HOVER.direction,
+                distance: 0.0,
+            })
+            .collect();
+        Some(Decision {
+            epoch,
+            commands,
+            stale: Vec::new(),
+            shortened: Vec::new(),
+            switched: None,
+            warnings: Vec::new(),
+        })
+    }
+
     /// Decides `epoch` with the newest states held: runs the actor, shortens
     /// moves at the edge, hovers stale UAVs. `None` when `epoch` (or a later
     /// one) was decided already: one command per UAV per epoch.

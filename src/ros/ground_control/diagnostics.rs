@@ -10,6 +10,7 @@ use crate::env::Status;
 use crate::ros::msg::{DiagnosticArray, DiagnosticStatus, Header, Level, Time};
 
 use super::Control;
+use super::lifecycle::Primary;
 
 /// What the controller's status compares with: the report's counts at the
 /// last publication.
@@ -76,7 +77,17 @@ impl Control<'_> {
         let last_ms = r.latency_us.last().map(|us| us / 1e3);
         let slow =
             last_ms.is_some_and(|ms| ms >= c.epoch_period * 1e3) && r.decisions > since.decisions;
-        let (level, message) = if r.decisions == 0 {
+        let (level, message) = if self.life == Primary::Unconfigured {
+            (
+                Level::Stale,
+                "unconfigured: no epoch is answered".to_string(),
+            )
+        } else if self.life == Primary::Inactive {
+            (
+                Level::Warn,
+                "inactive: every UAV is told to hover".to_string(),
+            )
+        } else if r.decisions == 0 {
             (Level::Stale, "no epoch decided yet".to_string())
         } else if guard == Some(true) {
             (
@@ -101,6 +112,7 @@ impl Control<'_> {
         };
         status.push(
             DiagnosticStatus::new(level, &name(node, "controller"), "", &message)
+                .value("lifecycle state", self.life.state().label)
                 .value("in charge", in_charge)
                 .value("guard", guard.map_or("off", |_| "on"))
                 .value("epochs decided", r.decisions)

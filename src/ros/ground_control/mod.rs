@@ -5,6 +5,7 @@
 /// The epoch logic, no DDS.
 pub mod decide;
 mod diagnostics;
+pub mod lifecycle;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -86,6 +87,9 @@ pub struct GroundControlOptions {
     /// `guard`, `guard_margin`, `guard_epochs`: the runtime guard; `None`:
     /// none (the default).
     pub guard: Option<GuardConfig>,
+    /// `autostart` (true): start active; false: start unconfigured, for a
+    /// lifecycle manager.
+    pub autostart: bool,
     /// Who the node is on the graph: namespace, name, remaps, domain,
     /// enclave, quiet.
     pub identity: NodeIdentity,
@@ -106,6 +110,7 @@ impl GroundControlOptions {
             frame_id: FRAME_ID.into(),
             epoch_origin: None,
             guard: None,
+            autostart: true,
             identity: NodeIdentity::new(NODE_NAME),
         }
     }
@@ -143,6 +148,8 @@ enum Input {
     Users(Result<(Time, Vec<(f64, f64)>), ReadError>),
     /// A message read but refused, with the warning to log.
     Refused(String),
+    /// A call to a lifecycle service.
+    Lifecycle(lifecycle::Call),
 }
 
 /// `stale_after` as set now (at least 1; 3 when unreadable).
@@ -279,6 +286,7 @@ fn declared(opts: &GroundControlOptions, names: &[String]) -> Vec<Parameter> {
             gc::GUARD_EPOCHS.name(),
             opts.guard.unwrap_or_default().epochs.to_parameter(),
         ),
+        p(gc::AUTOSTART.name(), opts.autostart.to_parameter()),
     ]
 }
 
@@ -293,6 +301,8 @@ struct Endpoints {
     constants: ros2_client::Subscription<FleetConstants>,
     /// `/diagnostics`, once a second.
     diagnostics: ros2_client::Publisher<DiagnosticArray>,
+    /// The lifecycle services and `~/transition_event`.
+    lifecycle: lifecycle::Services,
 }
 
 impl Endpoints {
@@ -313,7 +323,9 @@ impl Endpoints {
         let constants =
             ros.subscription::<FleetConstants>(&naming.topic(FLEET_CONSTANTS)?, &qos_latched())?;
         let diagnostics = ros.publisher::<DiagnosticArray>(&naming.topic(DIAGNOSTICS)?, &qos)?;
+        let lifecycle = lifecycle::Services::open(ros)?;
         Ok(Self {
+            lifecycle,
             constants,
             diagnostics,
             poses,
@@ -405,6 +417,9 @@ impl Endpoints {
             .async_stream()
             .map(|r| Input::Constants(r.map(|(m, _)| m).map_err(ReadError::of)));
         streams.push(constants.boxed());
+        for calls in self.lifecycle.calls() {
+            streams.push(calls.map(Input::Lifecycle).boxed());
+        }
         select_all(streams)
     }
 }
@@ -427,6 +442,14 @@ enum Ahead {
 /// states, and the running report.
 struct Control<'a> {
     ros: &'a RosNode,
+    /// The node's options (`configure` loads the policy from them again).
+    opts: &'a GroundControlOptions,
+    /// The lifecycle state: only an active node runs the policy.
+    life: lifecycle::Primary,
+    /// The lifecycle services.
+    lifecycle: &'a lifecycle::Services,
+    /// The fleet's constants, once they came (`configure` checks them).
+    constants: Option<FleetConstants>,
     cmds: &'a [ros2_client::Publisher<MoveCommand>],
     names: Vec<String>,
     policy_name: String,
@@ -523,7 +546,17 @@ impl Control<'_> {
                 self.on_users(stamp, &users);
                 Ok(())
             }
-            Input::Constants(Ok(c)) => self.check_constants(&c),
+            Input::Constants(Ok(c)) => {
+                self.constants = Some(c.clone());
+                if self.life == lifecycle::Primary::Unconfigured {
+                    return Ok(()); // `configure` checks them
+                }
+                self.check_constants(&c)
+            }
+            Input::Lifecycle(call) => {
+                self.on_call(call);
+                Ok(())
+            }
         }
     }
 
@@ -531,6 +564,17 @@ impl Control<'_> {
     /// with: the same epoch, area, altitudes and battery, and a d_max at
     /// least the policy's. Otherwise ground_control stops with one line.
     fn check_constants(&mut self, c: &FleetConstants) -> Result<(), RosError> {
+        let Some(msg) = self.misfit(c) else {
+            return Ok(());
+        };
+        self.ros.error(&msg);
+        self.report.stopped_by = msg.clone();
+        Err(RosError::Stopped(msg))
+    }
+
+    /// Why the fleet's constants `c` do not fit the policy and this node, if
+    /// they do not.
+    fn misfit(&self, c: &FleetConstants) -> Option<String> {
         let d = self.decider.config();
         let same = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0);
         let mut wrong = Vec::new();
@@ -554,17 +598,23 @@ impl Control<'_> {
                 c.d_max
             ));
         }
-        if wrong.is_empty() {
-            return Ok(());
+        (!wrong.is_empty()).then(|| {
+            format!(
+                "{}: the fleet's constants do not fit: {}",
+                self.policy_name,
+                wrong.join("; ")
+            )
+        })
+    }
+
+    /// Decides epoch `e` as the lifecycle state says: the policy when
+    /// active, a hover of every UAV when inactive, nothing otherwise.
+    fn decide(&mut self, e: u32) -> Option<Decision> {
+        match self.life {
+            lifecycle::Primary::Active => self.decider.decide(e),
+            lifecycle::Primary::Inactive => self.decider.hover(e),
+            lifecycle::Primary::Unconfigured | lifecycle::Primary::Finalized => None,
         }
-        let msg = format!(
-            "{}: the fleet's constants do not fit: {}",
-            self.policy_name,
-            wrong.join("; ")
-        );
-        self.ros.error(&msg);
-        self.report.stopped_by = msg.clone();
-        Err(RosError::Stopped(msg))
     }
 
     /// Stores an epoch's users and decides the epoch if it was waiting for
@@ -594,7 +644,7 @@ impl Control<'_> {
     fn try_decide(&mut self, e: u32) {
         if self.decider.ready(e) {
             let t0 = Instant::now();
-            if let Some(d) = self.decider.decide(e) {
+            if let Some(d) = self.decide(e) {
                 self.publish(d);
                 let took = t0.elapsed().as_secs_f64();
                 self.report.latency_us.push(took * 1e6);
@@ -850,7 +900,7 @@ impl Control<'_> {
             .find(|(_, t)| t.elapsed() >= timeout)
             .map(|(&e, _)| e);
         if let Some(e) = due {
-            if let Some(d) = self.decider.decide(e) {
+            if let Some(d) = self.decide(e) {
                 self.report.timeouts += 1;
                 self.ros.warn(&format!(
                     "epoch {e} decided on the timeout, without every UAV's state"
@@ -896,9 +946,22 @@ pub fn run(
         opts.epoch_period,
         opts.use_sim_time
     ));
+    if !opts.autostart {
+        ros.info(
+            "autostart false: unconfigured; waiting for ~/change_state (configure, then activate)",
+        );
+    }
     let uav_names = names.clone();
     let mut control = Control {
         ros: &ros,
+        opts: &opts,
+        life: if opts.autostart {
+            lifecycle::Primary::Active
+        } else {
+            lifecycle::Primary::Unconfigured
+        },
+        lifecycle: &endpoints.lifecycle,
+        constants: None,
         cmds: &endpoints.cmds,
         names,
         policy_name,
@@ -926,7 +989,14 @@ pub fn run(
             loop {
                 tokio::select! {
                     input = inputs.next() => match input {
-                        Some(input) => control.on_input(input)?,
+                        Some(input) => {
+                            control.on_input(input)?;
+                            if control.life == lifecycle::Primary::Finalized {
+                                // Let the shutdown's answer and events go out.
+                                tokio::time::sleep(Duration::from_millis(300)).await;
+                                break;
+                            }
+                        }
                         None => break,
                     },
                     _ = tick.tick() => control.on_tick(),

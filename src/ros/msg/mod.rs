@@ -11,9 +11,12 @@ use serde::{Deserialize, Serialize};
 use crate::ros::error::CdrError;
 
 mod diagnostics;
+pub mod lifecycle;
+mod markers;
 mod type_hash;
 
 pub use diagnostics::{DiagnosticArray, DiagnosticStatus, KeyValue, Level};
+pub use markers::{ColorRGBA, Marker, MarkerArray, Vector3};
 pub use type_hash::{announced_type_hashes, type_hash, type_hash_user_data};
 
 /// `builtin_interfaces/msg/Time`.

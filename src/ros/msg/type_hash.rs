@@ -9,9 +9,10 @@
 use sha2::{Digest, Sha256};
 
 use super::diagnostics::DiagnosticArray;
+use super::lifecycle::TransitionEvent;
 use super::{
-    BatteryState, Clock, FleetConstants, FleetStatus, Float64, MoveCommand, PoseArray, PoseStamped,
-    RosMessage, TIME_MSG, concat,
+    BatteryState, Clock, FleetConstants, FleetStatus, Float64, MarkerArray, MoveCommand, PoseArray,
+    PoseStamped, RosMessage, TIME_MSG, concat,
 };
 
 /// The type hash of `M`, e.g. `RIHS01_b555ce…` for `uavreg_msgs/msg/MoveCommand`.
@@ -54,6 +55,8 @@ pub fn announced_type_hashes() -> Vec<(&'static str, &'static str, String)> {
         of::<MoveCommand>(),
         of::<FleetStatus>(),
         of::<FleetConstants>(),
+        of::<TransitionEvent>(),
+        of::<MarkerArray>(),
         rcl(
             "Log",
             concat(LOG_MSG, &[("builtin_interfaces/Time", TIME_MSG)]),

@@ -507,6 +507,45 @@ impl RosNode {
             .map_err(|e| setup(format!("cannot subscribe to {name}: {e:?}")))
     }
 
+    /// A server of service `~/name` (under the node's name) of type
+    /// `package/srv/service`, in the system's mapping, with the QoS the
+    /// parameter services have.
+    pub fn server<Req, Resp>(
+        &mut self,
+        name: &str,
+        package: &str,
+        service: &str,
+    ) -> Result<ros2_client::service::Server<Req, Resp>, RosError>
+    where
+        Req: ros2_client::Message + Clone + 'static,
+        Resp: ros2_client::Message + 'static,
+    {
+        let full = ros2_client::Name::new(&self.node.fully_qualified_name(), name)
+            .map_err(|e| setup(format!("bad service name ~/{name}: {e:?}")))?;
+        let mapping = service_mapping(std::env::var("RMW_IMPLEMENTATION").ok().as_deref());
+        let qos = ros2_client::QosProfile::publisher_default()
+            .history(ros2_client::qos::History::KeepLast { depth: 10 });
+        self.node
+            .create_server(
+                mapping,
+                &full,
+                &ros2_client::ServiceTypeName::new(package, service),
+                qos.clone(),
+                qos,
+            )
+            .map_err(|e| setup(format!("cannot serve ~/{name}: {e:?}")))
+    }
+
+    /// A reliable publisher of `M` on `~/name`, under the node's name.
+    pub fn private_publisher<M: RosMessage>(
+        &mut self,
+        name: &str,
+    ) -> Result<ros2_client::Publisher<M>, RosError> {
+        let full = ros2_client::Name::new(&self.node.fully_qualified_name(), name)
+            .map_err(|e| setup(format!("bad topic name ~/{name}: {e:?}")))?;
+        self.publisher(&full, &crate::ros::rcl::topics::qos_reliable())
+    }
+
     /// Stops the spinner and waits for it.
     pub fn shutdown(mut self) {
         // The middleware reports its own teardown (a spinner already

@@ -14,6 +14,9 @@ pub const FLEET_CONSTANTS: &str = "fleet/constants";
 /// The users topic (relative to the node's namespace): each epoch's users,
 /// `geometry_msgs/PoseArray` in metres.
 pub const USERS: &str = "users";
+/// The fleet drawn for RViz and Foxglove (relative to the node's
+/// namespace): `visualization_msgs/MarkerArray`, metres, `map` frame.
+pub const FLEET_MARKERS: &str = "fleet/markers";
 /// The diagnostics topic (absolute, as diagnostic_updater has it): REP-107's
 /// `diagnostic_msgs/DiagnosticArray`.
 pub const DIAGNOSTICS: &str = "/diagnostics";

@@ -139,6 +139,8 @@ pub mod gc {
     pub const GUARD_MARGIN: Param<f64> = Param::of(T, "guard_margin");
     /// `guard_epochs`.
     pub const GUARD_EPOCHS: Param<u32> = Param::of(T, "guard_epochs");
+    /// `autostart`.
+    pub const AUTOSTART: Param<bool> = Param::of(T, "autostart");
 }
 
 /// fleet_sim's parameters.

@@ -224,6 +224,15 @@ pub const GROUND_CONTROL: &[ParamSpec] = &[
         Range::Integer(1, 1000),
         true,
     ),
+    spec(
+        "autostart",
+        Kind::Bool,
+        Default::Bool(true),
+        "",
+        "Configure and activate at start and command at once; false starts unconfigured, for a lifecycle manager to drive through `~/change_state`.",
+        Range::Any,
+        true,
+    ),
 ];
 
 /// fleet_sim's parameters, in the documented order.

@@ -1,0 +1,461 @@
+//! ground_control as a managed (lifecycle) node: rcl_lifecycle's default
+//! state machine, its five services (`~/change_state`, `~/get_state`,
+//! `~/get_available_states`, `~/get_available_transitions`,
+//! `~/get_transition_graph`) and `~/transition_event`.
+//!
+//! What each transition does (docs/ros.md, "Lifecycle"): `configure` loads
+//! and checks the policy again, and the fleet's constants when they have
+//! come; `activate` starts commanding; `deactivate` makes every UAV hover
+//! from the next epoch on; `cleanup` stops answering the epochs; `shutdown`
+//! ends the node. The states, transitions, ids and labels are rcl_lifecycle's
+//! (checked against an rclpy lifecycle node in `tests/ros_rclpy.rs`).
+
+use futures::StreamExt;
+use futures::stream::BoxStream;
+use ros2_client::service::{RmwRequestId, Server};
+
+use super::{Control, load_decider};
+use crate::ros::error::RosError;
+use crate::ros::msg::lifecycle::{
+    ChangeStateRequest, ChangeStateResponse, EmptyRequest, GetAvailableStatesResponse,
+    GetAvailableTransitionsResponse, GetStateResponse, State, Transition, TransitionDescription,
+    TransitionEvent,
+};
+use crate::ros::rcl::node::RosNode;
+
+/// A primary state of the machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Primary {
+    /// Started, no policy in use: no epoch is answered.
+    Unconfigured,
+    /// Configured, not commanding: every UAV is told to hover.
+    Inactive,
+    /// Commanding with the policy.
+    Active,
+    /// Shut down: the node ends.
+    Finalized,
+}
+
+/// Every state, `(id, label)`, as `get_available_states` lists them.
+const STATES: [(u8, &str); 11] = [
+    (0, "unknown"),
+    (1, "unconfigured"),
+    (2, "inactive"),
+    (3, "active"),
+    (4, "finalized"),
+    (10, "configuring"),
+    (11, "cleaningup"),
+    (12, "shuttingdown"),
+    (13, "activating"),
+    (14, "deactivating"),
+    (15, "errorprocessing"),
+];
+
+/// The transition graph, `(transition id, label, from state, to state)`:
+/// each asked-for transition goes to a transitional state, which a result
+/// transition leaves.
+const GRAPH: [(u8, &str, u8, u8); 25] = [
+    (1, "configure", 1, 10),
+    (10, "transition_success", 10, 2),
+    (11, "transition_failure", 10, 1),
+    (12, "transition_error", 10, 15),
+    (2, "cleanup", 2, 11),
+    (20, "transition_success", 11, 1),
+    (21, "transition_failure", 11, 2),
+    (22, "transition_error", 11, 15),
+    (3, "activate", 2, 13),
+    (30, "transition_success", 13, 3),
+    (31, "transition_failure", 13, 2),
+    (32, "transition_error", 13, 15),
+    (4, "deactivate", 3, 14),
+    (40, "transition_success", 14, 2),
+    (41, "transition_failure", 14, 3),
+    (42, "transition_error", 14, 15),
+    (5, "shutdown", 1, 12),
+    (6, "shutdown", 2, 12),
+    (7, "shutdown", 3, 12),
+    (50, "transition_success", 12, 4),
+    (51, "transition_failure", 12, 4),
+    (52, "transition_error", 12, 15),
+    (60, "transition_success", 15, 1),
+    (61, "transition_failure", 15, 4),
+    (62, "transition_error", 15, 4),
+];
+
+/// The state of id `id`.
+fn state(id: u8) -> State {
+    let label = STATES.iter().find(|s| s.0 == id).map_or("unknown", |s| s.1);
+    State {
+        id,
+        label: label.to_string(),
+    }
+}
+
+fn describe(&(id, label, from, to): &(u8, &str, u8, u8)) -> TransitionDescription {
+    TransitionDescription {
+        transition: Transition {
+            id,
+            label: label.to_string(),
+        },
+        start_state: state(from),
+        goal_state: state(to),
+    }
+}
+
+impl Primary {
+    /// Its state id.
+    pub fn id(self) -> u8 {
+        match self {
+            Primary::Unconfigured => 1,
+            Primary::Inactive => 2,
+            Primary::Active => 3,
+            Primary::Finalized => 4,
+        }
+    }
+
+    /// Its `lifecycle_msgs/State`.
+    pub fn state(self) -> State {
+        state(self.id())
+    }
+
+    fn of(id: u8) -> Option<Self> {
+        Some(match id {
+            1 => Primary::Unconfigured,
+            2 => Primary::Inactive,
+            3 => Primary::Active,
+            4 => Primary::Finalized,
+            _ => return None,
+        })
+    }
+
+    /// The transitions that may be asked for in this state.
+    pub fn available(self) -> Vec<TransitionDescription> {
+        GRAPH
+            .iter()
+            .filter(|e| e.0 < 10 && e.2 == self.id())
+            .map(describe)
+            .collect()
+    }
+}
+
+/// Every transition of the machine, as `get_transition_graph` lists them.
+pub fn graph() -> Vec<TransitionDescription> {
+    GRAPH.iter().map(describe).collect()
+}
+
+/// A transition asked for in some state: the edge into its transitional
+/// state, and the result edges out of it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Change {
+    /// The edge asked for.
+    pub asked: TransitionDescription,
+    /// The edge taken when its work succeeds, and the state it ends in.
+    pub success: (TransitionDescription, Primary),
+    /// The edge taken when its work fails, and the state it ends in.
+    pub failure: (TransitionDescription, Primary),
+}
+
+/// What asking for `t` in `now` does: by id, or by label when the id is 0
+/// (`TRANSITION_CREATE`, never asked for), as rcl_lifecycle looks it up.
+/// The reason, when `now` has no such transition.
+pub fn change(now: Primary, t: &Transition) -> Result<Change, String> {
+    let asked = GRAPH
+        .iter()
+        .filter(|e| e.0 < 10 && e.2 == now.id())
+        .find(|e| {
+            if t.id == 0 {
+                e.1 == t.label
+            } else {
+                e.0 == t.id
+            }
+        })
+        .ok_or_else(|| {
+            let what = if t.id == 0 {
+                format!("`{}`", t.label)
+            } else {
+                format!("{}", t.id)
+            };
+            format!(
+                "no transition {what} from {}: {}",
+                now.state().label,
+                now.available()
+                    .iter()
+                    .map(|d| format!("{} {}", d.transition.id, d.transition.label))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        })?;
+    let result = |label: &str| {
+        let e = GRAPH
+            .iter()
+            .find(|e| e.2 == asked.3 && e.1 == label)
+            .expect("every transitional state has a success and a failure edge");
+        let to = Primary::of(e.3).expect("success and failure end in a primary state");
+        (describe(e), to)
+    };
+    Ok(Change {
+        asked: describe(asked),
+        success: result("transition_success"),
+        failure: result("transition_failure"),
+    })
+}
+
+/// A call to one of the lifecycle services.
+pub enum Call {
+    /// `~/change_state`.
+    Change(RmwRequestId, Transition),
+    /// `~/get_state`.
+    GetState(RmwRequestId),
+    /// `~/get_available_states`.
+    States(RmwRequestId),
+    /// `~/get_available_transitions`.
+    Transitions(RmwRequestId),
+    /// `~/get_transition_graph`.
+    Graph(RmwRequestId),
+    /// A request that could not be read.
+    Unreadable(String),
+}
+
+/// The lifecycle services and `~/transition_event`.
+pub struct Services {
+    change: Server<ChangeStateRequest, ChangeStateResponse>,
+    get_state: Server<EmptyRequest, GetStateResponse>,
+    states: Server<EmptyRequest, GetAvailableStatesResponse>,
+    transitions: Server<EmptyRequest, GetAvailableTransitionsResponse>,
+    graph: Server<EmptyRequest, GetAvailableTransitionsResponse>,
+    events: ros2_client::Publisher<TransitionEvent>,
+}
+
+impl Services {
+    /// Serves them under the node's name.
+    pub fn open(ros: &mut RosNode) -> Result<Self, RosError> {
+        Ok(Self {
+            change: ros.server("change_state", "lifecycle_msgs", "ChangeState")?,
+            get_state: ros.server("get_state", "lifecycle_msgs", "GetState")?,
+            states: ros.server(
+                "get_available_states",
+                "lifecycle_msgs",
+                "GetAvailableStates",
+            )?,
+            transitions: ros.server(
+                "get_available_transitions",
+                "lifecycle_msgs",
+                "GetAvailableTransitions",
+            )?,
+            graph: ros.server(
+                "get_transition_graph",
+                "lifecycle_msgs",
+                "GetAvailableTransitions",
+            )?,
+            events: ros.private_publisher("transition_event")?,
+        })
+    }
+
+    /// Every service's requests, as streams of [`Call`]s.
+    pub fn calls(&self) -> Vec<BoxStream<'_, Call>> {
+        fn unreadable(service: &str, e: impl std::fmt::Debug) -> Call {
+            Call::Unreadable(format!("unreadable ~/{service} request dropped: {e:?}"))
+        }
+        vec![
+            self.change
+                .receive_request_stream()
+                .map(|r| match r {
+                    Ok((id, req)) => Call::Change(id, req.transition),
+                    Err(e) => unreadable("change_state", e),
+                })
+                .boxed(),
+            self.get_state
+                .receive_request_stream()
+                .map(|r| {
+                    r.map_or_else(|e| unreadable("get_state", e), |(id, _)| Call::GetState(id))
+                })
+                .boxed(),
+            self.states
+                .receive_request_stream()
+                .map(|r| {
+                    r.map_or_else(
+                        |e| unreadable("get_available_states", e),
+                        |(id, _)| Call::States(id),
+                    )
+                })
+                .boxed(),
+            self.transitions
+                .receive_request_stream()
+                .map(|r| {
+                    r.map_or_else(
+                        |e| unreadable("get_available_transitions", e),
+                        |(id, _)| Call::Transitions(id),
+                    )
+                })
+                .boxed(),
+            self.graph
+                .receive_request_stream()
+                .map(|r| {
+                    r.map_or_else(
+                        |e| unreadable("get_transition_graph", e),
+                        |(id, _)| Call::Graph(id),
+                    )
+                })
+                .boxed(),
+        ]
+    }
+}
+
+impl Control<'_> {
+    /// Answers a lifecycle call; a change runs its transition.
+    pub(super) fn on_call(&mut self, call: Call) {
+        let life = self.life;
+        let s = self.lifecycle;
+        let sent = match call {
+            Call::Unreadable(w) => {
+                self.ros.warn(&w);
+                Ok(())
+            }
+            Call::GetState(id) => s.get_state.send_response(
+                id,
+                GetStateResponse {
+                    current_state: life.state(),
+                },
+            ),
+            Call::States(id) => s.states.send_response(
+                id,
+                GetAvailableStatesResponse {
+                    available_states: STATES.iter().map(|&(i, _)| state(i)).collect(),
+                },
+            ),
+            Call::Transitions(id) => s.transitions.send_response(
+                id,
+                GetAvailableTransitionsResponse {
+                    available_transitions: life.available(),
+                },
+            ),
+            Call::Graph(id) => s.graph.send_response(
+                id,
+                GetAvailableTransitionsResponse {
+                    available_transitions: graph(),
+                },
+            ),
+            Call::Change(id, t) => {
+                let success = self.transition(&t);
+                s.change.send_response(id, ChangeStateResponse { success })
+            }
+        };
+        if let Err(e) = sent {
+            self.ros
+                .warn(&format!("cannot answer a lifecycle service call: {e:?}"));
+        }
+    }
+
+    /// Runs transition `t`: whether it was made and its work succeeded.
+    fn transition(&mut self, t: &Transition) -> bool {
+        let c = match change(self.life, t) {
+            Ok(c) => c,
+            Err(why) => {
+                self.ros.warn(&format!("lifecycle: {why}"));
+                return false;
+            }
+        };
+        self.event(&c.asked);
+        let label = c.asked.transition.label.as_str();
+        let work = match label {
+            "configure" => self.configure(),
+            _ => Ok(()),
+        };
+        let ((edge, to), ok) = match work {
+            Ok(()) => (c.success, true),
+            Err(why) => {
+                self.ros.error(&format!("lifecycle: {label} failed: {why}"));
+                (c.failure, false)
+            }
+        };
+        self.life = to;
+        self.event(&edge);
+        self.ros.info(&match to {
+            Primary::Inactive if label == "deactivate" => {
+                "lifecycle: inactive; every UAV hovers from the next epoch".to_string()
+            }
+            Primary::Inactive => "lifecycle: inactive; every UAV is told to hover".to_string(),
+            Primary::Active => "lifecycle: active; the policy commands the fleet".to_string(),
+            Primary::Unconfigured => "lifecycle: unconfigured; no epoch is answered".to_string(),
+            Primary::Finalized => {
+                self.report.stopped_by = "lifecycle shutdown".into();
+                "lifecycle: finalized; the node ends".to_string()
+            }
+        });
+        ok
+    }
+
+    /// `configure`: loads and checks the policy again (it must drive the
+    /// UAVs the node was started for), and checks the fleet's constants
+    /// when they have come.
+    fn configure(&mut self) -> Result<(), String> {
+        let decider = load_decider(self.opts).map_err(|e| e.to_string())?;
+        if decider.config().uavs != self.names {
+            return Err(format!(
+                "{} now drives [{}], not the UAVs [{}] the node was started for",
+                self.policy_name,
+                decider.config().uavs.join(", "),
+                self.names.join(", ")
+            ));
+        }
+        self.decider = decider;
+        self.pending.clear();
+        self.checked_fleet = false;
+        match self.constants.clone() {
+            Some(c) => self.misfit(&c).map_or(Ok(()), Err),
+            None => Ok(()),
+        }
+    }
+
+    /// Publishes `~/transition_event` for an edge taken now.
+    fn event(&self, edge: &TransitionDescription) {
+        let ns = self.ros.node.time_now().to_nanos().max(0) as u64;
+        let ev = TransitionEvent {
+            timestamp: ns,
+            transition: edge.transition.clone(),
+            start_state: edge.start_state.clone(),
+            goal_state: edge.goal_state.clone(),
+        };
+        if let Err(e) = self.lifecycle.events.publish(ev) {
+            self.ros
+                .warn(&format!("cannot publish ~/transition_event: {e:?}"));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn t(id: u8, label: &str) -> Transition {
+        Transition {
+            id,
+            label: label.into(),
+        }
+    }
+
+    #[test]
+    fn each_primary_state_offers_rcl_lifecycle_s_transitions() {
+        let ids =
+            |p: Primary| -> Vec<u8> { p.available().iter().map(|d| d.transition.id).collect() };
+        assert_eq!(ids(Primary::Unconfigured), vec![1, 5]);
+        assert_eq!(ids(Primary::Inactive), vec![2, 3, 6]);
+        assert_eq!(ids(Primary::Active), vec![4, 7]);
+        assert!(ids(Primary::Finalized).is_empty());
+    }
+
+    #[test]
+    fn a_change_goes_through_its_transitional_state() {
+        let c = change(Primary::Unconfigured, &t(1, "")).unwrap();
+        assert_eq!(c.asked.goal_state.label, "configuring");
+        assert_eq!(c.success.1, Primary::Inactive);
+        assert_eq!(c.success.0.transition.id, 10);
+        assert_eq!(c.failure.1, Primary::Unconfigured);
+        let by_label = change(Primary::Active, &t(0, "shutdown")).unwrap();
+        assert_eq!(by_label.asked.transition.id, 7);
+        assert_eq!(by_label.success.1, Primary::Finalized);
+        let e = change(Primary::Active, &t(1, "")).unwrap_err();
+        assert!(e.contains("no transition 1 from active"), "{e}");
+        assert!(e.contains("4 deactivate"), "{e}");
+    }
+}
