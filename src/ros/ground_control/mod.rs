@@ -150,6 +150,22 @@ enum Input {
     Refused(String),
     /// A call to a lifecycle service.
     Lifecycle(lifecycle::Call),
+    /// A reading, `/users` or `/fleet/constants` and the GUID of its writer:
+    /// taken only from the bound fleet's participant.
+    Fleet(ros2_client::gid::Gid, Box<Input>),
+}
+
+/// The writer of a message read.
+fn writer_of<M, E>(r: &Result<(M, ros2_client::MessageInfo), E>) -> Option<ros2_client::gid::Gid> {
+    r.as_ref().ok().map(|(_, i)| i.publisher_gid())
+}
+
+/// `input` tagged with its writer, when known.
+fn from_writer(writer: Option<ros2_client::gid::Gid>, input: Input) -> Input {
+    match writer {
+        Some(w) => Input::Fleet(w, Box::new(input)),
+        None => input,
+    }
 }
 
 /// `stale_after` as set now (at least 1; 3 when unreadable).
@@ -353,6 +369,7 @@ impl Endpoints {
                         names[k], m.header.frame_id
                     )),
                     r => {
+                        let writer = writer_of(&r);
                         let r = r.map(|(m, _)| {
                             let p = m.pose.position;
                             let reading = Reading::Pose {
@@ -362,7 +379,7 @@ impl Endpoints {
                             };
                             (Some(m.header.stamp), reading)
                         });
-                        Input::Reading(k, r.map_err(ReadError::of))
+                        from_writer(writer, Input::Reading(k, r.map_err(ReadError::of)))
                     }
                 }
             });
@@ -370,20 +387,22 @@ impl Endpoints {
         }
         for (k, s) in self.batteries.iter().enumerate() {
             let s = s.async_stream().map(move |r| {
+                let writer = writer_of(&r);
                 let r = r.map(|(m, _)| {
                     let reading = Reading::Battery {
                         percentage: m.percentage,
                     };
                     (Some(m.header.stamp), reading)
                 });
-                Input::Reading(k, r.map_err(ReadError::of))
+                from_writer(writer, Input::Reading(k, r.map_err(ReadError::of)))
             });
             streams.push(s.boxed());
         }
         for (k, s) in self.altitudes.iter().enumerate() {
             let s = s.async_stream().map(move |r| {
+                let writer = writer_of(&r);
                 let r = r.map(|(m, _)| (None, Reading::Altitude { metres: m.data }));
-                Input::Reading(k, r.map_err(ReadError::of))
+                from_writer(writer, Input::Reading(k, r.map_err(ReadError::of)))
             });
             streams.push(s.boxed());
         }
@@ -399,23 +418,29 @@ impl Endpoints {
                 "dropped /users: frame_id `{}` is not `{frame_id}`",
                 m.header.frame_id
             )),
-            r => Input::Users(
-                r.map(|(m, _)| {
-                    let pts = m
-                        .poses
-                        .iter()
-                        .map(|p| (p.position.x, p.position.y))
-                        .collect();
-                    (m.header.stamp, pts)
-                })
-                .map_err(ReadError::of),
-            ),
+            r => {
+                let writer = writer_of(&r);
+                let users = r
+                    .map(|(m, _)| {
+                        let pts = m
+                            .poses
+                            .iter()
+                            .map(|p| (p.position.x, p.position.y))
+                            .collect();
+                        (m.header.stamp, pts)
+                    })
+                    .map_err(ReadError::of);
+                from_writer(writer, Input::Users(users))
+            }
         });
         streams.push(users.boxed());
-        let constants = self
-            .constants
-            .async_stream()
-            .map(|r| Input::Constants(r.map(|(m, _)| m).map_err(ReadError::of)));
+        let constants = self.constants.async_stream().map(|r| {
+            let writer = writer_of(&r);
+            from_writer(
+                writer,
+                Input::Constants(r.map(|(m, _)| m).map_err(ReadError::of)),
+            )
+        });
         streams.push(constants.boxed());
         for calls in self.lifecycle.calls() {
             streams.push(calls.map(Input::Lifecycle).boxed());
@@ -423,6 +448,10 @@ impl Endpoints {
         select_all(streams)
     }
 }
+
+/// How many readings from another participant than the bound fleet's are
+/// held (a restarted fleet's epoch-0 states: three per UAV).
+const FOREIGN_HELD: usize = 256;
 
 /// How long a message stamped ahead of the node's clock is held for the
 /// clock to get there before it is dropped. `/clock` is best effort and read
@@ -460,8 +489,17 @@ struct Control<'a> {
     checked_fleet: bool,
     /// Whether the deferral of a changed run constant was said this run.
     deferred_said: bool,
-    /// The writer of the last `/fleet/status`.
+    /// The `/fleet/status` writer the node is bound to: the first one, or a
+    /// new one once the bound one has gone.
     fleet_writer: Option<ros2_client::gid::Gid>,
+    /// The newest epoch the bound fleet's status gave.
+    fleet_epoch: Option<u32>,
+    /// Readings from another participant than the bound fleet's, newest
+    /// last (at most [`FOREIGN_HELD`]): a restarted fleet's first states
+    /// come before its first status, and are the new run's once it binds.
+    foreign: Vec<(ros2_client::gid::Gid, usize, Option<Time>, Reading)>,
+    /// The `/fleet/status` subscription (how many writers it has matched).
+    status_sub: &'a ros2_client::Subscription<FleetStatus>,
     /// The readings dropped as back in time since the last one that was
     /// not (replayed if they turn out to start a new run).
     held_back: Vec<(usize, Option<Time>, Reading)>,
@@ -530,7 +568,10 @@ impl Control<'_> {
                 Ok(())
             }
             Input::Status(Ok((st, writer))) => {
-                self.on_fleet(&st, writer);
+                if !self.on_fleet(&st, writer) {
+                    return Ok(());
+                }
+                self.fleet_epoch = Some(self.fleet_epoch.unwrap_or(0).max(st.epoch));
                 self.check_fleet(&st)?;
                 self.decider.set_lineup(st.epoch, &st.uav_status);
                 if self.pending.contains_key(&st.epoch) {
@@ -556,6 +597,13 @@ impl Control<'_> {
             Input::Lifecycle(call) => {
                 self.on_call(call);
                 Ok(())
+            }
+            Input::Fleet(writer, input) => {
+                if self.of_the_fleet(writer, &input) {
+                    self.on_input(*input)
+                } else {
+                    Ok(())
+                }
             }
         }
     }
@@ -659,19 +707,68 @@ impl Control<'_> {
         }
     }
 
-    /// A `/fleet/status` from another writer, stamped back in time, is a
-    /// new fleet (a restarted simulation): a new run at once, without
-    /// waiting for `stale_after` epochs of readings.
-    fn on_fleet(&mut self, st: &FleetStatus, writer: ros2_client::gid::Gid) {
-        let other = self.fleet_writer.is_some_and(|w| w != writer);
+    /// Whether a message of the fleet's comes from the bound fleet's
+    /// participant (or no fleet is bound yet: a run's first states come
+    /// before its first status). Another participant's is ignored, with a
+    /// warning: a stranger's pose cannot move a UAV's state.
+    fn of_the_fleet(&mut self, writer: ros2_client::gid::Gid, input: &Input) -> bool {
+        let Some(bound) = self.fleet_writer else {
+            return true;
+        };
+        if bound.as_bytes()[..12] == writer.as_bytes()[..12] {
+            return true;
+        }
+        if let Input::Reading(k, Ok((stamp, reading))) = input {
+            if self.foreign.len() >= FOREIGN_HELD {
+                self.foreign.remove(0);
+            }
+            self.foreign.push((writer, *k, *stamp, *reading));
+        }
+        let what = match input {
+            Input::Reading(k, _) => format!("a reading of {}", self.names[*k]),
+            Input::Users(_) => "/users".to_string(),
+            _ => "/fleet/constants".to_string(),
+        };
+        self.refuse(&format!(
+            "ignored {what} from writer {writer:?}: not the participant of the bound fleet's writer {bound:?}"
+        ));
+        false
+    }
+
+    /// Whether a `/fleet/status` is the bound fleet's word. The first
+    /// writer binds the node. Another writer's status is ignored, with a
+    /// warning, while the bound one is still matched (a stranger's status
+    /// neither resets the fleet check nor moves the epochs); once the bound
+    /// writer has gone, the new one binds, and a status of it stamped back
+    /// in time is a new fleet (a restarted simulation): a new run at once.
+    fn on_fleet(&mut self, st: &FleetStatus, writer: ros2_client::gid::Gid) -> bool {
+        match self.fleet_writer {
+            Some(w) if w == writer => return true,
+            Some(bound) if self.status_sub.get_publisher_count(&self.ros.node) > 1 => {
+                self.refuse(&format!(
+                    "ignored /fleet/status (epoch {}) from writer {writer:?}: bound to the fleet's writer {bound:?}, which is still there",
+                    st.epoch
+                ));
+                return false;
+            }
+            _ => {}
+        }
         self.fleet_writer = Some(writer);
-        if other && self.decider.is_time_jump_back(st.epoch) {
+        if self.decider.is_time_jump_back(st.epoch) {
             self.new_run(&format!(
                 "a new fleet publishes /fleet/status at epoch {} (epoch {} decided)",
                 st.epoch,
                 self.decider.decided().unwrap_or(0)
             ));
         }
+        // The new fleet's readings that came before its status.
+        let same = |g: &ros2_client::gid::Gid| g.as_bytes()[..12] == writer.as_bytes()[..12];
+        for (g, k, stamp, reading) in std::mem::take(&mut self.foreign) {
+            if same(&g) {
+                self.on_reading(k, stamp, reading);
+            }
+        }
+        true
     }
 
     /// The first `/fleet/status` of a run must list the policy's UAVs.
@@ -701,7 +798,11 @@ impl Control<'_> {
     fn latest_epoch(&self) -> u32 {
         let now = self.ros.node.time_now().to_nanos().max(0) as f64 * 1e-9;
         let c = self.decider.config();
+        // The bound fleet's own epoch counts too: a `/clock` held back (a
+        // stranger's flood of sec = 0, a lagging best-effort clock) does not
+        // stall the run.
         epoch_of(now, c.epoch_period)
+            .max(self.fleet_epoch.unwrap_or(0))
             .saturating_add(1)
             .saturating_add(c.stale_after)
     }
@@ -867,6 +968,7 @@ impl Control<'_> {
         self.apply_run_constants();
         self.pending.clear();
         self.checked_fleet = false;
+        self.fleet_epoch = None;
         // The readings held back were the new run's first ones.
         for (k, stamp, reading) in std::mem::take(&mut self.held_back) {
             self.on_reading(k, stamp, reading);
@@ -878,6 +980,14 @@ impl Control<'_> {
     fn on_tick(&mut self) {
         self.apply_run_constants();
         self.release_ahead();
+        // The bound fleet gone (its status writer unmatched): the next
+        // fleet's first states, which come before its first status, are
+        // taken.
+        if self.fleet_writer.is_some() && self.status_sub.get_publisher_count(&self.ros.node) == 0 {
+            self.fleet_writer = None;
+            self.ros
+                .info("the fleet's /fleet/status writer has gone: the next fleet binds");
+        }
         if self.diagnosed.0.elapsed() >= Duration::from_secs(1) {
             let mut since = self.diagnosed.1;
             let d = self.diagnostics(&mut since);
@@ -971,6 +1081,9 @@ pub fn run(
         checked_fleet: false,
         deferred_said: false,
         fleet_writer: None,
+        fleet_epoch: None,
+        foreign: Vec::new(),
+        status_sub: &endpoints.status,
         held_back: Vec::new(),
         report: GroundControlReport::default(),
         ahead: Vec::new(),
