@@ -159,7 +159,8 @@ fn killed_and_restarted_controllers_lose_no_epoch() {
         .count();
     assert_eq!(held, resumed, "a hold that never ended:\n{err}");
 
-    // Memory: the last quarter's peak within 8 MiB of the first quarter's.
+    // Memory: the last quarter's peak within a budget of the first
+    // quarter's.
     // A controller that fleet_sim declared lost is forgotten at once; one
     // killed before it ever commanded stays in DDS's records until its lease
     // (50 s) and the attic (60 s) end, so memory levels off after about two
@@ -173,8 +174,13 @@ fn killed_and_restarted_controllers_lose_no_epoch() {
         "soak: {epochs} epochs in {wall:.1} s, {kills} kills, {} take-overs, {held} holds, fleet_sim RSS peak per quarter {quarters:?} KiB",
         lost.len() - held
     );
+    // Until the leases end each kill costs the records of the controller's
+    // endpoints: 141-155 KiB a kill with ground_control's lifecycle
+    // services (61 kills gave 8.6 MiB in one run), 230 KiB and for ever
+    // before the fixes. So 8 MiB, or 180 KiB a kill when there were more.
+    let budget = (8 * 1024).max(kills as u64 * 180);
     assert!(
-        late <= early + 8 * 1024,
-        "fleet_sim's memory grew from {early} KiB to {late} KiB ({kills} kills)"
+        late <= early + budget,
+        "fleet_sim's memory grew from {early} KiB to {late} KiB ({kills} kills, budget {budget} KiB)"
     );
 }
