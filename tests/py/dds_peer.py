@@ -90,6 +90,17 @@ class Float64(IdlStruct, typename="std_msgs::msg::dds_::Float64_"):
 
 
 @dataclass
+class FleetStatus(IdlStruct, typename="uavreg_msgs::msg::dds_::FleetStatus_"):
+    header: Header
+    epoch: uint32
+    served_users: uint32
+    total_users: uint32
+    score: float64
+    uav_names: sequence[str]
+    uav_status: sequence[uint8]
+
+
+@dataclass
 class MoveCommand(IdlStruct, typename="uavreg_msgs::msg::dds_::MoveCommand_"):
     header: Header
     epoch: uint32

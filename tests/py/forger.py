@@ -23,29 +23,17 @@ from dataclasses import dataclass
 from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
 from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.types import float64, sequence, uint8, uint32
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from dds_peer import Header, Point, Pose, PoseStamped, Quaternion, Time
+from dds_peer import FleetStatus, Header, Point, Pose, PoseStamped, Quaternion, Time
 
 
 @dataclass
 class Clock(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
     clock: Time
-
-
-@dataclass
-class FleetStatus(IdlStruct, typename="uavreg_msgs::msg::dds_::FleetStatus_"):
-    header: Header
-    epoch: uint32
-    served_users: uint32
-    total_users: uint32
-    score: float64
-    uav_names: sequence[str]
-    uav_status: sequence[uint8]
 
 
 def main():

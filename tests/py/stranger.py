@@ -13,29 +13,15 @@ import os
 import signal
 import sys
 import time
-from dataclasses import dataclass
 
 from cyclonedds.core import Policy, Qos
 from cyclonedds.domain import DomainParticipant
-from cyclonedds.idl import IdlStruct
-from cyclonedds.idl.types import float64, sequence, uint8, uint32
 from cyclonedds.pub import DataWriter
 from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from dds_peer import BatteryState, Float64, Header, MoveCommand, PoseStamped, Time
-
-
-@dataclass
-class FleetStatus(IdlStruct, typename="uavreg_msgs::msg::dds_::FleetStatus_"):
-    header: Header
-    epoch: uint32
-    served_users: uint32
-    total_users: uint32
-    score: float64
-    uav_names: sequence[str]
-    uav_status: sequence[uint8]
+from dds_peer import BatteryState, FleetStatus, Float64, Header, MoveCommand, PoseStamped, Time
 
 
 def ours(sample):

@@ -65,6 +65,15 @@ pub struct Scene<'a> {
     pub association: &'a [Option<usize>],
 }
 
+/// A point of the area (units) on the ground, metres.
+fn on_ground(p: ModelPoint, unit_m: f64) -> Point {
+    Point {
+        x: p.x * unit_m,
+        y: p.y * unit_m,
+        z: 0.0,
+    }
+}
+
 fn at(x: f64, y: f64, z: f64) -> Pose {
     Pose {
         position: Point { x, y, z },
@@ -122,15 +131,7 @@ impl Scene<'_> {
             let mut track = self.marker("tracks", k, Marker::LINE_STRIP);
             track.scale.x = 0.05 * m;
             track.color = colour(k, 0.8);
-            track.points = u
-                .track
-                .iter()
-                .map(|p| Point {
-                    x: p.x * m,
-                    y: p.y * m,
-                    z: 0.0,
-                })
-                .collect();
+            track.points = u.track.iter().map(|&p| on_ground(p, m)).collect();
             out.push(track);
         }
         let mut users = self.marker("users", 0, Marker::POINTS);
@@ -140,15 +141,7 @@ impl Scene<'_> {
             z: 0.0,
         };
         users.color = GREY;
-        users.points = self
-            .users
-            .iter()
-            .map(|p| Point {
-                x: p.x * m,
-                y: p.y * m,
-                z: 0.0,
-            })
-            .collect();
+        users.points = self.users.iter().map(|&p| on_ground(p, m)).collect();
         users.colors = (0..self.users.len())
             .map(|i| match self.association.get(i).copied().flatten() {
                 Some(k) => colour(k, 1.0),
