@@ -119,6 +119,7 @@ EOF
 }
 
 states='<topic>rt/*/pose</topic><topic>rt/*/battery</topic><topic>rt/*/altitude</topic><topic>rt/fleet/status</topic><topic>rt/fleet/constants</topic><topic>rt/users</topic>'
-enclave ground_control '<topic>rt/*/cmd</topic><topic>rt/ground_control/transition_event</topic>' "$states"
-enclave fleet_sim "$states<topic>rt/clock</topic><topic>rt/fleet/markers</topic>" '<topic>rt/*/cmd</topic><topic>rt/fleet/status</topic>'
+# ground_control reads /diagnostics: the fleet's says whose commands it takes.
+enclave ground_control '<topic>rt/*/cmd</topic><topic>rt/ground_control/transition_event</topic>' "$states<topic>rt/diagnostics</topic>"
+enclave fleet_sim "$states<topic>rt/clock</topic><topic>rt/fleet/markers</topic>" '<topic>rt/*/cmd</topic>'
 echo "keystore: $dir (enclaves /ground_control, /fleet_sim)"

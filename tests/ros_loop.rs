@@ -885,12 +885,21 @@ fn a_second_ground_control_is_ignored_and_reported() {
     let (ok, out, err) = common::finish(fleet, Duration::from_secs(120));
     common::signal(&a, 2);
     common::signal(&b, 2);
-    let _ = (
+    let (a_end, b_end) = (
         common::finish(a, Duration::from_secs(20)),
         common::finish(b, Duration::from_secs(20)),
     );
     assert!(ok, "fleet-sim failed:\n{err}");
     assert!(err.contains("this run is bound to the controller"), "{err}");
+    // The one whose commands were ignored is told so, by the fleet's
+    // /diagnostics; the other is not.
+    let told = |e: &str| e.contains("is bound to another controller");
+    assert!(
+        told(&a_end.2) != told(&b_end.2),
+        "not exactly one ground_control was told it lost:\n{}\n--\n{}",
+        a_end.2,
+        b_end.2
+    );
     let run: Value = serde_json::from_str(out.trim()).unwrap();
     let served: Vec<usize> = serde_json::from_value(run["served"].clone()).unwrap();
     let s = Scenario::load(&common::file(SCENARIO)).unwrap();
@@ -936,7 +945,7 @@ fn a_second_fleet_sim_on_the_domain_stops_in_one_line() {
     let (first_ok, _, first_err) = common::finish(first, Duration::from_secs(20));
     assert!(!ok, "the second fleet_sim ran: {err}");
     assert!(
-        err.contains("another fleet_sim already publishes /fleet/status"),
+        err.contains("already publishes /fleet/status on this domain: this newer one stops"),
         "{err}"
     );
     assert!(
@@ -1202,7 +1211,14 @@ fn one_ground_control_serves_two_runs_in_a_row() {
         assert!(ok, "run {run}: {err}");
         let v: Value = serde_json::from_str(out.trim()).unwrap();
         let commands: Vec<usize> = serde_json::from_value(v["commands"].clone()).unwrap();
-        assert_eq!(commands, vec![5; 100], "run {run}: {err}");
+        if commands != vec![5; 100] {
+            // ground_control's side of it, for whoever reads the failure.
+            common::signal(&gc, 2);
+            let (_, _, gc_err) = common::finish(gc, Duration::from_secs(20));
+            panic!(
+                "run {run}: commands {commands:?}\nfleet_sim:\n{err}\nground_control:\n{gc_err}"
+            );
+        }
     }
     common::signal(&gc, 2);
     let (ok, _, err) = common::finish(gc, Duration::from_secs(20));

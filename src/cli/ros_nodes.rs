@@ -245,6 +245,9 @@ pub fn run_ground_control(a: GroundControlArgs, raw_ros: &[String]) -> Result<()
     if let Some(v) = get(gc::AUTOSTART, &ros)? {
         o.autostart = v;
     }
+    if let Some(v) = get(gc::FLEET, &ros)? {
+        o.fleet = v;
+    }
     o.identity = NodeIdentity::from_args(ground_control::NODE_NAME, &ros, a.quiet);
     middleware_log::install();
     let report = ground_control::run(o, None)?;
@@ -285,6 +288,9 @@ pub fn run_fleet_sim(a: FleetSimArgs, raw_ros: &[String]) -> Result<()> {
     o.record = record.filter(|r| !r.is_empty()).map(PathBuf::from);
     if let Some(v) = get(fs::ON_CONTROLLER_LOST, &ros)? {
         o.on_controller_lost = OnLost::parse(&v)?;
+    }
+    if let Some(v) = get(fs::CONTROLLER, &ros)? {
+        o.controller = v;
     }
     o.wait_for_control = a.wait_for_control;
     o.identity = NodeIdentity::from_args(fleet_sim::NODE_NAME, &ros, a.quiet);

@@ -2,16 +2,31 @@
 participant on the loop's domain.
 
   forger.py clock SECONDS    floods /clock with sec = 0 (best effort, as
-                             fleet_sim writes it) for SECONDS
+                             fleet_sim writes it) for SECONDS, and prints
+                             "gc-log SEC MSG" for each /rosout line of
+                             ground_control's (its stamp: its clock)
   forger.py status SECONDS   waits for the real /fleet/status of epoch 10,
                              then makes a writer of its own and, once it has
                              matched two readers (ground_control's, fleet_sim's),
                              writes three statuses (epoch 0, UAVs [x]); then
                              keeps the writer until SECONDS
 
+  forger.py status-writer SECONDS
+                             a /fleet/status writer that writes nothing,
+                             there before fleet_sim starts, for SECONDS
+
+  forger.py status-first SECONDS
+                             from before the fleet starts, a status (epoch 0,
+                             UAVs [x]) every 50 ms for SECONDS
+
   forger.py pose SECONDS     from the status of epoch 10 on, a uav2 pose at
                              (500, 500) m stamped half an epoch into the
                              next one (0.2 s epochs), one per status heard
+
+  forger.py backstamp SECONDS
+                             from the status of epoch 10 on, for each status
+                             heard, a burst of three uav2 poses stamped five
+                             epochs back (0.2 s epochs)
 
 Prints "forged N" (messages written) once it has written them.
 """
@@ -28,7 +43,7 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from dds_peer import FleetStatus, Header, Point, Pose, PoseStamped, Quaternion, Time
+from dds_peer import FleetStatus, Header, Log, Point, Pose, PoseStamped, Quaternion, Time
 
 
 @dataclass
@@ -46,9 +61,15 @@ def main():
         qos = Qos(Policy.Reliability.BestEffort, Policy.Durability.Volatile,
                   Policy.History.KeepLast(1), cdr)
         w = DataWriter(dp, Topic(dp, "rt/clock", Clock), qos=qos)
+        rosout = DataReader(dp, Topic(dp, "rt/rosout", Log),
+                            qos=Qos(Policy.Reliability.Reliable(duration(seconds=1)),
+                                    Policy.Durability.Volatile, Policy.History.KeepLast(1000), cdr))
         while time.monotonic() < end:
             w.write(Clock(Time(sec=0, nanosec=0)))
             n += 1
+            for m in rosout.take(N=100):
+                if m.name == "ground_control":
+                    print(f"gc-log {m.stamp.sec + m.stamp.nanosec * 1e-9:.3f} {m.msg[:60]}", flush=True)
             time.sleep(0.001)
     elif mode == "status":
         qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
@@ -74,6 +95,50 @@ def main():
         while time.monotonic() < end:
             time.sleep(0.05)
         print(f"forged {n}", flush=True)
+    elif mode == "status-writer":
+        qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
+                  Policy.History.KeepLast(10), cdr)
+        w = DataWriter(dp, Topic(dp, "rt/fleet/status", FleetStatus), qos=qos)
+        print(f"forged {n}", flush=True)
+        while time.monotonic() < end:
+            time.sleep(0.05)
+        del w
+    elif mode == "status-first":
+        qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
+                  Policy.History.KeepLast(10), cdr)
+        w = DataWriter(dp, Topic(dp, "rt/fleet/status", FleetStatus), qos=qos)
+        while time.monotonic() < end:
+            w.write(FleetStatus(Header(Time(sec=0, nanosec=0), "map"), 0, 0, 1, 0.0, ["x"], [2]))
+            n += 1
+            if n == 3:
+                print(f"forged {n}", flush=True)
+            time.sleep(0.05)
+    elif mode == "backstamp":
+        qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
+                  Policy.History.KeepLast(10), cdr)
+        r = DataReader(dp, Topic(dp, "rt/fleet/status", FleetStatus),
+                       qos=Qos(Policy.Reliability.BestEffort, Policy.Durability.Volatile,
+                               Policy.History.KeepLast(100), cdr))
+        newest = -1
+        while time.monotonic() < end and newest < 10:
+            newest = max([newest] + [m.epoch for m in r.take(N=100)])
+            time.sleep(0.001)
+        w = DataWriter(dp, Topic(dp, "rt/uav2/pose", PoseStamped), qos=qos)
+        while time.monotonic() < end and len(w.get_matched_subscriptions()) < 1:
+            newest = max([newest] + [m.epoch for m in r.take(N=100)])
+            time.sleep(0.01)
+        while time.monotonic() < end:
+            for m in r.take(N=100):
+                newest = max(newest, m.epoch)
+                t = max(newest - 5, 0) * 0.2
+                sec = int(t)
+                h = Header(Time(sec=sec, nanosec=int(round((t - sec) * 1e9))), "map")
+                for _ in range(3):
+                    w.write(PoseStamped(h, Pose(Point(100.0, 100.0, 300.0), Quaternion(0.0, 0.0, 0.0, 1.0))))
+                    n += 1
+                if n == 3:
+                    print(f"forged {n}", flush=True)
+            time.sleep(0.002)
     elif mode == "pose":
         qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
                   Policy.History.KeepLast(10), cdr)

@@ -1,6 +1,7 @@
 //! fleet_sim's `/diagnostics` (REP-107): once a second of wall time while
-//! the run goes (and at epoch 0), one status for the fleet and one per UAV,
-//! from the model itself.
+//! the run goes, and at once at epoch 0, when a controller binds and when a
+//! new participant's commands are first ignored; one status for the fleet
+//! and one per UAV, from the model itself.
 //!
 //! | status | OK | WARN |
 //! |---|---|---|
@@ -77,6 +78,14 @@ impl Sim<'_> {
             },
             status,
         }
+    }
+
+    /// Publishes the statuses at once, whenever they were last: the
+    /// controller bound, or a new participant's commands ignored (a second
+    /// controller learns from them that it lost).
+    pub(super) fn diagnose_now(&mut self) {
+        self.diagnosed = None;
+        self.diagnose();
     }
 
     /// Publishes [`Sim::diagnostics`] when a second has passed since the

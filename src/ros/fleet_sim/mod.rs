@@ -8,6 +8,7 @@ mod diagnostics;
 pub mod fleet;
 pub mod markers;
 
+use std::collections::HashSet;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -25,6 +26,7 @@ use crate::ros::msg::{
     MarkerArray, MoveCommand, PoseArray, PoseStamped, Time,
 };
 use crate::ros::rcl::args::ToParameter;
+use crate::ros::rcl::graph::{self, WriterGid, participant_of};
 use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
 use crate::ros::rcl::params::handles::fs;
@@ -63,6 +65,9 @@ pub struct FleetSimOptions {
     /// How long to wait for ground_control to appear before epoch 0, s
     /// (either mode; then it starts anyway, with a warning).
     pub wait_for_control: f64,
+    /// `controller`: the node whose commands move the fleet (relative to
+    /// the namespace).
+    pub controller: String,
     /// Who the node is on the graph: namespace, name, remaps, domain,
     /// enclave, quiet.
     pub identity: NodeIdentity,
@@ -81,6 +86,7 @@ impl FleetSimOptions {
             record: None,
             on_controller_lost: OnLost::Stop,
             wait_for_control: 30.0,
+            controller: "ground_control".to_string(),
             identity: NodeIdentity::new(NODE_NAME),
         }
     }
@@ -155,6 +161,10 @@ fn declared(opts: &FleetSimOptions) -> Vec<Parameter> {
             fs::ON_CONTROLLER_LOST.name(),
             opts.on_controller_lost.name().to_string().to_parameter(),
         ),
+        p(
+            fs::CONTROLLER.name(),
+            opts.controller.clone().to_parameter(),
+        ),
     ]
 }
 
@@ -173,9 +183,6 @@ struct Endpoints {
     constants: ros2_client::Publisher<FleetConstants>,
     /// `/diagnostics`, once a second.
     diagnostics: ros2_client::Publisher<DiagnosticArray>,
-    /// The status topic read back: a writer there besides ours is another
-    /// fleet_sim.
-    status_in: ros2_client::Subscription<FleetStatus>,
     clock: Option<ros2_client::Publisher<Clock>>,
     topics: Vec<UavTopics>,
     status_name: String,
@@ -206,7 +213,6 @@ impl Endpoints {
         }
         let status_name = naming.topic(FLEET_STATUS)?;
         let status = ros.publisher::<FleetStatus>(&status_name, &qos)?;
-        let status_in = ros.subscription::<FleetStatus>(&status_name, &qos)?;
         let users_name = naming.topic(USERS)?;
         let users = ros.publisher::<PoseArray>(&users_name, &qos)?;
         let markers_name = naming.topic(FLEET_MARKERS)?;
@@ -229,7 +235,6 @@ impl Endpoints {
             users,
             markers,
             constants,
-            status_in,
             diagnostics,
             clock,
             topics,
@@ -276,6 +281,17 @@ impl Endpoints {
             .sum()
     }
 
+    /// Whether every cmd subscription has matched one of `writers` (the
+    /// controller's, as the graph names them).
+    fn controlled_by(&self, node: &ros2_client::Node, writers: &HashSet<WriterGid>) -> bool {
+        !writers.is_empty()
+            && self.cmds.iter().all(|s| {
+                s.matched_writers(node)
+                    .iter()
+                    .any(|g| writers.contains(&g.to_bytes()))
+            })
+    }
+
     /// Whether no controller writes on any cmd topic any more.
     fn abandoned(&self, node: &ros2_client::Node) -> bool {
         self.cmds.iter().all(|s| s.get_publisher_count(node) == 0)
@@ -297,22 +313,19 @@ impl Endpoints {
 
 /// A DDS participant: the 12-byte prefix of its writers' GIDs (one
 /// ground_control writes every `/uavK/cmd` from one participant).
-type Writer = [u8; 12];
+type Participant = [u8; 12];
 
-fn writer_of(info: &ros2_client::MessageInfo) -> Writer {
-    let gid = info.publisher_gid();
-    let mut w = [0u8; 12];
-    w.copy_from_slice(&gid.as_bytes()[..12]);
-    w
+fn writer_of(info: &ros2_client::MessageInfo) -> WriterGid {
+    info.publisher_gid().to_bytes16()
 }
 
-fn hex(w: &Writer) -> String {
+fn hex(w: &[u8]) -> String {
     w.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// One command as it arrived on UAV k's topic, with its writer, or why it
 /// could not be read.
-type Command = (usize, Result<(MoveCommand, Writer), ReadError>);
+type Command = (usize, Result<(MoveCommand, WriterGid), ReadError>);
 
 /// Why the run ended, or the error that ended it.
 type Outcome = Result<String, RosError>;
@@ -333,20 +346,28 @@ struct Sim<'a> {
     /// whole epoch); 0 on simulated time.
     offset_epochs: u32,
     period: f64,
-    /// The controller this episode is bound to: the participant whose
-    /// command was the first one taken.
-    controller: Option<Writer>,
+    /// The controller node's fully qualified name (`controller`).
+    controller_node: String,
+    /// Writers the graph has shown to be the controller node's.
+    controller_writers: HashSet<WriterGid>,
+    /// The controller this episode is bound to: the participant of the
+    /// controller node whose command was the first one taken.
+    controller: Option<Participant>,
     /// Commands from other participants ignored so far.
     strangers: u64,
+    /// The participants whose commands were ignored (the first 64).
+    ignored: HashSet<Participant>,
     /// Lockstep epochs in a row without a single command since the
     /// controller was bound.
     silent: u32,
     /// Holding the fleet for a lost controller (`on_controller_lost` hover).
     holding: bool,
     /// Commands for this epoch from participants other than the controller.
-    others: Vec<(Writer, usize, MoveCommand)>,
+    others: Vec<(WriterGid, usize, MoveCommand)>,
     /// When the node (its DDS participant) came up.
     started: Instant,
+    /// The same, in ns since 1970, as its status writer announces it.
+    started_ns: u128,
     /// When `/diagnostics` was last published.
     diagnosed: Option<Instant>,
 }
@@ -455,15 +476,46 @@ impl Sim<'_> {
     /// sent the newest other commands for this epoch and applies them;
     /// false when there are none.
     fn take_over(&mut self) -> Result<bool, RosError> {
-        let Some(&(next, _, _)) = self.others.last() else {
+        let others = std::mem::take(&mut self.others);
+        let Some(next) = others
+            .iter()
+            .rev()
+            .map(|(from, _, _)| *from)
+            .find(|from| self.is_controller(from))
+            .map(|from| participant_of(&from))
+        else {
             return Ok(false);
         };
-        for (from, k, cmd) in std::mem::take(&mut self.others) {
-            if from == next {
+        for (from, k, cmd) in others {
+            if participant_of(&from) == next {
                 self.on_command(k, cmd, from)?;
             }
         }
         Ok(self.controller == Some(next))
+    }
+
+    /// Whether the graph names writer `w` as one of the controller node's
+    /// (asked again for each writer not yet known to be one).
+    fn is_controller(&mut self, w: &WriterGid) -> bool {
+        if !self.controller_writers.contains(w) {
+            self.controller_writers
+                .extend(graph::writers_of(&self.ros.node, &self.controller_node));
+        }
+        self.controller_writers.contains(w)
+    }
+
+    /// Counts and warns about a command that is not the controller's; the
+    /// first from each participant also publishes `/diagnostics` at once.
+    fn stranger(&mut self, uav: &str, from: &WriterGid, why: String) {
+        self.strangers += 1;
+        if self.ignored.len() < 64 && self.ignored.insert(participant_of(from)) {
+            self.diagnose_now();
+        }
+        self.ros.warn(&format!(
+            "{uav}/cmd from participant {} ignored: {why} ({} ignored so far)",
+            hex(&participant_of(from)),
+            self.strangers
+        ));
     }
 
     /// Takes one command for UAV `k`: applied and recorded, or warned about.
@@ -471,12 +523,12 @@ impl Sim<'_> {
         &mut self,
         k: usize,
         received: MoveCommand,
-        from: Writer,
+        from: WriterGid,
     ) -> Result<(), RosError> {
         let (now, stamp_ns) = (self.ros_epoch(), self.stamp_ns());
         let uav = self.fleet.names()[k].clone();
         if let Some(bound) = self.controller
-            && bound != from
+            && bound != participant_of(&from)
         {
             // Kept for this epoch: if the bound controller turns out to be
             // gone, a new one (a restarted ground_control) takes over with
@@ -484,13 +536,25 @@ impl Sim<'_> {
             if received.epoch == now && self.others.len() < 64 * self.fleet.names().len() {
                 self.others.push((from, k, received.clone()));
             }
-            self.strangers += 1;
-            self.ros.warn(&format!(
-                "{uav}/cmd from participant {} ignored: this run is bound to the controller {} (a second ground_control or a stranger on the domain; {} ignored so far)",
-                hex(&from),
+            let why = format!(
+                "this run is bound to the controller {} (a second {} or a stranger on the domain)",
                 hex(&bound),
-                self.strangers
-            ));
+                self.controller_node
+            );
+            self.stranger(&uav, &from, why);
+            return Ok(());
+        }
+        if self.controller.is_none() && !self.is_controller(&from) {
+            // Kept for this epoch too: a restarted controller's node names
+            // can come just after its first commands (`settle` tries again).
+            if received.epoch == now && self.others.len() < 64 * self.fleet.names().len() {
+                self.others.push((from, k, received.clone()));
+            }
+            let why = format!(
+                "it is not a writer of the node {} on the graph (a stranger on the domain, or a controller under another name: set `controller`)",
+                self.controller_node
+            );
+            self.stranger(&uav, &from, why);
             return Ok(());
         }
         let mut cmd = received.clone();
@@ -498,9 +562,13 @@ impl Sim<'_> {
         let warn = match self.fleet.command(k, &cmd) {
             CommandOutcome::Accepted => {
                 if self.controller.is_none() {
-                    self.controller = Some(from);
-                    self.ros
-                        .info(&format!("bound to the controller {}", hex(&from)));
+                    self.controller = Some(participant_of(&from));
+                    self.diagnose_now();
+                    self.ros.info(&format!(
+                        "bound to the controller {} (participant {})",
+                        self.controller_node,
+                        hex(&participant_of(&from))
+                    ));
                 }
                 if let Some(b) = self.bag.as_mut() {
                     b.write(&self.io.topics[k].cmd.to_string(), &received, stamp_ns)?;
@@ -519,22 +587,50 @@ impl Sim<'_> {
     }
 }
 
-/// One fleet per domain: a `/fleet/status` writer besides our own is
-/// another fleet_sim already running, and this newer one stops.
-fn alone(ros: &RosNode, io: &Endpoints) -> Result<(), RosError> {
-    let writers = io.status_in.get_publisher_count(&ros.node);
-    if writers > 1 {
-        return Err(RosError::Stopped(format!(
-            "another fleet_sim already publishes {} on this domain ({} writers): stopping before epoch 0; run one fleet per domain or namespace",
-            io.status_name, writers
-        )));
+/// One fleet per domain, and of two fleet_sims the newer one stops, at
+/// any start spacing. Another participant's `/fleet/status` writer is
+/// another fleet when it announces its start time (a fleet_sim: the newer
+/// of the two stops, a tie broken by participant), or when its participant
+/// announces a ROS 2 node (a fleet of another make, taken as the older).
+/// A plain DDS program's writer is a stranger: warned about, ignored.
+fn alone(sim: &Sim<'_>) -> Result<(), RosError> {
+    let (ros, io) = (sim.ros, sim.io);
+    let dds_name = format!("rt{}", io.status_name);
+    let me = (sim.started_ns, ros.participant_prefix());
+    for (gid, user_data) in ros.remote_writers_on(&dds_name) {
+        let other = participant_of(&gid);
+        let older = match graph::started_of(&user_data) {
+            Some(t) => (t, other) < me,
+            None if graph::is_a_ros_participant(&ros.node, &other) => true,
+            None => {
+                ros.warn(&format!(
+                    "a {} writer of participant {} that announces no ROS 2 node (not a fleet; a stranger on the domain) is ignored",
+                    io.status_name,
+                    hex(&other)
+                ));
+                continue;
+            }
+        };
+        if older {
+            return Err(RosError::Stopped(format!(
+                "another fleet (participant {}, started first) already publishes {} on this domain: this newer one stops before epoch 0; run one fleet per domain or namespace",
+                hex(&other),
+                io.status_name
+            )));
+        }
+        ros.warn(&format!(
+            "a newer fleet (participant {}) publishes {} on this domain too: it stops, this one goes on",
+            hex(&other),
+            io.status_name
+        ));
     }
     Ok(())
 }
 
-/// Waits for ground_control before epoch 0 (at most `wait_for_control` s),
-/// and then, in lockstep, until `discovery_settle` s after the node started;
-/// `Some(why)` when a signal came first.
+/// Waits for the controller node's writers on every cmd topic before epoch
+/// 0 (at most `wait_for_control` s), and then, in lockstep, until
+/// `discovery_settle` s after the node started; `Some(why)` when a signal
+/// came first.
 ///
 /// The settling is for the readers that were on the graph before us: an
 /// rclpy `echo` started first is matched by our writers 0.1 to 1.2 s after
@@ -542,23 +638,23 @@ fn alone(ros: &RosNode, io: &Endpoints) -> Result<(), RosError> {
 /// found; RustDDS peers within 0.1 s), and a lockstep run reaches its last
 /// epoch in well under a second. Without it such an echo lost the run's first epochs, or all of
 /// them (docs/ros.md, "Discovery before the run").
-async fn wait_for_control<S>(
-    ros: &RosNode,
-    io: &Endpoints,
-    opts: &FleetSimOptions,
-    started: Instant,
-    signal: &mut S,
-) -> Result<Option<String>, RosError>
+async fn wait_for_control<S>(sim: &Sim<'_>, signal: &mut S) -> Result<Option<String>, RosError>
 where
     S: std::future::Future<Output = Result<&'static str, RosError>> + Unpin,
 {
+    let (ros, io, opts, started) = (sim.ros, sim.io, sim.opts, sim.started);
     let wait = opts.wait_for_control;
     let t0 = Instant::now();
     // Give the spinner a moment to register our own readers and writers
     // (asked before that, ros2-client logs them as unknown).
     tokio::time::sleep(Duration::from_millis(100)).await;
     loop {
-        if io.controlled(&ros.node) {
+        if io.controlled(&ros.node)
+            && io.controlled_by(
+                &ros.node,
+                &graph::writers_of(&ros.node, &sim.controller_node),
+            )
+        {
             // Let the other side finish matching our writers too.
             tokio::time::sleep(Duration::from_millis(300)).await;
             if opts.lockstep {
@@ -581,13 +677,15 @@ where
                     last_match.as_secs_f64()
                 ));
             }
-            return alone(ros, io).map(|()| None);
+            return alone(sim).map(|()| None);
         }
         if t0.elapsed().as_secs_f64() > wait {
             ros.warn(&format!(
-                "no controller on every UAV topic after {wait} s; starting anyway"
+                "no writer of the node {} on every /uavK/cmd after {wait} s ({} writers of other participants there); starting anyway",
+                sim.controller_node,
+                io.cmds.iter().map(|c| c.get_publisher_count(&ros.node)).sum::<usize>()
             ));
-            return alone(ros, io).map(|()| None);
+            return alone(sim).map(|()| None);
         }
         tokio::select! {
             _ = tokio::time::sleep(Duration::from_millis(20)) => {}
@@ -600,8 +698,7 @@ where
 async fn episode(sim: &mut Sim<'_>) -> Outcome {
     let signal = shutdown_signal();
     tokio::pin!(signal);
-    if let Some(why) = wait_for_control(sim.ros, sim.io, sim.opts, sim.started, &mut signal).await?
-    {
+    if let Some(why) = wait_for_control(sim, &mut signal).await? {
         return Ok(why);
     }
     let mut inputs = sim.io.commands();
@@ -706,6 +803,14 @@ impl Sim<'_> {
     /// or holds rather than hovering on timeout after timeout.
     fn settle(&mut self, mut lost: Option<String>) -> Result<Next, RosError> {
         let now = self.ros_epoch();
+        // Commands held from a writer the graph did not name yet: taken if
+        // the controller's after all.
+        if self.controller.is_none() && !self.others.is_empty() && self.take_over()? {
+            self.ros.info(&format!(
+                "epoch {now}: the controller {} is named on the graph now; its commands are taken",
+                self.controller_node
+            ));
+        }
         if self.holding {
             if !self.fleet.any_commanded() {
                 return Ok(Next::Wait);
@@ -754,7 +859,7 @@ impl Sim<'_> {
         if self.take_over()? {
             self.ros.warn(&format!(
                 "{why}; the controller {} takes over at epoch {now}",
-                self.controller.as_ref().map(hex).unwrap_or_default()
+                self.controller.as_ref().map(|p| hex(p)).unwrap_or_default()
             ));
             return Ok(Next::Step);
         }
@@ -834,6 +939,15 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
     };
     let mut ros = opts.identity.start(declared(&opts), params::FLEET_SIM)?;
     let started = Instant::now();
+    let controller_node = graph::resolve_node(&ros.namespace, &opts.controller)
+        .map_err(|e| RosError::Setup(format!("controller: {e}")))?;
+    // The status writer says when this fleet started: of two fleets on a
+    // domain, the newer one stops (`alone`).
+    let started_ns = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_nanos())
+        .unwrap_or(0);
+    ros.announce_beside_type_hash::<FleetStatus>(&graph::with_started(Vec::new(), started_ns));
     let naming = opts.identity.naming();
     let io = Endpoints::open(&mut ros, &naming, &names, opts.use_sim_time)?;
     let constants = FleetConstants::of(
@@ -872,12 +986,16 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         opts: &opts,
         offset_epochs,
         period,
+        controller_node,
+        controller_writers: HashSet::new(),
         controller: None,
         strangers: 0,
+        ignored: HashSet::new(),
         silent: 0,
         holding: false,
         others: Vec::new(),
         started,
+        started_ns,
         diagnosed: None,
     };
     let outcome = runtime().and_then(|rt| rt.block_on(episode(&mut sim)));

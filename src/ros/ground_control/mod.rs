@@ -31,6 +31,7 @@ use crate::ros::msg::{
     PoseArray, PoseStamped, Time,
 };
 use crate::ros::rcl::args::ToParameter;
+use crate::ros::rcl::graph;
 use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
 use crate::ros::rcl::params::handles::gc;
@@ -90,6 +91,9 @@ pub struct GroundControlOptions {
     /// `autostart` (true): start active; false: start unconfigured, for a
     /// lifecycle manager.
     pub autostart: bool,
+    /// `fleet`: the node whose `/fleet/status` binds this controller
+    /// (relative to the namespace).
+    pub fleet: String,
     /// Who the node is on the graph: namespace, name, remaps, domain,
     /// enclave, quiet.
     pub identity: NodeIdentity,
@@ -111,6 +115,7 @@ impl GroundControlOptions {
             epoch_origin: None,
             guard: None,
             autostart: true,
+            fleet: "fleet_sim".to_string(),
             identity: NodeIdentity::new(NODE_NAME),
         }
     }
@@ -150,6 +155,9 @@ enum Input {
     Refused(String),
     /// A call to a lifecycle service.
     Lifecycle(lifecycle::Call),
+    /// A `/diagnostics` message and its writer: the bound fleet's says
+    /// which controller it takes commands from.
+    Diagnostics(DiagnosticArray, ros2_client::gid::Gid),
     /// A reading, `/users` or `/fleet/constants` and the GUID of its writer:
     /// taken only from the bound fleet's participant.
     Fleet(ros2_client::gid::Gid, Box<Input>),
@@ -303,6 +311,7 @@ fn declared(opts: &GroundControlOptions, names: &[String]) -> Vec<Parameter> {
             opts.guard.unwrap_or_default().epochs.to_parameter(),
         ),
         p(gc::AUTOSTART.name(), opts.autostart.to_parameter()),
+        p(gc::FLEET.name(), opts.fleet.clone().to_parameter()),
     ]
 }
 
@@ -317,6 +326,8 @@ struct Endpoints {
     constants: ros2_client::Subscription<FleetConstants>,
     /// `/diagnostics`, once a second.
     diagnostics: ros2_client::Publisher<DiagnosticArray>,
+    /// `/diagnostics` read: the fleet's says whose commands it takes.
+    fleet_diagnostics: ros2_client::Subscription<DiagnosticArray>,
     /// The lifecycle services and `~/transition_event`.
     lifecycle: lifecycle::Services,
 }
@@ -339,8 +350,11 @@ impl Endpoints {
         let constants =
             ros.subscription::<FleetConstants>(&naming.topic(FLEET_CONSTANTS)?, &qos_latched())?;
         let diagnostics = ros.publisher::<DiagnosticArray>(&naming.topic(DIAGNOSTICS)?, &qos)?;
+        let fleet_diagnostics =
+            ros.subscription::<DiagnosticArray>(&naming.topic(DIAGNOSTICS)?, &qos)?;
         let lifecycle = lifecycle::Services::open(ros)?;
         Ok(Self {
+            fleet_diagnostics,
             lifecycle,
             constants,
             diagnostics,
@@ -442,6 +456,14 @@ impl Endpoints {
             )
         });
         streams.push(constants.boxed());
+        // Unreadable diagnostics are other nodes' business: skipped.
+        let diagnostics = self.fleet_diagnostics.async_stream().filter_map(|r| {
+            futures::future::ready(
+                r.ok()
+                    .map(|(m, i)| Input::Diagnostics(m, i.publisher_gid())),
+            )
+        });
+        streams.push(diagnostics.boxed());
         for calls in self.lifecycle.calls() {
             streams.push(calls.map(Input::Lifecycle).boxed());
         }
@@ -452,6 +474,15 @@ impl Endpoints {
 /// How many readings from another participant than the bound fleet's are
 /// held (a restarted fleet's epoch-0 states: three per UAV).
 const FOREIGN_HELD: usize = 256;
+
+/// Statuses held while their writer's participant has not yet named its
+/// nodes on the graph (at most this many, for at most [`UNNAMED_WAIT`]).
+const UNNAMED_HELD: usize = 16;
+
+/// How long a status waits for its participant's node names:
+/// `ros_discovery_info` comes on its own topic, and can come a little after
+/// a fleet's first status.
+const UNNAMED_WAIT: Duration = Duration::from_secs(5);
 
 /// How long a message stamped ahead of the node's clock is held for the
 /// clock to get there before it is dropped. `/clock` is best effort and read
@@ -489,11 +520,19 @@ struct Control<'a> {
     checked_fleet: bool,
     /// Whether the deferral of a changed run constant was said this run.
     deferred_said: bool,
-    /// The `/fleet/status` writer the node is bound to: the first one, or a
-    /// new one once the bound one has gone.
+    /// The fleet node's fully qualified name (`fleet`).
+    fleet_node: String,
+    /// The `/fleet/status` writer the node is bound to: the fleet node's
+    /// first, or a new one of it once the bound one has gone.
     fleet_writer: Option<ros2_client::gid::Gid>,
     /// The newest epoch the bound fleet's status gave.
     fleet_epoch: Option<u32>,
+    /// The controller the bound fleet last said it takes commands from
+    /// (a participant, as its `/diagnostics` writes it).
+    fleet_controller: Option<String>,
+    /// Statuses from writers whose participant had named no node yet,
+    /// oldest first, with when each came; tried again every tick.
+    unnamed: Vec<(FleetStatus, ros2_client::gid::Gid, Instant)>,
     /// Readings from another participant than the bound fleet's, newest
     /// last (at most [`FOREIGN_HELD`]): a restarted fleet's first states
     /// come before its first status, and are the new run's once it binds.
@@ -567,18 +606,7 @@ impl Control<'_> {
                 self.ros.warn(&w);
                 Ok(())
             }
-            Input::Status(Ok((st, writer))) => {
-                if !self.on_fleet(&st, writer) {
-                    return Ok(());
-                }
-                self.fleet_epoch = Some(self.fleet_epoch.unwrap_or(0).max(st.epoch));
-                self.check_fleet(&st)?;
-                self.decider.set_lineup(st.epoch, &st.uav_status);
-                if self.pending.contains_key(&st.epoch) {
-                    self.try_decide(st.epoch);
-                }
-                Ok(())
-            }
+            Input::Status(Ok((st, writer))) => self.on_status(&st, writer, true),
             Input::Reading(k, Ok((stamp, reading))) => {
                 self.on_reading(k, stamp, reading);
                 Ok(())
@@ -596,6 +624,10 @@ impl Control<'_> {
             }
             Input::Lifecycle(call) => {
                 self.on_call(call);
+                Ok(())
+            }
+            Input::Diagnostics(d, writer) => {
+                self.on_fleet_diagnostics(&d, writer);
                 Ok(())
             }
             Input::Fleet(writer, input) => {
@@ -736,12 +768,38 @@ impl Control<'_> {
     }
 
     /// Whether a `/fleet/status` is the bound fleet's word. The first
-    /// writer binds the node. Another writer's status is ignored, with a
-    /// warning, while the bound one is still matched (a stranger's status
+    /// writer that the fleet node announces on the graph binds the node; a
+    /// writer the graph does not give to it (a stranger, or a fleet under
+    /// another name) is ignored, with a warning. Another writer's status is
+    /// ignored while the bound one is still matched (a stranger's status
     /// neither resets the fleet check nor moves the epochs); once the bound
     /// writer has gone, the new one binds, and a status of it stamped back
     /// in time is a new fleet (a restarted simulation): a new run at once.
-    fn on_fleet(&mut self, st: &FleetStatus, writer: ros2_client::gid::Gid) -> bool {
+    fn on_fleet(
+        &mut self,
+        st: &FleetStatus,
+        writer: ros2_client::gid::Gid,
+        may_hold: bool,
+    ) -> bool {
+        if self.fleet_writer != Some(writer)
+            && !graph::writers_of(&self.ros.node, &self.fleet_node).contains(&writer.to_bytes16())
+        {
+            let participant = graph::participant_of(&writer.to_bytes16());
+            if may_hold
+                && !graph::is_a_ros_participant(&self.ros.node, &participant)
+                && self.unnamed.len() < UNNAMED_HELD
+            {
+                // Its node names may still be on their way: held, and
+                // tried again each tick.
+                self.unnamed.push((st.clone(), writer, Instant::now()));
+                return false;
+            }
+            self.refuse(&format!(
+                "ignored /fleet/status (epoch {}) from writer {writer:?}: not a writer of the node {} on the graph (a stranger on the domain, or a fleet under another name: set `fleet`)",
+                st.epoch, self.fleet_node
+            ));
+            return false;
+        }
         match self.fleet_writer {
             Some(w) if w == writer => return true,
             Some(bound) if self.status_sub.get_publisher_count(&self.ros.node) > 1 => {
@@ -754,6 +812,10 @@ impl Control<'_> {
             _ => {}
         }
         self.fleet_writer = Some(writer);
+        // Time from one clock: the bound fleet's (until another binds).
+        self.ros
+            .node
+            .set_clock_source(Some(graph::participant_of(&writer.to_bytes16())));
         if self.decider.is_time_jump_back(st.epoch) {
             self.new_run(&format!(
                 "a new fleet publishes /fleet/status at epoch {} (epoch {} decided)",
@@ -769,6 +831,93 @@ impl Control<'_> {
             }
         }
         true
+    }
+
+    /// Takes again the statuses held for their participant's node names:
+    /// those whose names are in now, or that waited [`UNNAMED_WAIT`] (then
+    /// refused as a stranger's, unless they are the fleet's after all).
+    fn retry_unnamed(&mut self) -> Result<(), RosError> {
+        if self.unnamed.is_empty() {
+            return Ok(());
+        }
+        let node = &self.ros.node;
+        let named = |w: &ros2_client::gid::Gid| {
+            graph::is_a_ros_participant(node, &graph::participant_of(&w.to_bytes16()))
+        };
+        let (due, kept): (Vec<_>, Vec<_>) = std::mem::take(&mut self.unnamed)
+            .into_iter()
+            .partition(|(_, w, at)| named(w) || at.elapsed() >= UNNAMED_WAIT);
+        self.unnamed = kept;
+        for (st, w, _) in due {
+            self.on_status(&st, w, false)?;
+        }
+        Ok(())
+    }
+
+    /// A `/fleet/status` from `writer`: taken when it is the bound fleet's
+    /// word (`may_hold`: held while its participant has named no node
+    /// yet), its lineup set and the fleet checked.
+    fn on_status(
+        &mut self,
+        st: &FleetStatus,
+        writer: ros2_client::gid::Gid,
+        may_hold: bool,
+    ) -> Result<(), RosError> {
+        if !self.on_fleet(st, writer, may_hold) {
+            return Ok(());
+        }
+        self.fleet_epoch = Some(self.fleet_epoch.unwrap_or(0).max(st.epoch));
+        self.check_fleet(st)?;
+        self.decider.set_lineup(st.epoch, &st.uav_status);
+        if self.pending.contains_key(&st.epoch) {
+            self.try_decide(st.epoch);
+        }
+        Ok(())
+    }
+
+    /// The bound fleet's `/diagnostics` names the controller it takes
+    /// commands from (`controller`, a participant): when that is another
+    /// participant than this node's, this node is told, once per change,
+    /// on stderr and `/rosout`, that its commands are ignored.
+    fn on_fleet_diagnostics(&mut self, d: &DiagnosticArray, writer: ros2_client::gid::Gid) {
+        let Some(bound) = self.fleet_writer else {
+            return;
+        };
+        if bound.as_bytes()[..12] != writer.as_bytes()[..12] {
+            return; // another node's diagnostics
+        }
+        let fleet = format!("{}: fleet", self.fleet_node.trim_start_matches('/'));
+        let Some(controller) = d
+            .status
+            .iter()
+            .filter(|st| st.name == fleet)
+            .flat_map(|st| &st.values)
+            .find(|kv| kv.key == "controller")
+            .map(|kv| kv.value.clone())
+        else {
+            return;
+        };
+        if controller == "none" || self.fleet_controller.as_deref() == Some(controller.as_str()) {
+            return;
+        }
+        let ours: String = self
+            .ros
+            .participant_prefix()
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        if controller != ours {
+            self.ros.warn(&format!(
+                "the fleet {} is bound to another controller (participant {controller}; this node is {ours}): its commands move the fleet and this node's are ignored; run one controller per fleet",
+                self.fleet_node
+            ));
+        } else if self.fleet_controller.is_some() {
+            self.ros.info(&format!(
+                "the fleet {} takes this node's commands now",
+                self.fleet_node
+            ));
+        }
+        self.fleet_controller = Some(controller);
     }
 
     /// The first `/fleet/status` of a run must list the policy's UAVs.
@@ -975,10 +1124,12 @@ impl Control<'_> {
         }
     }
 
-    /// Applies parameters set through the services, then decides the newest
-    /// epoch that waited past the decision timeout.
-    fn on_tick(&mut self) {
+    /// Applies parameters set through the services, takes again the
+    /// statuses held for their node names, then decides the newest epoch
+    /// that waited past the decision timeout.
+    fn on_tick(&mut self) -> Result<(), RosError> {
         self.apply_run_constants();
+        self.retry_unnamed()?;
         self.release_ahead();
         // The bound fleet gone (its status writer unmatched): the next
         // fleet's first states, which come before its first status, are
@@ -1019,6 +1170,7 @@ impl Control<'_> {
             }
             self.pending.retain(|&p, _| p > e);
         }
+        Ok(())
     }
 }
 
@@ -1046,6 +1198,8 @@ pub fn run(
     let _ = ros
         .node
         .set_parameter("use_sim_time", ParameterValue::Boolean(opts.use_sim_time));
+    let fleet_node = graph::resolve_node(&ros.namespace, &opts.fleet)
+        .map_err(|e| RosError::Setup(format!("fleet: {e}")))?;
     let naming = opts.identity.naming();
     let endpoints = Endpoints::open(&mut ros, &naming, &names)?;
     let policy_name = pilot_name(&opts);
@@ -1080,8 +1234,11 @@ pub fn run(
         pending: BTreeMap::new(),
         checked_fleet: false,
         deferred_said: false,
+        fleet_node,
         fleet_writer: None,
         fleet_epoch: None,
+        unnamed: Vec::new(),
+        fleet_controller: None,
         foreign: Vec::new(),
         status_sub: &endpoints.status,
         held_back: Vec::new(),
@@ -1112,7 +1269,7 @@ pub fn run(
                         }
                         None => break,
                     },
-                    _ = tick.tick() => control.on_tick(),
+                    _ = tick.tick() => control.on_tick()?,
                     s = &mut signal => {
                         control.report.stopped_by = match s {
                             Ok(name) => name.to_string(),

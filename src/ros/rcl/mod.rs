@@ -1,8 +1,10 @@
 //! What both nodes are built on, the part rcl gives a C++ node: the
 //! command line and its parameter file, the parameter table, the node with
-//! its spinner, logging and signals, and the topics' names and QoS.
+//! its spinner, logging and signals, the topics' names and QoS, and who is
+//! who on the graph.
 
 pub mod args;
+pub mod graph;
 pub mod identity;
 pub mod middleware_log;
 pub mod node;

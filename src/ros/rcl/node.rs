@@ -4,7 +4,7 @@
 
 use std::thread::JoinHandle;
 
-use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::dds::rustdds::{DomainParticipantBuilder, RTPSEntity};
 use ros2_client::log::LogLevel;
 use ros2_client::parameters::SetParametersResult;
 use ros2_client::rosout::RosoutRaw;
@@ -12,6 +12,7 @@ use ros2_client::{Context, Node, NodeName, NodeOptions, Parameter, ServiceMappin
 
 use crate::ros::error::RosError;
 use crate::ros::msg::RosMessage;
+use crate::ros::rcl::graph::WriterGid;
 use crate::ros::rcl::middleware_log;
 use crate::ros::rcl::params::{self, ParamSpec};
 use crate::ros::rcl::ratelimit::Limiter;
@@ -289,6 +290,8 @@ pub struct RosNode {
     pub namespace: String,
     /// The DDS participant under the node.
     participant: ros2_client::dds::rustdds::DomainParticipant,
+    /// The ros2-client context: what each endpoint announces.
+    context: Context,
     spinner: Option<JoinHandle<()>>,
     quiet: bool,
     /// The rclcpp-style logger name: `ns.sub.node`.
@@ -376,6 +379,7 @@ impl RosNode {
             node,
             namespace: namespace.to_string(),
             participant,
+            context,
             spinner: Some(handle),
             quiet,
             logger,
@@ -395,6 +399,35 @@ impl RosNode {
         if self.participant.forget_participant(prefix).is_err() {
             self.warn("cannot forget a lost participant: the discovery queue is full");
         }
+    }
+
+    /// Announces `extra` (REP-2011 `key=value;` pairs) after the type hash
+    /// in the USER_DATA of every endpoint of `M` made from now on.
+    pub fn announce_beside_type_hash<M: RosMessage>(&self, extra: &[u8]) {
+        let dds_type = ros2_client::MessageTypeName::new(M::PACKAGE, M::NAME).dds_msg_type();
+        let mut user_data =
+            crate::ros::msg::type_hash_user_data(&crate::ros::msg::type_hash::<M>());
+        user_data.extend_from_slice(extra);
+        self.context.announce_user_data(&dds_type, user_data);
+    }
+
+    /// The writers of other participants discovered on the DDS topic
+    /// `dds_name` (e.g. `rt/fleet/status`): each one's GID and USER_DATA.
+    pub fn remote_writers_on(&self, dds_name: &str) -> Vec<(WriterGid, Vec<u8>)> {
+        let me = self.participant.guid().prefix;
+        self.participant
+            .discovered_writers()
+            .into_iter()
+            .filter(|w| w.publication_topic_data.topic_name == dds_name)
+            .map(|w| (w.publication_topic_data.key, w.user_data))
+            .filter(|(guid, _)| guid.prefix != me)
+            .map(|(guid, ud)| (guid.to_bytes(), ud))
+            .collect()
+    }
+
+    /// This node's DDS participant: its 12-byte GUID prefix.
+    pub fn participant_prefix(&self) -> [u8; 12] {
+        crate::ros::rcl::graph::participant_of(&self.participant.guid().to_bytes())
     }
 
     /// Logs `msg` on stderr (unless quiet and below WARN) and `/rosout`,

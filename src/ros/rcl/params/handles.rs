@@ -141,6 +141,8 @@ pub mod gc {
     pub const GUARD_EPOCHS: Param<u32> = Param::of(T, "guard_epochs");
     /// `autostart`.
     pub const AUTOSTART: Param<bool> = Param::of(T, "autostart");
+    /// `fleet`.
+    pub const FLEET: Param<String> = Param::of(T, "fleet");
 }
 
 /// fleet_sim's parameters.
@@ -163,6 +165,8 @@ pub mod fs {
     pub const RECORD: Param<String> = Param::of(T, "record");
     /// `on_controller_lost`.
     pub const ON_CONTROLLER_LOST: Param<String> = Param::of(T, "on_controller_lost");
+    /// `controller`.
+    pub const CONTROLLER: Param<String> = Param::of(T, "controller");
 }
 
 #[cfg(test)]

@@ -233,6 +233,15 @@ pub const GROUND_CONTROL: &[ParamSpec] = &[
         Range::Any,
         true,
     ),
+    spec(
+        "fleet",
+        Kind::String,
+        Default::Str("fleet_sim"),
+        "node",
+        "The node whose `/fleet/status` binds this controller: the first status from a writer this node announces on the graph (`ros_discovery_info`); then states, users, constants and `/clock` count only from that fleet's participant. A relative name is in ground_control's namespace.",
+        Range::Any,
+        true,
+    ),
 ];
 
 /// fleet_sim's parameters, in the documented order.
@@ -306,6 +315,15 @@ pub const FLEET_SIM: &[ParamSpec] = &[
         Default::Str("stop"),
         "",
         "When the controller goes away mid-run: `stop` ends the run (recording kept), `hover` holds the fleet until a controller commands again.",
+        Range::Any,
+        true,
+    ),
+    spec(
+        "controller",
+        Kind::String,
+        Default::Str("ground_control"),
+        "node",
+        "The node whose commands move the fleet: only the `/uavK/cmd` writers this node announces on the graph (`ros_discovery_info`) are taken, and epoch 0 waits for them; a relative name is in fleet_sim's namespace.",
         Range::Any,
         true,
     ),
