@@ -209,6 +209,30 @@ fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
         .collect()
 }
 
+/// Why a finished paper-recipe run stopped, from its sidecar: its episode
+/// budget, its time budget (`max_minutes`), or `patience` greedy tests in
+/// a row without a better one.
+fn why_stopped(p: &Policy) -> String {
+    let t = &p.meta.training;
+    let hp = |k: &str| {
+        t.hyperparameters
+            .get(k)
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
+    };
+    let budget = hp("episodes").unwrap_or(f64::INFINITY);
+    let minutes = hp("max_minutes").unwrap_or(f64::INFINITY);
+    if t.episodes as f64 >= budget {
+        format!("finished ({budget:.0} episodes)")
+    } else if t.wall_time_s >= 60.0 * minutes - 5.0 {
+        format!("stopped by its time budget ({minutes:.0} min)")
+    } else {
+        match hp("patience") {
+            Some(n) => format!("finished ({n:.0} tests without a better one)"),
+            None => "finished".into(),
+        }
+    }
+}
+
 /// The scenarios the paper's recipe is run on, in the paper's order.
 const PAPER_RUNS: [&str; 7] = [
     "static-n3",
@@ -250,7 +274,7 @@ fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), Re
                 Some(p) => (
                     format!("{:.1}", p.meta.evaluation.settled_served),
                     p.meta.evaluation.optimum.to_string(),
-                    "finished".to_string(),
+                    why_stopped(p),
                 ),
                 None => (
                     "—".into(),
@@ -314,10 +338,19 @@ fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), Re
                 .map(|p| p.meta.evaluation.settled_served)
                 .collect();
             let (m, _) = mean_sd(&settled);
+            let timed = finished
+                .iter()
+                .filter(|p| why_stopped(p).starts_with("stopped"))
+                .count();
             format!(
-                "{m:.1} ({} seed{})",
+                "{m:.1} ({} seed{}{})",
                 settled.len(),
-                if settled.len() == 1 { "" } else { "s" }
+                if settled.len() == 1 { "" } else { "s" },
+                if timed == 0 {
+                    String::new()
+                } else {
+                    format!(", {timed} stopped by its time budget")
+                }
             )
         };
         let _ = writeln!(w, "| {n} | {paper} | {optimum} | {here} |");
