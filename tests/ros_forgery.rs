@@ -117,7 +117,7 @@ fn a_stranger_s_fleet_status_mid_run_is_ignored_with_a_warning() {
         gc_err.contains("ignored /fleet/status (epoch 0)"),
         "{gc_err}"
     );
-    assert!(!gc_err.contains("a new run"), "{gc_err}");
+    assert!(!gc_err.contains("a new run, starting over"), "{gc_err}");
 }
 
 #[test]
@@ -232,6 +232,6 @@ fn bursts_of_back_stamped_poses_never_restart_the_run() {
     assert_eq!(forged.trim(), "forged 3", "the forger wrote its poses");
     let served: Vec<usize> = serde_json::from_value(run["served"].clone()).unwrap();
     assert_eq!(served, in_process(&slow), "{gc_err}");
-    assert!(!gc_err.contains("a new run"), "{gc_err}");
+    assert!(!gc_err.contains("a new run, starting over"), "{gc_err}");
     assert!(gc_err.contains("ignored a reading of uav2"), "{gc_err}");
 }

@@ -49,6 +49,7 @@ impl Sim<'_> {
                     "controller",
                     self.controller.map_or("none".into(), |c| hex(&c)),
                 )
+                .value("run", if self.ended { "ended" } else { "going" })
                 .value("epochs with commands missing", short)
                 .value("strangers' commands ignored", self.strangers)
                 .value("served users", env.served())

@@ -362,6 +362,8 @@ struct Sim<'a> {
     silent: u32,
     /// Holding the fleet for a lost controller (`on_controller_lost` hover).
     holding: bool,
+    /// The run has ended (the last `/diagnostics` says so).
+    ended: bool,
     /// Commands for this epoch from participants other than the controller.
     others: Vec<(WriterGid, usize, MoveCommand)>,
     /// When the node (its DDS participant) came up.
@@ -993,15 +995,18 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         ignored: HashSet::new(),
         silent: 0,
         holding: false,
+        ended: false,
         others: Vec::new(),
         started,
         started_ns,
         diagnosed: None,
     };
     let outcome = runtime().and_then(|rt| rt.block_on(episode(&mut sim)));
-    // The run's last word on /diagnostics, however short it was.
-    sim.diagnosed = None;
-    sim.diagnose();
+    // The run's last word on /diagnostics, however short it was: it says
+    // the run has ended, so a controller need not wait for DDS to see this
+    // fleet leave before the next one binds.
+    sim.ended = true;
+    sim.diagnose_now();
     // The recording is finished whatever ended the run.
     let finished = match sim.bag.take() {
         Some(b) => {

@@ -887,14 +887,24 @@ impl Control<'_> {
             return; // another node's diagnostics
         }
         let fleet = format!("{}: fleet", self.fleet_node.trim_start_matches('/'));
-        let Some(controller) = d
-            .status
-            .iter()
-            .filter(|st| st.name == fleet)
-            .flat_map(|st| &st.values)
-            .find(|kv| kv.key == "controller")
-            .map(|kv| kv.value.clone())
-        else {
+        let value = |key: &str| {
+            d.status
+                .iter()
+                .filter(|st| st.name == fleet)
+                .flat_map(|st| &st.values)
+                .find(|kv| kv.key == key)
+                .map(|kv| kv.value.clone())
+        };
+        if value("run").as_deref() == Some("ended") {
+            // Its last word: the next fleet binds at once, without waiting
+            // for DDS to see this one leave (under load, its lease: 50 s).
+            self.fleet_writer = None;
+            self.fleet_controller = None;
+            self.ros
+                .info("the fleet says its run has ended: the next fleet binds");
+            return;
+        }
+        let Some(controller) = value("controller") else {
             return;
         };
         if controller == "none" || self.fleet_controller.as_deref() == Some(controller.as_str()) {
