@@ -51,6 +51,38 @@ class Clock(IdlStruct, typename="rosgraph_msgs::msg::dds_::Clock_"):
     clock: Time
 
 
+def forge_uav2_poses(dp, cdr, end, stamp_of, point, burst):
+    """From the status of epoch 10 on, for each status heard, `burst` uav2
+    poses at `point` stamped `stamp_of(newest epoch)` s, until `end`.
+    Prints "forged 3" once it has written three; returns how many."""
+    qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
+              Policy.History.KeepLast(10), cdr)
+    r = DataReader(dp, Topic(dp, "rt/fleet/status", FleetStatus),
+                   qos=Qos(Policy.Reliability.BestEffort, Policy.Durability.Volatile,
+                           Policy.History.KeepLast(100), cdr))
+    newest, n = -1, 0
+    while time.monotonic() < end and newest < 10:
+        newest = max([newest] + [m.epoch for m in r.take(N=100)])
+        time.sleep(0.001)
+    w = DataWriter(dp, Topic(dp, "rt/uav2/pose", PoseStamped), qos=qos)
+    while time.monotonic() < end and len(w.get_matched_subscriptions()) < 1:
+        newest = max([newest] + [m.epoch for m in r.take(N=100)])
+        time.sleep(0.01)
+    while time.monotonic() < end:
+        for m in r.take(N=100):
+            newest = max(newest, m.epoch)
+            t = stamp_of(newest)
+            sec = int(t)
+            h = Header(Time(sec=sec, nanosec=int(round((t - sec) * 1e9))), "map")
+            for _ in range(burst):
+                w.write(PoseStamped(h, Pose(point, Quaternion(0.0, 0.0, 0.0, 1.0))))
+                n += 1
+                if n == 3:
+                    print(f"forged {n}", flush=True)
+        time.sleep(0.002)
+    return n
+
+
 def main():
     mode, seconds = sys.argv[1], float(sys.argv[2])
     dp = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
@@ -114,59 +146,15 @@ def main():
                 print(f"forged {n}", flush=True)
             time.sleep(0.05)
     elif mode == "backstamp":
-        qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
-                  Policy.History.KeepLast(10), cdr)
-        r = DataReader(dp, Topic(dp, "rt/fleet/status", FleetStatus),
-                       qos=Qos(Policy.Reliability.BestEffort, Policy.Durability.Volatile,
-                               Policy.History.KeepLast(100), cdr))
-        newest = -1
-        while time.monotonic() < end and newest < 10:
-            newest = max([newest] + [m.epoch for m in r.take(N=100)])
-            time.sleep(0.001)
-        w = DataWriter(dp, Topic(dp, "rt/uav2/pose", PoseStamped), qos=qos)
-        while time.monotonic() < end and len(w.get_matched_subscriptions()) < 1:
-            newest = max([newest] + [m.epoch for m in r.take(N=100)])
-            time.sleep(0.01)
-        while time.monotonic() < end:
-            for m in r.take(N=100):
-                newest = max(newest, m.epoch)
-                t = max(newest - 5, 0) * 0.2
-                sec = int(t)
-                h = Header(Time(sec=sec, nanosec=int(round((t - sec) * 1e9))), "map")
-                for _ in range(3):
-                    w.write(PoseStamped(h, Pose(Point(100.0, 100.0, 300.0), Quaternion(0.0, 0.0, 0.0, 1.0))))
-                    n += 1
-                if n == 3:
-                    print(f"forged {n}", flush=True)
-            time.sleep(0.002)
+        # For each status: three poses stamped five epochs back.
+        n = forge_uav2_poses(dp, cdr, end, lambda newest: max(newest - 5, 0) * 0.2,
+                             Point(100.0, 100.0, 300.0), 3)
     elif mode == "pose":
-        qos = Qos(Policy.Reliability.Reliable(duration(seconds=1)), Policy.Durability.Volatile,
-                  Policy.History.KeepLast(10), cdr)
-        r = DataReader(dp, Topic(dp, "rt/fleet/status", FleetStatus),
-                       qos=Qos(Policy.Reliability.BestEffort, Policy.Durability.Volatile,
-                               Policy.History.KeepLast(100), cdr))
-        newest = -1
-        while time.monotonic() < end and newest < 10:
-            newest = max([newest] + [m.epoch for m in r.take(N=100)])
-            time.sleep(0.001)
-        w = DataWriter(dp, Topic(dp, "rt/uav2/pose", PoseStamped), qos=qos)
-        while time.monotonic() < end and len(w.get_matched_subscriptions()) < 1:
-            newest = max([newest] + [m.epoch for m in r.take(N=100)])
-            time.sleep(0.01)
         # Every epoch from here on: uav2 at (500, 500) m, stamped half an
         # epoch into the next one (0.2 s epochs): newer than fleet_sim's own
         # pose of that epoch, which then cannot replace it.
-        while time.monotonic() < end:
-            for m in r.take(N=100):
-                newest = max(newest, m.epoch)
-                t = (newest + 1.5) * 0.2
-                sec = int(t)
-                h = Header(Time(sec=sec, nanosec=int(round((t - sec) * 1e9))), "map")
-                w.write(PoseStamped(h, Pose(Point(500.0, 500.0, 300.0), Quaternion(0.0, 0.0, 0.0, 1.0))))
-                n += 1
-                if n == 3:
-                    print(f"forged {n}", flush=True)
-            time.sleep(0.002)
+        n = forge_uav2_poses(dp, cdr, end, lambda newest: (newest + 1.5) * 0.2,
+                             Point(500.0, 500.0, 300.0), 1)
     else:
         raise SystemExit(f"unknown mode {mode}")
 
