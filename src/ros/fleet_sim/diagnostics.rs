@@ -11,7 +11,8 @@
 use crate::env::Status;
 use crate::ros::msg::{DiagnosticArray, DiagnosticStatus, Header, Level, Time};
 
-use super::{Sim, hex};
+use super::Sim;
+use crate::ros::rcl::graph::hex;
 
 impl Sim<'_> {
     /// The fleet's statuses now.

@@ -26,7 +26,7 @@ use crate::ros::msg::{
     MarkerArray, MoveCommand, PoseArray, PoseStamped, Time,
 };
 use crate::ros::rcl::args::ToParameter;
-use crate::ros::rcl::graph::{self, WriterGid, participant_of};
+use crate::ros::rcl::graph::{self, WriterGid, hex, participant_of};
 use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
 use crate::ros::rcl::params::handles::fs;
@@ -317,10 +317,6 @@ type Participant = [u8; 12];
 
 fn writer_of(info: &ros2_client::MessageInfo) -> WriterGid {
     info.publisher_gid().to_bytes16()
-}
-
-fn hex(w: &[u8]) -> String {
-    w.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// One command as it arrived on UAV k's topic, with its writer, or why it

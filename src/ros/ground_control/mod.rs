@@ -910,12 +910,7 @@ impl Control<'_> {
         if controller == "none" || self.fleet_controller.as_deref() == Some(controller.as_str()) {
             return;
         }
-        let ours: String = self
-            .ros
-            .participant_prefix()
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect();
+        let ours = graph::hex(&self.ros.participant_prefix());
         if controller != ours {
             self.ros.warn(&format!(
                 "the fleet {} is bound to another controller (participant {controller}; this node is {ours}): its commands move the fleet and this node's are ignored; run one controller per fleet",

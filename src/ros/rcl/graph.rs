@@ -15,6 +15,12 @@ use ros2_client::Node;
 /// 4-byte entity id.
 pub type WriterGid = [u8; 16];
 
+/// A GID or participant prefix as lowercase hex, as the nodes log it and
+/// fleet_sim's `/diagnostics` names its controller.
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// The participant part of a writer's GID.
 pub fn participant_of(w: &WriterGid) -> [u8; 12] {
     let mut p = [0u8; 12];
