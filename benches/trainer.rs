@@ -12,7 +12,7 @@ use uavreg::env::Env;
 use uavreg::learn::config::TrainConfig;
 use uavreg::learn::ddpg::Learner;
 use uavreg::learn::replay::{Batch, Replay, Transition};
-use uavreg::learn::rollout::{Noise, Rollout};
+use uavreg::learn::rollout::{Noise, Rollout, Task};
 use uavreg::policy::{Actor, Normalization};
 use uavreg::scenario::Scenario;
 
@@ -64,14 +64,11 @@ fn bench(c: &mut Criterion) {
     let learner = Learner::new(&cfg, sdim, adim).expect("learner");
     let norm = Normalization::for_scenario(&s.config);
     let actor = Actor::new(&learner.actor_weights(), &norm).expect("actor");
-    let mut rollout = Rollout::new(
-        Env::new(s.config.clone()),
-        norm,
-        cfg.action_space(&s.config),
-        cfg.gamma,
-        Noise::new(0.6, 0.9995, 0.0),
-        1,
-    );
+    let task = Task::Scenario {
+        env: Box::new(Env::new(s.config.clone())),
+        space: cfg.action_space(&s.config),
+    };
+    let mut rollout = Rollout::new(task, norm, cfg.gamma, Noise::new(0.6, 0.9995, 0.0), 1);
     c.bench_function("worker_step/N=5 (128-128)", |b| {
         b.iter(|| black_box(rollout.step(&actor, false)))
     });

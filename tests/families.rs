@@ -345,3 +345,165 @@ fn summaries_of_rows_count_days_at_or_above_passive() {
     assert_eq!(p.worst_at, 1);
     assert!((p.mean - (1.0 + 0.9 + 1.2) / 3.0).abs() < 1e-12);
 }
+
+/// The residual policy of `tune --generations 0` on quit-n4, its output
+/// layer's biases set to `bias` (so that its actor outputs tanh(bias) in
+/// every state), and the family settings of two training days.
+fn constant_residual(bias: &[f32]) -> (Policy, uavreg::learn::family::FamilySettings) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c");
+    ok(&uavreg(&[
+        "tune",
+        "--scenario",
+        "bringup/scenarios/quit-n4.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--days",
+        "2",
+        "--validation-days",
+        "0",
+        "--generations",
+        "0",
+        "--scale",
+        "0.2",
+    ]));
+    let p = Policy::load(&out.with_extension("toml")).unwrap();
+    let mut w = p.weights.clone();
+    w.layers.last_mut().unwrap().bias = bias.to_vec();
+    let p = uavreg::learn::family::policy_from(&p.meta, &w).unwrap();
+    let settings = uavreg::learn::family::FamilySettings {
+        days: 2,
+        first_day: 1,
+        hidden: vec![64, 64],
+        residual: p.meta.residual.clone().unwrap(),
+        validation_days: 0,
+        min_gain: 0.0,
+        init_seed: 1,
+        search: uavreg::learn::search::SearchSettings {
+            generations: 0,
+            directions: 1,
+            sigma: 0.0,
+            step: 0.5,
+            top: 1,
+            threads: 1,
+            seed: 1,
+            max_seconds: 0.0,
+        },
+    };
+    (p, settings)
+}
+
+#[test]
+fn the_trainers_family_task_moves_the_fleet_as_the_policy_file_does() {
+    use uavreg::learn::family::{Days, FamilyTask};
+    // Per UAV a different correction, some at the ±1 clamp.
+    let bias = [0.3f32, -0.8, 1.5, 0.0, -0.2, 0.6, -3.0, 0.1];
+    let (policy, settings) = constant_residual(&bias);
+    let family = load("quit-n4");
+    let days = Days::draw(&family, &settings).unwrap();
+    for (k, seed) in [1u64, 2].into_iter().enumerate() {
+        // The policy file, run on the day as eval runs it.
+        let day = family.drawn(seed).unwrap();
+        let mut env = Env::new(Arc::clone(&day.config));
+        let ep = run_episode(&mut env, &mut PolicyController::new(policy.clone()));
+        let mut base = model_based("planner:1:observed", Default::default()).unwrap();
+        let base_ep = run_episode(&mut env, base.as_mut());
+        // The trainer's task on the same day, stepped with the actor.
+        let mut task = FamilyTask::new(Arc::clone(&days.train), settings.residual.clone()).unwrap();
+        let mut state = task.reset(k);
+        let mut served = vec![task.env().served()];
+        let mut advantage = 0.0;
+        while !task.env().is_done() {
+            let step = task.step(&policy.actor.act(&state));
+            served.push(step.served);
+            advantage += step.reward;
+            state = step.observation;
+        }
+        assert_eq!(served, ep.served, "day {seed}");
+        assert_ne!(
+            ep.served, base_ep.served,
+            "day {seed}: the correction moves nothing"
+        );
+        // Its rewards are the step's less the base's at the same epoch.
+        let (p, n_users) = (&day.config.params, env.users().len() as f64);
+        let r = |s: &[usize]| -> f64 {
+            s[1..]
+                .iter()
+                .map(|&n| (n as f64 / n_users).powf(p.beta))
+                .sum()
+        };
+        let want = r(&ep.served) - r(&base_ep.served);
+        assert!((advantage - want).abs() < 1e-9, "{advantage} vs {want}");
+    }
+}
+
+#[cfg(not(feature = "train"))]
+#[test]
+fn tune_without_the_trainer_refuses_an_rl_stage_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = uavreg(&[
+        "tune",
+        "--scenario",
+        "bringup/scenarios/quit-n4.toml",
+        "--out",
+        dir.path().join("x").to_str().unwrap(),
+        "--days",
+        "2",
+        "--rl-episodes",
+        "5",
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--features train"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!dir.path().join("x.toml").exists());
+}
+
+#[test]
+fn eval_with_scores_more_controllers_on_the_same_days() {
+    let o = ok(&uavreg(&[
+        "eval",
+        "--scenario",
+        "bringup/scenarios/quit-n4.toml",
+        "--controller",
+        "passive",
+        "--with",
+        "planner:1",
+        "--with",
+        "hold",
+        "--draws",
+        "2",
+        "--json",
+    ]));
+    let v: Value = serde_json::from_str(&o).unwrap();
+    let names: Vec<&str> = v["controllers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["passive", "planner:1", "hold", "passive", "planner:1"]);
+    for row in v["rows"].as_array().unwrap() {
+        let scores: Vec<f64> = row["scores"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s.as_f64().unwrap())
+            .collect();
+        // Each controller scores as its reference run does on that day.
+        assert_eq!(scores[0], row["passive"].as_f64().unwrap());
+        assert_eq!(scores[1], row["planner"].as_f64().unwrap());
+        assert!(scores[2] < scores[0], "hold below passive: {scores:?}");
+    }
+    // Without --draws there is nothing to compare on.
+    let bad = uavreg(&[
+        "eval",
+        "--scenario",
+        "bringup/scenarios/quit-n4.toml",
+        "--controller",
+        "passive",
+        "--with",
+        "hold",
+    ]);
+    assert!(!bad.status.success());
+}

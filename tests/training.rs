@@ -594,3 +594,97 @@ fn a_training_killed_at_a_random_episode_and_resumed_writes_the_same_policy() {
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
 }
+
+#[test]
+fn tune_with_an_rl_stage_trains_over_the_days_and_validation_decides() {
+    // The RL stage: TD3 in the APC structure over 2 training days of
+    // quit-n4, then no search; its log has a row per episode, its greedy
+    // tests are ratios to the base, and the sidecar says what was kept.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_uavreg"))
+        .args([
+            "tune",
+            "--scenario",
+            "bringup/scenarios/quit-n4.toml",
+            "--out",
+        ])
+        .arg(&out)
+        .args([
+            "--days",
+            "2",
+            "--validation-days",
+            "2",
+            "--generations",
+            "0",
+            "--hidden",
+            "16,16",
+            "--rl-episodes",
+            "12",
+            "--rl-set",
+            "warmup=300",
+            "--rl-set",
+            "critic_warmup=100",
+            "--rl-set",
+            "eval_every=4",
+            "--rl-set",
+            "workers=2",
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(stdout.contains("RL stage, 12 episodes"), "{stdout}");
+    let log = std::fs::read_to_string(out.with_extension("log.csv")).unwrap();
+    let rows: Vec<&str> = log.lines().skip(1).collect();
+    assert_eq!(rows.len(), 12);
+    let tests: Vec<f64> = rows
+        .iter()
+        .filter_map(|r| r.rsplit(',').next().filter(|s| !s.is_empty()))
+        .map(|s| s.parse().unwrap())
+        .collect();
+    assert_eq!(tests.len(), 3, "{log}");
+    // A ratio of SCs, not an SC: near 1 after 100 actor updates.
+    assert!(tests.iter().all(|t| (0.5..1.5).contains(t)), "{tests:?}");
+    let p = uavreg::policy::Policy::load(&out.with_extension("toml")).unwrap();
+    let t = &p.meta.training;
+    assert!(t.command.contains("--rl-episodes 12"), "{}", t.command);
+    assert!(
+        t.command.contains("--rl-set critic_warmup=100"),
+        "{}",
+        t.command
+    );
+    assert!(t.updates > 0);
+    assert!(
+        t.algorithm == "residual+family-td3-apc" || t.algorithm == "residual (training not kept)",
+        "{}",
+        t.algorithm
+    );
+    // The stage's pick is a policy of its own.
+    let stage = uavreg::policy::Policy::load(&dir.path().join("r-rl.toml")).unwrap();
+    assert!(
+        stage.meta.training.algorithm.ends_with("(its RL stage)"),
+        "{}",
+        stage.meta.training.algorithm
+    );
+    assert_eq!(stage.meta.training.episodes, 12);
+    let rl = t.hyperparameters["rl"].as_table().unwrap();
+    assert_eq!(rl["td3"].as_bool(), Some(true));
+    assert_eq!(rl["critic_warmup"].as_integer(), Some(100));
+    // An unknown hyper-parameter is refused in one line.
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_uavreg"))
+        .args([
+            "tune",
+            "--scenario",
+            "bringup/scenarios/quit-n4.toml",
+            "--out",
+        ])
+        .arg(dir.path().join("x"))
+        .args(["--days", "2", "--rl-episodes", "2", "--rl-set", "nope=1"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("nope"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}

@@ -57,6 +57,11 @@ pub struct Args {
     #[arg(long, default_value_t = crate::heldout::HELD_OUT_FIRST, requires = "draws",
           value_parser = clap::value_parser!(u64).range(1..))]
     pub seed: u64,
+    /// With `--draws`: also score this controller on the same days (after
+    /// the controller and its guarded run), to compare several on one set
+    /// of days; repeatable.
+    #[arg(long = "with", value_name = "CONTROLLER", requires = "draws")]
+    pub with: Vec<String>,
     /// Run the controller under the runtime guard: passive reaction takes
     /// over when the controller's commands predict fewer served users
     /// (docs/model.md, "The runtime guard").

@@ -1,7 +1,8 @@
 //! `uavreg eval --draws N --seed S [--guard]`: held-out evaluation over N
 //! days of a scenario's family ([`crate::heldout`]): one line per
 //! controller (the one asked, with `--guard` the same under the guard too,
-//! then passive reaction and `planner:1`), or every day's row with `--json`.
+//! those of `--with`, then passive reaction and `planner:1`), or every
+//! day's row with `--json`.
 
 use std::io::Write;
 
@@ -21,6 +22,7 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
     let bar = super::progress::bar(n, &format!("eval {} over {n} days", a.controller));
     let workers = std::thread::available_parallelism().map_or(1, |p| p.get());
     let spec = a.controller.clone();
+    let others = a.with.clone();
     let guard = a.guard_config();
     let rows = score_draws(
         &s,
@@ -32,6 +34,9 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
                 let c = controller(&spec, search, day)?;
                 v.push(Box::new(Guarded::new(c, g)) as Box<dyn Controller>);
             }
+            for o in &others {
+                v.push(controller(o, search, day)?);
+            }
             Ok(v)
         },
         &|| bar.inc(1),
@@ -41,6 +46,7 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
     if a.guard {
         names.push(format!("{} (guarded)", a.controller));
     }
+    names.extend(a.with.iter().cloned());
     let tested = names.len();
     names.extend(["passive".to_string(), "planner:1".to_string()]);
     // The references are summarised as controllers too.

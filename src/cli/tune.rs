@@ -1,7 +1,10 @@
 //! `uavreg tune --scenario FILE --out policies/NAME [--days K] [--seed S] …`:
-//! a residual policy on the observed planner, searched over K training
-//! days of the scenario's family ([`crate::learn::family`]). No libtorch.
-//! Writes NAME.toml, NAME.safetensors and NAME.search.csv.
+//! a residual policy on the observed planner, trained over K training days
+//! of the scenario's family ([`crate::learn::family`]): optionally an RL
+//! stage (`--rl-episodes`: TD3 or DDPG in the APC structure, feature
+//! `train`), then the direct search, then the check on the validation
+//! days. Writes NAME.toml, NAME.safetensors, NAME.search.csv and, after an
+//! RL stage, NAME.log.csv and the stage's pick as the policy NAME-rl.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -15,7 +18,7 @@ use crate::control::trained::PolicyController;
 use crate::env::{ActionDecoding, EdgeRule, Env, Residual, Status};
 use crate::episode::run_episode;
 use crate::learn::family::{
-    FamilySettings, initial_weights, policy_from, residual_normalization, train,
+    Days, FamilySettings, initial_weights, policy_from, residual_normalization, train,
 };
 use crate::learn::search::SearchSettings;
 use crate::measure::{episode_score, settled_level, transition_gain};
@@ -78,6 +81,30 @@ pub struct Args {
     /// Search threads (0: one per core). The outcome does not depend on it.
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Episodes of the RL stage before the search: the trainer's TD3 (or
+    /// DDPG) in the APC structure over the training days, starting from
+    /// the untrained policy, which is its base (0: no RL stage). Needs a
+    /// build with feature `train`.
+    #[arg(long, default_value_t = 0)]
+    pub rl_episodes: u64,
+    /// A hyper-parameter of the RL stage, `name=value`, over the stage's
+    /// defaults (docs/training.md, "The RL stage over a family"); repeatable.
+    #[arg(long = "rl-set", value_name = "NAME=VALUE")]
+    pub rl_set: Vec<String>,
+}
+
+/// What the RL stage did, for the sidecar and the printout.
+#[cfg_attr(not(feature = "train"), allow(dead_code))]
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct RlSummary {
+    episodes: u64,
+    updates: u64,
+    wall_s: f64,
+    /// The mean ratio to the base over the training days of the stage's
+    /// pick.
+    ratio: f64,
+    /// Whether that pick is a trained actor rather than the start.
+    improved: bool,
 }
 
 /// Trains, writes the policy and prints where it went.
@@ -136,6 +163,8 @@ pub fn run(a: Args) -> Result<()> {
     let mut meta = sidecar(&a, &scenario, &name, residual)?;
     let n = scenario.config.uavs.len();
     let start = initial_weights(meta.state_dim(), &a.hidden, 2 * n, a.seed);
+    let days = Days::draw(&scenario, &settings)?;
+    let (from, rl) = rl_stage(&a, &scenario, &meta, &days, &start, &files)?;
     let log_path = files.search_log();
     if let Some(dir) = log_path.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
@@ -148,7 +177,7 @@ pub fn run(a: Args) -> Result<()> {
     let bar = super::progress::bar(a.generations, &format!("tune {name}"));
     let stop = AtomicBool::new(false);
     let mut io_error = None;
-    let run = train(&scenario, &meta, &start, &settings, &stop, &mut |g| {
+    let run = train(&days, &meta, &start, &from, &settings, &stop, &mut |g| {
         bar.set_position(g.generation);
         if let Err(e) = writeln!(
             log,
@@ -157,7 +186,7 @@ pub fn run(a: Args) -> Result<()> {
         ) {
             io_error.get_or_insert(e);
         }
-    })?;
+    });
     bar.finish_and_clear();
     if let Some(e) = io_error {
         return Err(anyhow!("{}: {e}", log_path.display()));
@@ -165,22 +194,58 @@ pub fn run(a: Args) -> Result<()> {
     log.flush()?;
     let outcome = &run.search;
     // Per candidate an episode per training day.
-    meta.training.episodes = outcome.episodes * a.days;
+    let rl_episodes = rl.map_or(0, |r| r.episodes);
+    meta.training.episodes = outcome.episodes * a.days + rl_episodes;
+    meta.training.updates = rl.map_or(0, |r| r.updates);
     meta.training.search_generations = outcome.generations;
     meta.training.search_episodes = outcome.episodes * a.days;
     meta.training.search_wall_time_s = outcome.wall_s;
-    meta.training.wall_time_s = outcome.wall_s;
+    meta.training.wall_time_s = outcome.wall_s + rl.map_or(0.0, |r| r.wall_s);
     let kept = run.kept;
-    meta.training.algorithm = if kept {
-        "residual+family-search".into()
-    } else {
-        "residual (search not kept)".into()
+    let learner = match rl {
+        Some(_) => Some(rl_config(&a)?),
+        None => None,
     };
+    let rl_files = files.rl_stage();
+    if let Some(r) = rl {
+        // The RL stage's pick on its own, with its own figures.
+        let mut m = meta.clone();
+        m.name = rl_files.name().into();
+        m.weights = rl_files.weights_file();
+        m.training.episodes = r.episodes;
+        m.training.updates = r.updates;
+        m.training.wall_time_s = r.wall_s;
+        m.training.search_generations = 0;
+        m.training.search_episodes = 0;
+        m.training.search_wall_time_s = 0.0;
+        m.training.algorithm = format!(
+            "{} (its RL stage)",
+            algorithm(learner.as_ref(), false, true)
+        );
+        m.evaluation = evaluate(&scenario, &m, &from)?;
+        Policy::save(&rl_files.sidecar(), &m, &from)?;
+    }
+    meta.training.algorithm = algorithm(learner.as_ref(), a.generations > 0, kept);
     meta.evaluation = evaluate(&scenario, &meta, &run.weights)?;
     let sidecar = files.sidecar();
     Policy::save(&sidecar, &meta, &run.weights)?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
+    if let Some(r) = rl {
+        outln!(
+            out,
+            "{name}: RL stage, {} episodes and {} updates in {:.0} s: mean ratio to the base over the training days {:.5}{}",
+            r.episodes,
+            r.updates,
+            r.wall_s,
+            r.ratio,
+            if r.improved {
+                ""
+            } else {
+                " (no trained actor beat the start; the search starts from the base)"
+            }
+        );
+    }
     outln!(
         out,
         "{name}: mean ratio to the base over {} training days {:.5} → {:.5} in {} generations ({:.0} s); on the file: SC {:.0} (passive {:.0})",
@@ -195,12 +260,12 @@ pub fn run(a: Args) -> Result<()> {
     if let Some((searched, base)) = run.validation {
         outln!(
             out,
-            "validation over {} days: searched {searched:.6}, untrained {base:.6}: {}",
+            "validation over {} days: trained {searched:.6}, untrained {base:.6}: {}",
             a.validation_days,
             if kept {
-                "the search is kept"
+                "the training is kept"
             } else {
-                "the search is not kept; the actor stays zero (the policy is its base)"
+                "the training is not kept; the actor stays zero (the policy is its base)"
             }
         );
     }
@@ -210,6 +275,14 @@ pub fn run(a: Args) -> Result<()> {
         sidecar.display(),
         log_path.display()
     );
+    if rl.is_some() {
+        outln!(
+            out,
+            "wrote {} (the RL stage's pick) and {}",
+            rl_files.sidecar().display(),
+            files.training_log().display()
+        );
+    }
     Ok(())
 }
 
@@ -239,6 +312,10 @@ fn sidecar(
     hyper.insert("directions".into(), (a.directions as i64).into());
     hyper.insert("sigma".into(), a.sigma.into());
     hyper.insert("max_minutes".into(), a.max_minutes.into());
+    hyper.insert("rl_episodes".into(), (a.rl_episodes as i64).into());
+    if a.rl_episodes > 0 {
+        hyper.insert("rl".into(), rl_table(a)?.into());
+    }
     let mut meta = PolicyMeta {
         format: FORMAT.into(),
         name: name.into(),
@@ -321,8 +398,15 @@ fn evaluate(
 /// The command that reproduces this run, every option written out.
 fn command_line(a: &Args) -> String {
     let hidden: Vec<String> = a.hidden.iter().map(usize::to_string).collect();
+    let rl: String = if a.rl_episodes > 0 {
+        std::iter::once(format!(" --rl-episodes {}", a.rl_episodes))
+            .chain(a.rl_set.iter().map(|s| format!(" --rl-set {s}")))
+            .collect()
+    } else {
+        String::new()
+    };
     format!(
-        "uavreg tune --scenario {} --out {} --days {} --first-day {} --validation-days {} --min-gain {} --seed {} --lead {} --scale {} --hidden {} --generations {} --directions {} --sigma {} --max-minutes {}",
+        "uavreg tune --scenario {} --out {} --days {} --first-day {} --validation-days {} --min-gain {} --seed {} --lead {} --scale {} --hidden {} --generations {} --directions {} --sigma {} --max-minutes {}{rl}",
         a.scenario.display(),
         a.out.display(),
         a.days,
@@ -338,4 +422,179 @@ fn command_line(a: &Args) -> String {
         a.sigma,
         a.max_minutes
     )
+}
+
+/// The sidecar's `algorithm`: the stages run (`rl`: the RL stage's
+/// config, if it ran), and whether validation kept what they trained.
+fn algorithm(rl: Option<&crate::learn::TrainConfig>, search: bool, kept: bool) -> String {
+    let learner = rl.map(|c| {
+        format!(
+            "+family-{}-{}",
+            if c.td3 { "td3" } else { "ddpg" },
+            match c.algorithm {
+                crate::learn::Algorithm::Apc => "apc",
+                crate::learn::Algorithm::Ddpg => "plain",
+            }
+        )
+    });
+    let stages = format!(
+        "residual{}{}",
+        learner.as_deref().unwrap_or(""),
+        if search || rl.is_none() {
+            "+family-search"
+        } else {
+            ""
+        }
+    );
+    if kept {
+        stages
+    } else {
+        format!(
+            "residual ({} not kept)",
+            if rl.is_some() { "training" } else { "search" }
+        )
+    }
+}
+
+/// The RL stage's hyper-parameters: [`rl_defaults`] with `--rl-set` over
+/// them.
+fn rl_config(a: &Args) -> Result<crate::learn::TrainConfig> {
+    rl_defaults(a)
+        .with_overrides(&a.rl_set)
+        .map_err(|e| anyhow!("--rl-set: {}", e.message))
+}
+
+/// The RL stage's hyper-parameters as a TOML table, for the sidecar.
+fn rl_table(a: &Args) -> Result<toml::Table> {
+    toml::Table::try_from(rl_config(a)?).map_err(|e| anyhow!("--rl-set: {e}"))
+}
+
+/// The RL stage's defaults (docs/training.md, "The RL stage over a
+/// family"): TD3 in the APC structure on the actor's widths, the paper's
+/// γ, small exploration around the base (a correction's whole range is
+/// ±1), critic-only updates first, the actor's output pulled toward zero
+/// (`action_l2`: quit-n5, 300 episodes, training days' mean ratio to the
+/// base 0.983 with 0, 0.988 with 0.1, 0.988 with 1; 0.985 with 0.1 and a
+/// tenth of the actor's rate), no warm start (the untrained residual is
+/// the planner's clone), no search of its own.
+fn rl_defaults(a: &Args) -> crate::learn::TrainConfig {
+    crate::learn::TrainConfig {
+        algorithm: crate::learn::Algorithm::Apc,
+        td3: true,
+        seed: a.seed,
+        episodes: a.rl_episodes,
+        max_minutes: 20.0,
+        hidden: a.hidden.clone(),
+        actor_lr: 1e-4,
+        critic_lr: 1e-3,
+        batch: 256,
+        tau: 0.005,
+        noise_variance: 0.04,
+        noise_decay: 0.999,
+        noise_per_episode: true,
+        noise_min_variance: 0.0025,
+        action_l2: 1.0,
+        buffer: 1_000_000,
+        warmup: 5_000,
+        critic_warmup: 5_000,
+        eval_every: 50,
+        patience: 0,
+        demo_episodes: 0,
+        bc_updates: 0,
+        dagger_rounds: 0,
+        bc_weight: 0.0,
+        search_generations: 0,
+        ..crate::learn::TrainConfig::default()
+    }
+}
+
+/// The RL stage: the trainer over the training days from `start`; gives
+/// the actor the search starts from (the best on the training days of the
+/// start, the stage's candidates and its last actor) and what it did. It
+/// writes the stage's episode log.
+#[cfg(feature = "train")]
+fn rl_stage(
+    a: &Args,
+    scenario: &crate::scenario::Scenario,
+    meta: &PolicyMeta,
+    days: &Days,
+    start: &crate::policy::ActorWeights,
+    files: &Artifacts,
+) -> Result<(crate::policy::ActorWeights, Option<RlSummary>)> {
+    use crate::learn::family::{BaseRun, mean_ratio};
+    use crate::learn::{export, host};
+    if a.rl_episodes == 0 {
+        return Ok((start.clone(), None));
+    }
+    let cfg = rl_config(a)?;
+    let log_path = files.training_log();
+    if let Some(dir) = log_path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
+    }
+    let mut log = std::io::BufWriter::new(
+        std::fs::File::create(&log_path)
+            .with_context(|| format!("{}: cannot create", log_path.display()))?,
+    );
+    writeln!(log, "{}", export::LOG_HEADER)?;
+    let bar = super::progress::bar(a.rl_episodes, &format!("tune {} (RL)", files.name()));
+    let stop = AtomicBool::new(false);
+    let mut io_error = None;
+    let family = host::FamilyRun {
+        days: std::sync::Arc::clone(&days.train),
+        meta: meta.clone(),
+    };
+    let run = host::run_family(&scenario.config, &cfg, family, &stop, &mut |e| {
+        bar.set_position(e.episode);
+        if let Err(err) = writeln!(log, "{}", export::log_row(e)).and_then(|()| log.flush()) {
+            io_error.get_or_insert(err);
+        }
+    })?;
+    bar.finish_and_clear();
+    if let Some(e) = io_error {
+        return Err(anyhow!("{}: {e}", log_path.display()));
+    }
+    log.flush()?;
+    let exact = |w| mean_ratio(&days.train, meta, w, BaseRun::Fresh);
+    let mut best = (exact(start), start.clone(), false);
+    for w in run
+        .candidates
+        .iter()
+        .map(|c| &*c.weights)
+        .chain(std::iter::once(&*run.last))
+    {
+        let r = exact(w);
+        if r > best.0 {
+            best = (r, w.clone(), true);
+        }
+    }
+    let (ratio, weights, improved) = best;
+    Ok((
+        weights,
+        Some(RlSummary {
+            episodes: run.log.len() as u64,
+            updates: run.updates,
+            wall_s: run.wall_s,
+            ratio,
+            improved,
+        }),
+    ))
+}
+
+/// Without the trainer there is no RL stage.
+#[cfg(not(feature = "train"))]
+fn rl_stage(
+    a: &Args,
+    _scenario: &crate::scenario::Scenario,
+    _meta: &PolicyMeta,
+    _days: &Days,
+    start: &crate::policy::ActorWeights,
+    _files: &Artifacts,
+) -> Result<(crate::policy::ActorWeights, Option<RlSummary>)> {
+    if a.rl_episodes == 0 {
+        Ok((start.clone(), None))
+    } else {
+        Err(anyhow!(
+            "--rl-episodes needs the trainer: build with --features train (bringup/setup.sh --torch)"
+        ))
+    }
 }

@@ -229,7 +229,7 @@ pub fn write(dir: &Path, state: &RunState, tensors: &[(String, Tensor)]) -> Resu
 }
 
 /// Reads the checkpoint `dir` (or, when a run died between the two renames
-/// of [`write`], `DIR.old`).
+/// of [`write()`], `DIR.old`).
 pub fn read(dir: &Path) -> Result<Saved, TrainError> {
     let old = dir.with_extension("old");
     let dir = if !dir.exists() && old.exists() {

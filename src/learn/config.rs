@@ -116,6 +116,12 @@ pub struct TrainConfig {
     pub bc_batch: usize,
     /// Per-update factor on `bc_weight` during fine-tuning (1 keeps it).
     pub bc_decay: f64,
+    /// Weight λ of a penalty λ·mean(a²) on the actor's output in its
+    /// fine-tuning loss: it pulls a residual policy's correction toward
+    /// zero, its base, where the critic's gradient is noise (TD3+BC's idea,
+    /// Fujimoto & Gu 2021, with the zero action as the demonstration;
+    /// paper: none, 0).
+    pub action_l2: f64,
     /// Apply the imitation term only where the critic rates the
     /// demonstrated action above the actor's (Q-filter, Nair et al. 2018).
     pub q_filter: bool,
@@ -194,6 +200,7 @@ impl TrainConfig {
             bc_weight: 0.0,
             bc_batch: 128,
             bc_decay: 1.0,
+            action_l2: 0.0,
             q_filter: false,
             decoding: ActionDecoding::Polar,
             td3: false,
@@ -276,6 +283,12 @@ impl TrainConfig {
             return Err(ConfigError::rule(
                 "eval_every",
                 "train.eval_every must be >= 1",
+            ));
+        }
+        if !(self.action_l2.is_finite() && self.action_l2 >= 0.0) {
+            return Err(ConfigError::field(
+                "action_l2",
+                format!("must be a finite number >= 0 (got {})", self.action_l2),
             ));
         }
         if !(self.bc_decay > 0.0 && self.bc_decay <= 1.0) {

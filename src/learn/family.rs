@@ -21,10 +21,13 @@ use super::search::{SearchLog, SearchOutcome, SearchSettings, search_objective};
 use crate::control::planner::Planner;
 use crate::control::trained::PolicyController;
 use crate::control::trained::residual_base;
-use crate::env::{Env, Residual};
+use crate::control::{Controller, View};
+use crate::env::{Env, Move, Residual, Step, shorten_to_area};
 use crate::episode::run_episode;
 use crate::heldout::HELD_OUT_FIRST;
 use crate::measure::episode_score;
+use crate::model::Point;
+use crate::model::channel::coverage_radius;
 use crate::policy::{ActorWeights, LayerWeights, Normalization, Policy, PolicyMeta};
 use crate::scenario::{Scenario, ScenarioError};
 
@@ -76,10 +79,39 @@ pub enum FamilyError {
 
 /// One training day: its scenario, its base planner after one run (holding
 /// the day's targets) and the base's score.
-struct Day {
+#[derive(Debug, Clone)]
+pub struct Day {
     config: Arc<crate::env::EnvConfig>,
     base: Planner,
     base_score: f64,
+    /// The base's served count per epoch, epoch 0 first.
+    base_served: Vec<usize>,
+}
+
+/// A family run's days: the training days the stages learn on, and the
+/// validation days that decide whether their result is kept.
+#[derive(Debug, Clone)]
+pub struct Days {
+    /// The training days.
+    pub train: Arc<[Day]>,
+    /// The validation days (drawn after the training days).
+    pub validation: Vec<Day>,
+}
+
+impl Days {
+    /// The days of `s` for `scenario`, each with its base run once (on all
+    /// cores).
+    pub fn draw(scenario: &Scenario, s: &FamilySettings) -> Result<Self, FamilyError> {
+        let base =
+            residual_base(&s.residual).ok_or_else(|| FamilyError::Base(s.residual.base.clone()))?;
+        let seeds = training_seeds(s)?;
+        let mut train = warm_days(scenario, &seeds, &base)?;
+        let validation = train.split_off(s.days);
+        Ok(Self {
+            train: train.into(),
+            validation,
+        })
+    }
 }
 
 /// What a family run leaves.
@@ -111,15 +143,35 @@ pub fn training_seeds(s: &FamilySettings) -> Result<Vec<u64>, FamilyError> {
     Ok((s.first_day..=last).collect())
 }
 
+/// How a replay of a training day runs the policy's base.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BaseRun {
+    /// A copy of the day's warm base, which holds the targets of the base's
+    /// own run: no static-optimum search, so thousands of candidates cost
+    /// an episode each. Exact for a zero actor only: the base matches its
+    /// targets to the UAVs where they are when it first needs them, and a
+    /// corrected fleet is elsewhere then (quit-n4, a constant correction:
+    /// 59 served after the quit instead of 60).
+    Warm,
+    /// A fresh base, as a deployed policy runs it (eval, ground_control):
+    /// exact, and a static-optimum search per lineup change the correction
+    /// moved (about 0.4 s at N = 5 and 100 users).
+    Fresh,
+}
+
 /// Per day of `days`, the SC of the policy `meta` + `w` divided by the
 /// base's SC on that day (empty for weights that do not run).
-fn ratios(days: &[Day], meta: &PolicyMeta, w: &ActorWeights) -> Vec<f64> {
+pub fn ratios(days: &[Day], meta: &PolicyMeta, w: &ActorWeights, base: BaseRun) -> Vec<f64> {
     let Some(policy) = policy_from(meta, w) else {
         return Vec::new();
     };
     days.iter()
         .map(|d| {
-            let mut c = PolicyController::new(policy.clone()).with_warm_base(d.base.clone());
+            let c = PolicyController::new(policy.clone());
+            let mut c = match base {
+                BaseRun::Warm => c.with_warm_base(d.base.clone()),
+                BaseRun::Fresh => c,
+            };
             let mut env = Env::new(Arc::clone(&d.config));
             let p = &d.config.params;
             let ep = run_episode(&mut env, &mut c);
@@ -129,8 +181,8 @@ fn ratios(days: &[Day], meta: &PolicyMeta, w: &ActorWeights) -> Vec<f64> {
 }
 
 /// The mean of [`ratios`] (−∞ for weights that do not run).
-fn mean_ratio(days: &[Day], meta: &PolicyMeta, w: &ActorWeights) -> f64 {
-    let r = ratios(days, meta, w);
+pub fn mean_ratio(days: &[Day], meta: &PolicyMeta, w: &ActorWeights, base: BaseRun) -> f64 {
+    let r = ratios(days, meta, w, base);
     if r.is_empty() {
         return f64::NEG_INFINITY;
     }
@@ -193,39 +245,38 @@ pub fn policy_from(meta: &PolicyMeta, weights: &ActorWeights) -> Option<Policy> 
     })
 }
 
-/// Runs the family search for `scenario` from `meta` (the sidecar to be;
-/// its shape gives the actor's) and `start`, then checks its result on the
-/// validation days. The search's `score` is the mean ratio to the base over
-/// the training days.
+/// Runs the family search on `days` from `from` (the untrained `start`, or
+/// what an earlier stage made of it), then checks its result against
+/// `start` on the validation days. `meta` is the sidecar to be (its shape
+/// gives the actor's). The search's `score` is the mean ratio to the base
+/// over the training days.
 pub fn train(
-    scenario: &Scenario,
+    days: &Days,
     meta: &PolicyMeta,
     start: &ActorWeights,
+    from: &ActorWeights,
     s: &FamilySettings,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&SearchLog),
-) -> Result<FamilyOutcome, FamilyError> {
-    let base =
-        residual_base(&s.residual).ok_or_else(|| FamilyError::Base(s.residual.base.clone()))?;
-    let seeds = training_seeds(s)?;
-    let mut days = warm_days(scenario, &seeds, &base)?;
-    let validation = days.split_off(s.days);
-    let objective = |w: &ActorWeights| mean_ratio(&days, meta, w);
-    let search = search_objective(&objective, start, &s.search, stop, progress);
-    if validation.is_empty() {
-        return Ok(FamilyOutcome {
+) -> FamilyOutcome {
+    let objective = |w: &ActorWeights| mean_ratio(&days.train, meta, w, BaseRun::Warm);
+    let search = search_objective(&objective, from, &s.search, stop, progress);
+    if days.validation.is_empty() {
+        return FamilyOutcome {
             weights: search.weights.clone(),
             search,
             validation: None,
             kept: true,
-        });
+        };
     }
     // Kept only as a Pareto improvement on the validation days: a mean at
     // least `min_gain` higher, and no day below the base (a mean bought
-    // with a worse day is what held-out days punish).
-    let per_day = ratios(&validation, meta, &search.weights);
-    let searched = mean_ratio(&validation, meta, &search.weights);
-    let base = mean_ratio(&validation, meta, start);
+    // with a worse day is what held-out days punish). Judged as deployed,
+    // with fresh bases.
+    let validation = &days.validation;
+    let per_day = ratios(validation, meta, &search.weights, BaseRun::Fresh);
+    let searched = per_day.iter().sum::<f64>() / per_day.len().max(1) as f64;
+    let base = mean_ratio(validation, meta, start, BaseRun::Fresh);
     let no_worse_day = !per_day.is_empty() && per_day.iter().all(|&r| r >= 1.0 - 1e-12);
     let kept = searched > base + s.min_gain && no_worse_day;
     let weights = if kept {
@@ -233,12 +284,12 @@ pub fn train(
     } else {
         start.clone()
     };
-    Ok(FamilyOutcome {
+    FamilyOutcome {
         search,
         validation: Some((searched, base)),
         kept,
         weights,
-    })
+    }
 }
 
 /// The training days, each with its base planner run once (on all cores).
@@ -278,7 +329,116 @@ fn warm_day(scenario: &Scenario, seed: u64, mut base: Planner) -> Result<Day, Fa
     let p = &day.config.params;
     Ok(Day {
         base_score: episode_score(&ep.served, p.beta, p.horizon),
+        base_served: ep.served,
         config: day.config,
         base,
     })
+}
+
+/// A residual policy's episodes over a family's training days, as the
+/// trainer's workers step them (`learn::rollout`): each episode is one of
+/// the days, its base a fresh planner ([`BaseRun::Fresh`]); the state is the
+/// scenario's state and the user view, as [`PolicyController`] builds it,
+/// and the action the actor's correction of the base's moves. An episode
+/// here with actor output `a` moves the UAVs exactly as the policy file
+/// with that actor does on that day. The reward is the step's reward less
+/// the base's at the same epoch of the same day: the critic then learns
+/// what a correction is worth, not what the day is (days differ far more
+/// than corrections do), and the best correction is the same.
+#[derive(Debug, Clone)]
+pub struct FamilyTask {
+    days: Arc<[Day]>,
+    day: usize,
+    residual: Residual,
+    env: Env,
+    /// The base as it starts each episode.
+    fresh: Planner,
+    base: Planner,
+    base_moves: Vec<Move>,
+    radius: f64,
+}
+
+impl FamilyTask {
+    /// Episodes of `residual` over `days` (at least one), on the first day
+    /// until [`FamilyTask::reset`] picks another; `None` when the residual
+    /// has no base.
+    pub fn new(days: Arc<[Day]>, residual: Residual) -> Option<Self> {
+        let fresh = residual_base(&residual)?;
+        let day = days.first()?;
+        let p = &day.config.params;
+        let radius = coverage_radius(p.altitude, p.aperture_deg);
+        let env = Env::new(Arc::clone(&day.config));
+        let mut task = Self {
+            days,
+            day: 0,
+            residual,
+            env,
+            base: fresh.clone(),
+            fresh,
+            base_moves: Vec::new(),
+            radius,
+        };
+        task.reset(0);
+        Some(task)
+    }
+
+    /// The number of days.
+    pub fn days(&self) -> usize {
+        self.days.len()
+    }
+
+    /// The environment of the current day.
+    pub fn env(&self) -> &Env {
+        &self.env
+    }
+
+    /// Starts an episode of day `day` (modulo the days); returns its first
+    /// state.
+    pub fn reset(&mut self, day: usize) -> Vec<f64> {
+        self.day = day % self.days.len();
+        let d = &self.days[self.day];
+        self.env = Env::new(Arc::clone(&d.config));
+        self.base = self.fresh.clone();
+        self.observe()
+    }
+
+    /// The base's moves now, and the state: the layout's, then the view.
+    fn observe(&mut self) -> Vec<f64> {
+        self.base_moves = self.base.act(&View::of(&self.env));
+        let mut state = Vec::new();
+        let c = self.env.config();
+        c.layout
+            .encode(self.env.uavs(), self.env.epoch(), &mut state);
+        let positions: Vec<Point> = self.env.uavs().iter().map(|u| u.pos).collect();
+        Residual::encode_view(
+            &self.base_moves,
+            &positions,
+            self.env.users(),
+            self.radius,
+            &mut state,
+        );
+        state
+    }
+
+    /// One epoch with the actor's output `a`: the base's moves corrected,
+    /// shortened at the edge. The step's observation is the next state, its
+    /// reward the step's less the base's.
+    pub fn step(&mut self, a: &[f64]) -> Step {
+        let p = self.env.params();
+        let (d_max, side, beta) = (p.d_max, p.area_side, p.beta);
+        let next = self.env.epoch() as usize + 1;
+        let moves: Vec<Move> = self
+            .residual
+            .correct(&self.base_moves, a, d_max)
+            .into_iter()
+            .zip(self.env.uavs())
+            .map(|(m, u)| shorten_to_area(u.pos, m, side))
+            .collect();
+        let mut step = self.env.step(&moves);
+        let n_users = self.env.users().len().max(1) as f64;
+        let base = self.days[self.day].base_served.get(next).copied();
+        step.reward -= (base.unwrap_or(0) as f64 / n_users).powf(beta);
+        step.observation = self.observe();
+        step
+    }
 }

@@ -53,6 +53,19 @@ impl Mlp {
         h
     }
 
+    /// Sets the last layer's weights and bias to zero (in place, without
+    /// gradient).
+    pub fn zero_last(&self) {
+        if let Some(l) = self.layers.last() {
+            tch::no_grad(|| {
+                let _ = l.ws.shallow_clone().zero_();
+                if let Some(b) = &l.bs {
+                    let _ = b.shallow_clone().zero_();
+                }
+            });
+        }
+    }
+
     /// The weights as plain vectors (for the nalgebra actor and the policy
     /// file).
     pub fn export(&self) -> ActorWeights {

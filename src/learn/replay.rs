@@ -75,11 +75,11 @@ pub struct Batch {
     pub s: Vec<f32>,
     /// [B, adim].
     pub a: Vec<f32>,
-    /// [B].
+    /// \[B\].
     pub r: Vec<f32>,
     /// [B, sdim].
     pub s2: Vec<f32>,
-    /// [B], the factor on each bootstrap.
+    /// \[B\], the factor on each bootstrap.
     pub discount: Vec<f32>,
 }
 

@@ -2,13 +2,14 @@
 //! noise, acting with the actor it was last given, one step or one episode at
 //! a time. No libtorch: the actor runs with nalgebra.
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+use super::family::FamilyTask;
 use super::replay::Transition;
 pub use super::rng_state::RngState;
-use crate::env::{ActionSpace, Env};
+use crate::env::{ActionSpace, Env, Step};
 use crate::policy::{Actor, Normalization};
 
 /// Zero-mean Gaussian exploration noise whose variance decays per step,
@@ -83,12 +84,58 @@ pub struct EpisodeData {
     pub served: Vec<usize>,
 }
 
-/// One environment with its noise and random stream.
+/// What a rollout steps.
+#[derive(Debug)]
+pub enum Task {
+    /// The scenario's own environment; the actor's outputs become moves
+    /// through `space`.
+    Scenario {
+        /// The environment.
+        env: Box<Env>,
+        /// The action space.
+        space: ActionSpace,
+    },
+    /// A residual policy over a family's training days: each episode a day
+    /// drawn by the rollout's stream.
+    Family(Box<FamilyTask>),
+}
+
+impl Task {
+    fn reset(&mut self, rng: &mut ChaCha8Rng) -> Vec<f64> {
+        match self {
+            Self::Scenario { env, .. } => env.reset(),
+            Self::Family(f) => {
+                let day = rng.random_range(0..f.days());
+                f.reset(day)
+            }
+        }
+    }
+
+    fn env(&self) -> &Env {
+        match self {
+            Self::Scenario { env, .. } => env,
+            Self::Family(f) => f.env(),
+        }
+    }
+
+    fn step(&mut self, a: &[f64]) -> Step {
+        match self {
+            Self::Scenario { env, space } => {
+                let side = env.params().area_side;
+                let positions: Vec<_> = env.uavs().iter().map(|u| u.pos).collect();
+                let moves = space.moves(a, &positions, side);
+                env.step(&moves)
+            }
+            Self::Family(f) => f.step(a),
+        }
+    }
+}
+
+/// One task with its noise and random stream.
 #[derive(Debug)]
 pub struct Rollout {
-    env: Env,
+    task: Task,
     norm: Normalization,
-    space: ActionSpace,
     gamma: f32,
     noise: Noise,
     rng: ChaCha8Rng,
@@ -101,25 +148,18 @@ fn to_f32(v: &[f64]) -> Vec<f32> {
 }
 
 impl Rollout {
-    /// A rollout on `env`, reset; actor outputs become moves through `space`,
-    /// and each transition bootstraps with `gamma`.
-    pub fn new(
-        mut env: Env,
-        norm: Normalization,
-        space: ActionSpace,
-        gamma: f64,
-        noise: Noise,
-        seed: u64,
-    ) -> Self {
-        let state = env.reset();
-        let served = vec![env.served()];
+    /// A rollout of `task`, reset; each transition bootstraps with `gamma`
+    /// and the actor reads states through `norm`.
+    pub fn new(mut task: Task, norm: Normalization, gamma: f64, noise: Noise, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let state = task.reset(&mut rng);
+        let served = vec![task.env().served()];
         Self {
-            env,
+            task,
             norm,
-            space,
             gamma: gamma as f32,
             noise,
-            rng: ChaCha8Rng::seed_from_u64(seed),
+            rng,
             state,
             current: EpisodeData {
                 served,
@@ -157,10 +197,7 @@ impl Rollout {
         if !greedy {
             self.noise.perturb(&mut a, &mut self.rng);
         }
-        let side = self.env.params().area_side;
-        let positions: Vec<_> = self.env.uavs().iter().map(|u| u.pos).collect();
-        let moves = self.space.moves(&a, &positions, side);
-        let step = self.env.step(&moves);
+        let step = self.task.step(&a);
         let t = Transition {
             state: to_f32(&s_norm),
             action: to_f32(&a),
@@ -172,10 +209,10 @@ impl Rollout {
         self.current.served.push(step.served);
         self.current.transitions.push(t.clone());
         self.state = step.observation;
-        if self.env.is_done() {
-            self.state = self.env.reset();
+        if self.task.env().is_done() {
+            self.state = self.task.reset(&mut self.rng);
             let next = EpisodeData {
-                served: vec![self.env.served()],
+                served: vec![self.task.env().served()],
                 ..Default::default()
             };
             (t, Some(std::mem::replace(&mut self.current, next)))

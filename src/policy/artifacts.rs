@@ -92,6 +92,13 @@ impl Artifacts {
         self.file(".ckpt")
     }
 
+    /// `NAME-rl`: the policy an RL stage of `tune` picked, before the
+    /// search and the validation step (kept beside the policy so that each
+    /// stage's result can be scored on its own).
+    pub fn rl_stage(&self) -> Self {
+        Self::new(&self.dir, &format!("{}-rl", self.name))
+    }
+
     /// `NAME.schedule.toml`: a policy schedule.
     pub fn schedule(&self) -> PathBuf {
         self.file(".schedule.toml")

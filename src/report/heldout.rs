@@ -23,7 +23,8 @@ pub struct HeldOut {
     pub seed: u64,
     /// Days scored.
     pub draws: u64,
-    /// The controllers: the policy, the guarded policy, passive, planner:1.
+    /// The controllers: those under test (the policy and the guarded
+    /// policy, for a family's file), then passive and planner:1.
     pub controllers: Vec<String>,
     /// One row per day.
     pub rows: Vec<Row>,
@@ -47,11 +48,20 @@ pub struct Row {
 }
 
 impl HeldOut {
-    /// Reads `path`; `None` when it is absent or not this format.
+    /// Reads `path`, a policy and its guarded run; `None` when it is
+    /// absent or not this format.
     pub fn read(path: &Path) -> Option<Self> {
+        Self::read_any(path).filter(|h| h.rows.iter().all(|r| r.scores.len() == 2))
+    }
+
+    /// Reads `path` with any number of controllers under test (`eval
+    /// --with`); `None` when it is absent, not this format, or a row's
+    /// scores do not match the controllers.
+    pub fn read_any(path: &Path) -> Option<Self> {
         let text = std::fs::read_to_string(path).ok()?;
         let h: Self = serde_json::from_str(&text).ok()?;
-        (h.rows.iter().all(|r| r.scores.len() == 2)).then_some(h)
+        let tested = h.controllers.len().checked_sub(2)?;
+        (h.rows.iter().all(|r| r.scores.len() == tested)).then_some(h)
     }
 
     /// The rows as [`DrawRow`]s.

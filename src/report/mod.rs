@@ -5,6 +5,7 @@
 
 mod chain;
 pub mod heldout;
+mod heldout_ablation;
 mod learner;
 pub mod plot;
 
@@ -222,6 +223,7 @@ pub fn build(inputs: &Inputs, names: &[&str]) -> Result<PathBuf, ReportError> {
     episode_scores(&mut md, &rows);
     transitions(&mut md, &rows, &fig)?;
     static_optimum_table(&mut md, &rows);
+    heldout_ablation::section(&mut md, &inputs.out, &["quit-n5", "join-n4"]);
     ablation(&mut md, &inputs.out);
     network_size(&mut md, &inputs.out);
     learner::section(&mut md, &rows, &inputs.out, &fig)?;

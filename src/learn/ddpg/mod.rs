@@ -90,6 +90,7 @@ pub struct Learner {
     critic_warmup: u64,
     q_filter: bool,
     bc_decay: f64,
+    action_l2: f64,
     sdim: i64,
     adim: i64,
     updates: u64,
@@ -181,6 +182,7 @@ impl Learner {
             critic_warmup: cfg.critic_warmup,
             q_filter: cfg.q_filter,
             bc_decay: cfg.bc_decay,
+            action_l2: cfg.action_l2,
             sdim: sdim as i64,
             adim: adim as i64,
             updates: 0,
@@ -283,7 +285,8 @@ impl Learner {
         if actor_turn {
             let n = b.r.len() as i64;
             let s = Tensor::from_slice(&b.s).view([n, self.sdim]);
-            let q = self.critic.forward(&s, &self.actor.forward(&s));
+            let mu = self.actor.forward(&s);
+            let q = self.critic.forward(&s, &mu);
             // TD3+BC (Fujimoto & Gu 2021): λ = 1 / mean|Q| keeps the
             // imitation weight's meaning as Q's scale changes.
             let lambda = if demos.is_some() {
@@ -292,6 +295,9 @@ impl Learner {
                 1.0
             };
             let mut actor_loss = -q.mean(Kind::Float) * lambda;
+            if self.action_l2 > 0.0 {
+                actor_loss += mu.square().mean(Kind::Float) * self.action_l2;
+            }
             if let Some((d, label, weight)) = demos {
                 let m = d.r.len() as i64;
                 let ds = Tensor::from_slice(&d.s).view([m, self.sdim]);
@@ -340,6 +346,14 @@ impl Learner {
             critic,
             actor: actor_loss.double_value(&[]),
         }
+    }
+
+    /// Sets the actor's output layer (and its target's) to zero: the
+    /// actor then outputs 0, which a residual policy reads as "no
+    /// correction", so the untrained policy is its base.
+    pub fn zero_actor_output(&mut self) -> Result<(), TrainError> {
+        self.actor.0.zero_last();
+        self.actor_t_vs.copy(&self.actor_vs).map_err(torch)
     }
 
     /// The actor's current weights.

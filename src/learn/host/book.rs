@@ -4,7 +4,7 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use super::{Candidate, EpisodeLog, Progress, greedy};
+use super::{Candidate, EpisodeLog, FamilyRun, Progress, greedy};
 use crate::env::EnvConfig;
 use crate::learn::config::TrainConfig;
 use crate::learn::ddpg::Learner;
@@ -22,6 +22,10 @@ pub(super) struct Book {
     pub(super) best_test: f64,
     pub(super) since_best: u64,
     pub(super) steps: u64,
+    /// A residual policy's family days: its greedy tests are the mean
+    /// ratio to the base over them, and episodes (each on its own day) do
+    /// not rank by reward.
+    pub(super) family: Option<FamilyRun>,
 }
 
 impl Book {
@@ -32,18 +36,29 @@ impl Book {
     }
 
     /// Runs a greedy test of `w`; keeps it as a candidate when it beats the
-    /// best test so far. Returns its SC and whether it did.
+    /// best test so far. Returns its SC (for a family run, the mean ratio to
+    /// the base over the training days) and whether it did.
     pub(super) fn test_and_keep(&mut self, w: Arc<ActorWeights>, version: u64) -> (f64, bool) {
-        let (sc, _) = greedy(&self.config, &w, &self.norm, &self.cfg);
+        let (sc, merit) = match &self.family {
+            Some(f) => {
+                use crate::learn::family::{BaseRun, mean_ratio};
+                let r = mean_ratio(&f.days, &f.meta, &w, BaseRun::Fresh);
+                (r, r)
+            }
+            None => {
+                let (sc, _) = greedy(&self.config, &w, &self.norm, &self.cfg);
+                // Normalised like a reward sum so it ranks with the others.
+                let nu = self.config.crowd.len() as f64;
+                (sc, sc / nu.powf(self.config.params.beta))
+            }
+        };
         if sc <= self.best_test {
             return (sc, false);
         }
         self.best_test = sc;
-        // Normalised like a reward sum so it ranks with the others.
-        let nu = self.config.crowd.len() as f64;
         self.keep(Candidate {
             weights: w,
-            merit: sc / nu.powf(self.config.params.beta) + 1e6,
+            merit: merit + 1e6,
             version,
         });
         (sc, true)
@@ -74,6 +89,7 @@ impl Book {
             .map(|c| c.merit)
             .fold(f64::INFINITY, f64::min);
         if let Some(w) = used
+            && self.family.is_none()
             && (self.candidates.len() < self.cfg.keep || data.reward > worst_kept)
         {
             self.keep(Candidate {

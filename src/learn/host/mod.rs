@@ -3,7 +3,7 @@
 //! actor it handed them (APC); or plain DDPG, one environment stepped in
 //! lockstep with the updates.
 //!
-//! A run has phases, each a method of [`Training`] in its own file: the warm
+//! A run has phases, each a method of `Training` in its own file: the warm
 //! start (`warm_start`: the teacher's demonstrations, DAgger rounds), then
 //! fine-tuning with DDPG or TD3 in the APC structure (`apc`) or plainly
 //! (`plain`), checkpointed and resumed by `resume`; `book` keeps the
@@ -27,10 +27,11 @@ use super::checkpoint::{Plan, RolloutState, Saved};
 use super::config::{Algorithm, TrainConfig};
 use super::ddpg::Learner;
 use super::error::TrainError;
+use super::family::{Day, FamilyTask};
 use super::replay::{Batch, Replay};
-use super::rollout::{Noise, Rollout};
+use super::rollout::{Noise, Rollout, Task};
 use crate::env::{Env, EnvConfig};
-use crate::policy::{ActorWeights, Normalization};
+use crate::policy::{ActorWeights, Normalization, PolicyMeta};
 use book::Book;
 use warm_start::gather_labels;
 
@@ -105,6 +106,17 @@ pub fn greedy(
         .expect("exported weights are valid")
 }
 
+/// A residual policy trained over a family's training days
+/// ([`run_family`]): the days, and the sidecar to be, whose residual,
+/// normalisation and state size the actor has.
+#[derive(Debug, Clone)]
+pub struct FamilyRun {
+    /// The training days, each with its warm base.
+    pub days: Arc<[Day]>,
+    /// The sidecar to be.
+    pub meta: PolicyMeta,
+}
+
 /// One training run in progress: the learner, the replay buffer and the book
 /// of episodes and candidates, taken through its phases.
 struct Training {
@@ -132,15 +144,42 @@ struct Training {
     resumed_owed: f64,
     /// Each APC worker's noise variance after its last episode.
     worker_noise: Vec<f64>,
+    /// The family days a residual policy trains on, if it is one.
+    family: Option<FamilyRun>,
 }
 
 impl Training {
     pub(super) fn new(config: &Arc<EnvConfig>, cfg: &TrainConfig) -> Result<Self, TrainError> {
-        cfg.validate()?;
         let norm = Normalization::for_scenario(config);
-        let n = config.uavs.len();
-        let sdim = config.layout.dim(n);
-        let adim = 2 * n;
+        let sdim = config.layout.dim(config.uavs.len());
+        Self::with_state(config, cfg, sdim, norm, None)
+    }
+
+    /// A run of the residual policy `family.meta` over `family.days`: its
+    /// actor reads the state and the user view, and starts with a zero
+    /// output layer, so that the untrained policy is its base (the clone of
+    /// the planner that a residual policy starts as).
+    fn for_family(
+        config: &Arc<EnvConfig>,
+        cfg: &TrainConfig,
+        family: FamilyRun,
+    ) -> Result<Self, TrainError> {
+        let norm = family.meta.normalization.clone();
+        let sdim = family.meta.state_dim();
+        let mut t = Self::with_state(config, cfg, sdim, norm, Some(family))?;
+        t.learner.zero_actor_output()?;
+        Ok(t)
+    }
+
+    fn with_state(
+        config: &Arc<EnvConfig>,
+        cfg: &TrainConfig,
+        sdim: usize,
+        norm: Normalization,
+        family: Option<FamilyRun>,
+    ) -> Result<Self, TrainError> {
+        cfg.validate()?;
+        let adim = 2 * config.uavs.len();
         Ok(Self {
             learner: Learner::new(cfg, sdim, adim)?,
             replay: Replay::new(cfg.buffer, sdim, adim),
@@ -157,6 +196,7 @@ impl Training {
                 best_test: f64::NEG_INFINITY,
                 since_best: 0,
                 steps: 0,
+                family: family.clone(),
             },
             deadline: Duration::from_secs_f64(cfg.max_minutes * 60.0),
             cfg: cfg.clone(),
@@ -171,6 +211,7 @@ impl Training {
             resumed: None,
             resumed_owed: 0.0,
             worker_noise: Vec::new(),
+            family,
         })
     }
 
@@ -180,10 +221,22 @@ impl Training {
 
     pub(super) fn rollout(&self, seed: u64) -> Rollout {
         let c = &self.cfg;
+        let task = match &self.family {
+            Some(f) => Task::Family(Box::new(
+                f.meta
+                    .residual
+                    .clone()
+                    .and_then(|r| FamilyTask::new(Arc::clone(&f.days), r))
+                    .expect("run_family checked the residual and the days"),
+            )),
+            None => Task::Scenario {
+                env: Box::new(Env::new(Arc::clone(&self.config))),
+                space: c.action_space(&self.config),
+            },
+        };
         Rollout::new(
-            Env::new(Arc::clone(&self.config)),
+            task,
             self.norm.clone(),
-            c.action_space(&self.config),
             c.gamma,
             {
                 let noise = Noise::new(c.noise_variance, c.noise_decay, c.noise_min_variance);
@@ -284,6 +337,43 @@ pub fn run_with(
     }
     let stopped = if cfg.episodes == 0 {
         "warm start only".to_string()
+    } else {
+        match cfg.algorithm {
+            Algorithm::Ddpg => t.plain(stop, progress)?,
+            Algorithm::Apc => t.apc(stop, progress)?,
+        }
+    };
+    Ok(t.finish(stopped))
+}
+
+/// Trains the residual policy `family.meta` over `family.days` with `cfg`'s
+/// DDPG or TD3, in the APC structure or plainly (`config` is the family's
+/// scenario file, which gives the UAVs). There is no warm start: the
+/// untrained actor is the policy's base, the planner's clone. Its greedy
+/// tests are the mean ratio of the policy's SC to the base's over the
+/// training days. Not checkpointed: a family run is minutes long.
+pub fn run_family(
+    config: &Arc<EnvConfig>,
+    cfg: &TrainConfig,
+    family: FamilyRun,
+    stop: &AtomicBool,
+    progress: Progress<'_>,
+) -> Result<RunResult, TrainError> {
+    let has_base = family
+        .meta
+        .residual
+        .as_ref()
+        .and_then(crate::control::trained::residual_base)
+        .is_some();
+    if !has_base || family.days.is_empty() {
+        return Err(TrainError::Config(crate::learn::ConfigError::rule(
+            "family",
+            "a family run needs a residual policy with a base and at least one training day",
+        )));
+    }
+    let mut t = Training::for_family(config, cfg, family)?;
+    let stopped = if cfg.episodes == 0 {
+        "no episodes".to_string()
     } else {
         match cfg.algorithm {
             Algorithm::Ddpg => t.plain(stop, progress)?,
