@@ -482,7 +482,10 @@ fn eval_with_scores_more_controllers_on_the_same_days() {
         .iter()
         .map(|c| c.as_str().unwrap())
         .collect();
-    assert_eq!(names, ["passive", "planner:1", "hold", "passive", "planner:1"]);
+    assert_eq!(
+        names,
+        ["passive", "planner:1", "hold", "passive", "planner:1"]
+    );
     for row in v["rows"].as_array().unwrap() {
         let scores: Vec<f64> = row["scores"]
             .as_array()
