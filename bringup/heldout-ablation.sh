@@ -6,13 +6,14 @@
 # Writes results/heldout-ablation/FAMILY.json, which `uavreg report` puts on
 # the results page. Two trainings run at a time.
 #   bringup/heldout-ablation.sh [-n DAYS] [-e RL_EPISODES] "FAMILIES" "SEEDS"
-#   e.g. bringup/heldout-ablation.sh -n 100 -e 600 "quit-n5 join-n4" "1 2 3"
+#   e.g. bringup/heldout-ablation.sh -n 100 -e 400 "quit-n5 join-n4" "1 2 3"
 # Variants (policies in target/heldout-ablation/FAMILY/VARIANT-sSEED.toml):
 #   clone         the untrained residual policy: its base, planner:1 seeing
 #                 the users (the planner's clone)
 #   rl            plus the RL stage: TD3 in the APC structure over 16
-#                 training days (the stage's pick, rl_search-sSEED-rl.toml)
-#   rl_search     plus the direct search over the same days
+#                 training days (its trained actor, rl_search-sSEED-rl.toml)
+#   rl_search     plus the direct search over the same days (from the
+#                 trained actor if it beats the clone there, else the clone)
 #   search        the direct search alone, from the clone
 #   blind         the earlier recipe on the paper's blind state: planner
 #                 clones and DAgger, then the direct search on the file's
@@ -20,7 +21,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 days=100
-episodes=600
+episodes=400
 while [ $# -gt 0 ]; do
   case $1 in
     -n) days=${2:?-n needs a number}; shift 2 ;;

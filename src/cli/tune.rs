@@ -4,7 +4,8 @@
 //! stage (`--rl-episodes`: TD3 or DDPG in the APC structure, feature
 //! `train`), then the direct search, then the check on the validation
 //! days. Writes NAME.toml, NAME.safetensors, NAME.search.csv and, after an
-//! RL stage, NAME.log.csv and the stage's pick as the policy NAME-rl.
+//! RL stage, NAME.log.csv and the stage's trained actor as the policy
+//! NAME-rl.
 
 use std::io::Write;
 use std::path::PathBuf;
@@ -101,9 +102,9 @@ struct RlSummary {
     updates: u64,
     wall_s: f64,
     /// The mean ratio to the base over the training days of the stage's
-    /// pick.
+    /// trained actor.
     ratio: f64,
-    /// Whether that pick is a trained actor rather than the start.
+    /// Whether it beats the start there (the search then starts from it).
     improved: bool,
 }
 
@@ -164,7 +165,8 @@ pub fn run(a: Args) -> Result<()> {
     let n = scenario.config.uavs.len();
     let start = initial_weights(meta.state_dim(), &a.hidden, 2 * n, a.seed);
     let days = Days::draw(&scenario, &settings)?;
-    let (from, rl) = rl_stage(&a, &scenario, &meta, &days, &start, &files)?;
+    let (from, stage) = rl_stage(&a, &scenario, &meta, &days, &start, &files)?;
+    let rl = stage.as_ref().map(|(r, _)| *r);
     let log_path = files.search_log();
     if let Some(dir) = log_path.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
@@ -207,8 +209,8 @@ pub fn run(a: Args) -> Result<()> {
         None => None,
     };
     let rl_files = files.rl_stage();
-    if let Some(r) = rl {
-        // The RL stage's pick on its own, with its own figures.
+    if let Some((r, trained)) = &stage {
+        // The RL stage's trained actor on its own, with its own figures.
         let mut m = meta.clone();
         m.name = rl_files.name().into();
         m.weights = rl_files.weights_file();
@@ -222,8 +224,8 @@ pub fn run(a: Args) -> Result<()> {
             "{} (its RL stage)",
             algorithm(learner.as_ref(), false, true)
         );
-        m.evaluation = evaluate(&scenario, &m, &from)?;
-        Policy::save(&rl_files.sidecar(), &m, &from)?;
+        m.evaluation = evaluate(&scenario, &m, trained)?;
+        Policy::save(&rl_files.sidecar(), &m, trained)?;
     }
     meta.training.algorithm = algorithm(learner.as_ref(), a.generations > 0, kept);
     meta.evaluation = evaluate(&scenario, &meta, &run.weights)?;
@@ -234,15 +236,15 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(r) = rl {
         outln!(
             out,
-            "{name}: RL stage, {} episodes and {} updates in {:.0} s: mean ratio to the base over the training days {:.5}{}",
+            "{name}: RL stage, {} episodes and {} updates in {:.0} s: its trained actor's mean ratio to the base over the training days {:.5}; {}",
             r.episodes,
             r.updates,
             r.wall_s,
             r.ratio,
             if r.improved {
-                ""
+                "the search starts from it"
             } else {
-                " (no trained actor beat the start; the search starts from the base)"
+                "below the start: the search starts from the base"
             }
         );
     }
@@ -278,7 +280,7 @@ pub fn run(a: Args) -> Result<()> {
     if rl.is_some() {
         outln!(
             out,
-            "wrote {} (the RL stage's pick) and {}",
+            "wrote {} (the RL stage's trained actor) and {}",
             rl_files.sidecar().display(),
             files.training_log().display()
         );
@@ -509,9 +511,10 @@ fn rl_defaults(a: &Args) -> crate::learn::TrainConfig {
 }
 
 /// The RL stage: the trainer over the training days from `start`; gives
-/// the actor the search starts from (the best on the training days of the
-/// start, the stage's candidates and its last actor) and what it did. It
-/// writes the stage's episode log.
+/// the actor the search starts from (the stage's trained actor if it beats
+/// the start on the training days, else the start), what the stage did and
+/// its trained actor (the best of its tested actors and its last one, on
+/// the training days). It writes the stage's episode log.
 #[cfg(feature = "train")]
 fn rl_stage(
     a: &Args,
@@ -520,7 +523,10 @@ fn rl_stage(
     days: &Days,
     start: &crate::policy::ActorWeights,
     files: &Artifacts,
-) -> Result<(crate::policy::ActorWeights, Option<RlSummary>)> {
+) -> Result<(
+    crate::policy::ActorWeights,
+    Option<(RlSummary, crate::policy::ActorWeights)>,
+)> {
     use crate::learn::family::{BaseRun, mean_ratio};
     use crate::learn::{export, host};
     if a.rl_episodes == 0 {
@@ -555,7 +561,9 @@ fn rl_stage(
     }
     log.flush()?;
     let exact = |w| mean_ratio(&days.train, meta, w, BaseRun::Fresh);
-    let mut best = (exact(start), start.clone(), false);
+    // The stage's trained actor: the best tested one or the last; the
+    // search starts from it only if it beats the start.
+    let mut trained: Option<(f64, crate::policy::ActorWeights)> = None;
     for w in run
         .candidates
         .iter()
@@ -563,20 +571,29 @@ fn rl_stage(
         .chain(std::iter::once(&*run.last))
     {
         let r = exact(w);
-        if r > best.0 {
-            best = (r, w.clone(), true);
+        if trained.as_ref().is_none_or(|t| r > t.0) {
+            trained = Some((r, w.clone()));
         }
     }
-    let (ratio, weights, improved) = best;
+    let (ratio, trained) = trained.expect("the last actor is always there");
+    let improved = ratio > exact(start);
+    let from = if improved {
+        trained.clone()
+    } else {
+        start.clone()
+    };
     Ok((
-        weights,
-        Some(RlSummary {
-            episodes: run.log.len() as u64,
-            updates: run.updates,
-            wall_s: run.wall_s,
-            ratio,
-            improved,
-        }),
+        from,
+        Some((
+            RlSummary {
+                episodes: run.log.len() as u64,
+                updates: run.updates,
+                wall_s: run.wall_s,
+                ratio,
+                improved,
+            },
+            trained,
+        )),
     ))
 }
 
@@ -589,7 +606,10 @@ fn rl_stage(
     _days: &Days,
     start: &crate::policy::ActorWeights,
     _files: &Artifacts,
-) -> Result<(crate::policy::ActorWeights, Option<RlSummary>)> {
+) -> Result<(
+    crate::policy::ActorWeights,
+    Option<(RlSummary, crate::policy::ActorWeights)>,
+)> {
     if a.rl_episodes == 0 {
         Ok((start.clone(), None))
     } else {

@@ -17,8 +17,14 @@ const VARIANTS: [(&str, &str); 5] = [
         "clone",
         "the planner's clone: the untrained residual policy, its base",
     ),
-    ("rl", "+ the RL stage (TD3 in the APC structure)"),
-    ("rl_search", "+ the RL stage + the direct search"),
+    (
+        "rl",
+        "+ the RL stage: its trained actor (TD3 in the APC structure over the training days)",
+    ),
+    (
+        "rl_search",
+        "+ the direct search, from the trained actor where it beats the clone on the training days, else from the clone",
+    ),
     ("search", "the direct search alone, from the clone"),
     (
         "blind",

@@ -4,7 +4,10 @@
 //! record everything as a rosbag2 MCAP (docs/ros.md).
 
 /// The epoch logic, no DDS.
+mod alone;
+mod commands;
 mod diagnostics;
+mod endpoints;
 pub mod fleet;
 pub mod markers;
 
@@ -35,6 +38,9 @@ use crate::ros::rcl::topics::{
     CLOCK, DIAGNOSTICS, FLEET_CONSTANTS, FLEET_MARKERS, FLEET_STATUS, Naming, USERS, UavTopics,
     qos_clock, qos_latched, qos_reliable,
 };
+
+use alone::alone;
+use endpoints::Endpoints;
 
 /// The node's name.
 pub const NODE_NAME: &str = "fleet_sim";
@@ -168,156 +174,9 @@ fn declared(opts: &FleetSimOptions) -> Vec<Parameter> {
     ]
 }
 
-/// Every topic the node writes or reads, UAVs in the scenario's order.
-struct Endpoints {
-    poses: Vec<ros2_client::Publisher<PoseStamped>>,
-    batteries: Vec<ros2_client::Publisher<BatteryState>>,
-    altitudes: Vec<ros2_client::Publisher<Float64>>,
-    cmds: Vec<ros2_client::Subscription<MoveCommand>>,
-    status: ros2_client::Publisher<FleetStatus>,
-    /// `/users`, each epoch's users.
-    users: ros2_client::Publisher<PoseArray>,
-    /// `/fleet/markers`, each epoch's fleet drawn.
-    markers: ros2_client::Publisher<MarkerArray>,
-    /// `/fleet/constants`, once per run, latched.
-    constants: ros2_client::Publisher<FleetConstants>,
-    /// `/diagnostics`, once a second.
-    diagnostics: ros2_client::Publisher<DiagnosticArray>,
-    clock: Option<ros2_client::Publisher<Clock>>,
-    topics: Vec<UavTopics>,
-    status_name: String,
-    users_name: String,
-    markers_name: String,
-    clock_name: String,
-}
-
-impl Endpoints {
-    fn open(
-        ros: &mut RosNode,
-        naming: &Naming<'_>,
-        names: &[String],
-        clock: bool,
-    ) -> Result<Self, RosError> {
-        let qos = qos_reliable();
-        let topics = names
-            .iter()
-            .map(|name| UavTopics::of(naming, name))
-            .collect::<Result<Vec<_>, _>>()?;
-        let (mut poses, mut batteries, mut altitudes, mut cmds) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for t in &topics {
-            poses.push(ros.publisher(&t.pose, &qos)?);
-            batteries.push(ros.publisher(&t.battery, &qos)?);
-            altitudes.push(ros.publisher(&t.altitude, &qos)?);
-            cmds.push(ros.subscription(&t.cmd, &qos)?);
-        }
-        let status_name = naming.topic(FLEET_STATUS)?;
-        let status = ros.publisher::<FleetStatus>(&status_name, &qos)?;
-        let users_name = naming.topic(USERS)?;
-        let users = ros.publisher::<PoseArray>(&users_name, &qos)?;
-        let markers_name = naming.topic(FLEET_MARKERS)?;
-        let markers = ros.publisher::<MarkerArray>(&markers_name, &qos)?;
-        let constants =
-            ros.publisher::<FleetConstants>(&naming.topic(FLEET_CONSTANTS)?, &qos_latched())?;
-        let diagnostics = ros.publisher::<DiagnosticArray>(&naming.topic(DIAGNOSTICS)?, &qos)?;
-        let clock_name = naming.topic(CLOCK)?;
-        let clock = if clock {
-            Some(ros.publisher::<Clock>(&clock_name, &qos_clock())?)
-        } else {
-            None
-        };
-        Ok(Self {
-            poses,
-            batteries,
-            altitudes,
-            cmds,
-            status,
-            users,
-            markers,
-            constants,
-            diagnostics,
-            clock,
-            topics,
-            status_name: status_name.to_string(),
-            users_name: users_name.to_string(),
-            markers_name: markers_name.to_string(),
-            clock_name: clock_name.to_string(),
-        })
-    }
-
-    /// Whether a controller is on every UAV topic: a writer on each cmd
-    /// topic and a reader on each state topic.
-    fn controlled(&self, node: &ros2_client::Node) -> bool {
-        self.cmds.iter().all(|s| s.get_publisher_count(node) > 0)
-            && self
-                .poses
-                .iter()
-                .all(|p| p.get_subscription_count(node) > 0)
-            && self
-                .altitudes
-                .iter()
-                .all(|p| p.get_subscription_count(node) > 0)
-            && self
-                .batteries
-                .iter()
-                .all(|p| p.get_subscription_count(node) > 0)
-    }
-
-    /// Readers matched on the UAVs' state topics, all UAVs together.
-    fn state_readers(&self, node: &ros2_client::Node) -> usize {
-        self.poses
-            .iter()
-            .map(|p| p.get_subscription_count(node))
-            .chain(
-                self.batteries
-                    .iter()
-                    .map(|p| p.get_subscription_count(node)),
-            )
-            .chain(
-                self.altitudes
-                    .iter()
-                    .map(|p| p.get_subscription_count(node)),
-            )
-            .sum()
-    }
-
-    /// Whether every cmd subscription has matched one of `writers` (the
-    /// controller's, as the graph names them).
-    fn controlled_by(&self, node: &ros2_client::Node, writers: &HashSet<WriterGid>) -> bool {
-        !writers.is_empty()
-            && self.cmds.iter().all(|s| {
-                s.matched_writers(node)
-                    .iter()
-                    .any(|g| writers.contains(&g.to_bytes()))
-            })
-    }
-
-    /// Whether no controller writes on any cmd topic any more.
-    fn abandoned(&self, node: &ros2_client::Node) -> bool {
-        self.cmds.iter().all(|s| s.get_publisher_count(node) == 0)
-    }
-
-    /// Every cmd subscription merged into one stream, tagged by UAV, each
-    /// command with the DDS participant that wrote it.
-    fn commands(&self) -> SelectAll<BoxStream<'_, Command>> {
-        select_all(self.cmds.iter().enumerate().map(|(k, s)| {
-            s.async_stream()
-                .map(move |r| {
-                    let r = r.map(|(m, info)| (m, writer_of(&info)));
-                    (k, r.map_err(ReadError::of))
-                })
-                .boxed()
-        }))
-    }
-}
-
 /// A DDS participant: the 12-byte prefix of its writers' GIDs (one
 /// ground_control writes every `/uavK/cmd` from one participant).
 type Participant = [u8; 12];
-
-fn writer_of(info: &ros2_client::MessageInfo) -> WriterGid {
-    info.publisher_gid().to_bytes16()
-}
 
 /// One command as it arrived on UAV k's topic, with its writer, or why it
 /// could not be read.
@@ -469,160 +328,6 @@ impl Sim<'_> {
             next.saturating_sub(start.elapsed())
         }
     }
-
-    /// With the controller gone: binds the run to the participant that
-    /// sent the newest other commands for this epoch and applies them;
-    /// false when there are none.
-    fn take_over(&mut self) -> Result<bool, RosError> {
-        let others = std::mem::take(&mut self.others);
-        let Some(next) = others
-            .iter()
-            .rev()
-            .map(|(from, _, _)| *from)
-            .find(|from| self.is_controller(from))
-            .map(|from| participant_of(&from))
-        else {
-            return Ok(false);
-        };
-        for (from, k, cmd) in others {
-            if participant_of(&from) == next {
-                self.on_command(k, cmd, from)?;
-            }
-        }
-        Ok(self.controller == Some(next))
-    }
-
-    /// Whether the graph names writer `w` as one of the controller node's
-    /// (asked again for each writer not yet known to be one).
-    fn is_controller(&mut self, w: &WriterGid) -> bool {
-        if !self.controller_writers.contains(w) {
-            self.controller_writers
-                .extend(graph::writers_of(&self.ros.node, &self.controller_node));
-        }
-        self.controller_writers.contains(w)
-    }
-
-    /// Counts and warns about a command that is not the controller's; the
-    /// first from each participant also publishes `/diagnostics` at once.
-    fn stranger(&mut self, uav: &str, from: &WriterGid, why: String) {
-        self.strangers += 1;
-        if self.ignored.len() < 64 && self.ignored.insert(participant_of(from)) {
-            self.diagnose_now();
-        }
-        self.ros.warn(&format!(
-            "{uav}/cmd from participant {} ignored: {why} ({} ignored so far)",
-            hex(&participant_of(from)),
-            self.strangers
-        ));
-    }
-
-    /// Takes one command for UAV `k`: applied and recorded, or warned about.
-    fn on_command(
-        &mut self,
-        k: usize,
-        received: MoveCommand,
-        from: WriterGid,
-    ) -> Result<(), RosError> {
-        let (now, stamp_ns) = (self.ros_epoch(), self.stamp_ns());
-        let uav = self.fleet.names()[k].clone();
-        if let Some(bound) = self.controller
-            && bound != participant_of(&from)
-        {
-            // Kept for this epoch: if the bound controller turns out to be
-            // gone, a new one (a restarted ground_control) takes over with
-            // the commands it already sent.
-            if received.epoch == now && self.others.len() < 64 * self.fleet.names().len() {
-                self.others.push((from, k, received.clone()));
-            }
-            let why = format!(
-                "this run is bound to the controller {} (a second {} or a stranger on the domain)",
-                hex(&bound),
-                self.controller_node
-            );
-            self.stranger(&uav, &from, why);
-            return Ok(());
-        }
-        if self.controller.is_none() && !self.is_controller(&from) {
-            // Kept for this epoch too: a restarted controller's node names
-            // can come just after its first commands (`settle` tries again).
-            if received.epoch == now && self.others.len() < 64 * self.fleet.names().len() {
-                self.others.push((from, k, received.clone()));
-            }
-            let why = format!(
-                "it is not a writer of the node {} on the graph (a stranger on the domain, or a controller under another name: set `controller`)",
-                self.controller_node
-            );
-            self.stranger(&uav, &from, why);
-            return Ok(());
-        }
-        let mut cmd = received.clone();
-        cmd.epoch = cmd.epoch.wrapping_sub(self.offset_epochs);
-        let warn = match self.fleet.command(k, &cmd) {
-            CommandOutcome::Accepted => {
-                if self.controller.is_none() {
-                    self.controller = Some(participant_of(&from));
-                    self.diagnose_now();
-                    self.ros.info(&format!(
-                        "bound to the controller {} (participant {})",
-                        self.controller_node,
-                        hex(&participant_of(&from))
-                    ));
-                }
-                if let Some(b) = self.bag.as_mut() {
-                    b.write(&self.io.topics[k].cmd.to_string(), &received, stamp_ns)?;
-                }
-                return Ok(());
-            }
-            CommandOutcome::Duplicate => format!("second {uav}/cmd for epoch {now} ignored"),
-            CommandOutcome::OtherEpoch(e) => format!(
-                "{uav}/cmd for epoch {} ignored (now {now})",
-                e.wrapping_add(self.offset_epochs)
-            ),
-            CommandOutcome::Invalid(w) => w,
-        };
-        self.ros.warn(&warn);
-        Ok(())
-    }
-}
-
-/// One fleet per domain, and of two fleet_sims the newer one stops, at
-/// any start spacing. Another participant's `/fleet/status` writer is
-/// another fleet when it announces its start time (a fleet_sim: the newer
-/// of the two stops, a tie broken by participant), or when its participant
-/// announces a ROS 2 node (a fleet of another make, taken as the older).
-/// A plain DDS program's writer is a stranger: warned about, ignored.
-fn alone(sim: &Sim<'_>) -> Result<(), RosError> {
-    let (ros, io) = (sim.ros, sim.io);
-    let dds_name = format!("rt{}", io.status_name);
-    let me = (sim.started_ns, ros.participant_prefix());
-    for (gid, user_data) in ros.remote_writers_on(&dds_name) {
-        let other = participant_of(&gid);
-        let older = match graph::started_of(&user_data) {
-            Some(t) => (t, other) < me,
-            None if graph::is_a_ros_participant(&ros.node, &other) => true,
-            None => {
-                ros.warn(&format!(
-                    "a {} writer of participant {} that announces no ROS 2 node (not a fleet; a stranger on the domain) is ignored",
-                    io.status_name,
-                    hex(&other)
-                ));
-                continue;
-            }
-        };
-        if older {
-            return Err(RosError::Stopped(format!(
-                "another fleet (participant {}, started first) already publishes {} on this domain: this newer one stops before epoch 0; run one fleet per domain or namespace",
-                hex(&other),
-                io.status_name
-            )));
-        }
-        ros.warn(&format!(
-            "a newer fleet (participant {}) publishes {} on this domain too: it stops, this one goes on",
-            hex(&other),
-            io.status_name
-        ));
-    }
-    Ok(())
 }
 
 /// Waits for the controller node's writers on every cmd topic before epoch
