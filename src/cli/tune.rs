@@ -458,10 +458,10 @@ fn algorithm(rl: Option<&crate::learn::TrainConfig>, search: bool, kept: bool) -
     }
 }
 
-/// The RL stage's hyper-parameters: [`rl_defaults`] with `--rl-set` over
-/// them.
+/// The RL stage's hyper-parameters: `TrainConfig::family_stage` with
+/// `--rl-set` over them.
 fn rl_config(a: &Args) -> Result<crate::learn::TrainConfig> {
-    rl_defaults(a)
+    crate::learn::TrainConfig::family_stage(a.seed, a.rl_episodes, &a.hidden)
         .with_overrides(&a.rl_set)
         .map_err(|e| anyhow!("--rl-set: {}", e.message))
 }
@@ -469,45 +469,6 @@ fn rl_config(a: &Args) -> Result<crate::learn::TrainConfig> {
 /// The RL stage's hyper-parameters as a TOML table, for the sidecar.
 fn rl_table(a: &Args) -> Result<toml::Table> {
     toml::Table::try_from(rl_config(a)?).map_err(|e| anyhow!("--rl-set: {e}"))
-}
-
-/// The RL stage's defaults (docs/training.md, "The RL stage over a
-/// family"): TD3 in the APC structure on the actor's widths, the paper's
-/// γ, small exploration around the base (a correction's whole range is
-/// ±1), critic-only updates first, the actor's output pulled toward zero
-/// (`action_l2`: quit-n5, 300 episodes, training days' mean ratio to the
-/// base 0.983 with 0, 0.988 with 0.1, 0.988 with 1; 0.985 with 0.1 and a
-/// tenth of the actor's rate), no warm start (the untrained residual is
-/// the planner's clone), no search of its own.
-fn rl_defaults(a: &Args) -> crate::learn::TrainConfig {
-    crate::learn::TrainConfig {
-        algorithm: crate::learn::Algorithm::Apc,
-        td3: true,
-        seed: a.seed,
-        episodes: a.rl_episodes,
-        max_minutes: 20.0,
-        hidden: a.hidden.clone(),
-        actor_lr: 1e-4,
-        critic_lr: 1e-3,
-        batch: 256,
-        tau: 0.005,
-        noise_variance: 0.04,
-        noise_decay: 0.999,
-        noise_per_episode: true,
-        noise_min_variance: 0.0025,
-        action_l2: 1.0,
-        buffer: 1_000_000,
-        warmup: 5_000,
-        critic_warmup: 5_000,
-        eval_every: 50,
-        patience: 0,
-        demo_episodes: 0,
-        bc_updates: 0,
-        dagger_rounds: 0,
-        bc_weight: 0.0,
-        search_generations: 0,
-        ..crate::learn::TrainConfig::default()
-    }
 }
 
 /// The RL stage: the trainer over the training days from `start`; gives
@@ -527,7 +488,6 @@ fn rl_stage(
     crate::policy::ActorWeights,
     Option<(RlSummary, crate::policy::ActorWeights)>,
 )> {
-    use crate::learn::family::{BaseRun, mean_ratio};
     use crate::learn::{export, host};
     if a.rl_episodes == 0 {
         return Ok((start.clone(), None));
@@ -549,7 +509,7 @@ fn rl_stage(
         days: std::sync::Arc::clone(&days.train),
         meta: meta.clone(),
     };
-    let run = host::run_family(&scenario.config, &cfg, family, &stop, &mut |e| {
+    let stage = host::stage(&scenario.config, &cfg, family, start, &stop, &mut |e| {
         bar.set_position(e.episode);
         if let Err(err) = writeln!(log, "{}", export::log_row(e)).and_then(|()| log.flush()) {
             io_error.get_or_insert(err);
@@ -559,42 +519,14 @@ fn rl_stage(
     if let Some(e) = io_error {
         return Err(anyhow!("{}: {e}", log_path.display()));
     }
-    log.flush()?;
-    let exact = |w| mean_ratio(&days.train, meta, w, BaseRun::Fresh);
-    // The stage's trained actor: the best tested one or the last; the
-    // search starts from it only if it beats the start.
-    let mut trained: Option<(f64, crate::policy::ActorWeights)> = None;
-    for w in run
-        .candidates
-        .iter()
-        .map(|c| &*c.weights)
-        .chain(std::iter::once(&*run.last))
-    {
-        let r = exact(w);
-        if trained.as_ref().is_none_or(|t| r > t.0) {
-            trained = Some((r, w.clone()));
-        }
-    }
-    let (ratio, trained) = trained.expect("the last actor is always there");
-    let improved = ratio > exact(start);
-    let from = if improved {
-        trained.clone()
-    } else {
-        start.clone()
+    let summary = RlSummary {
+        episodes: stage.run.log.len() as u64,
+        updates: stage.run.updates,
+        wall_s: stage.run.wall_s,
+        ratio: stage.ratio,
+        improved: stage.ratio > stage.start_ratio,
     };
-    Ok((
-        from,
-        Some((
-            RlSummary {
-                episodes: run.log.len() as u64,
-                updates: run.updates,
-                wall_s: run.wall_s,
-                ratio,
-                improved,
-            },
-            trained,
-        )),
-    ))
+    Ok((stage.from(start).clone(), Some((summary, stage.trained))))
 }
 
 /// Without the trainer there is no RL stage.

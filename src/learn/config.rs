@@ -219,6 +219,45 @@ impl TrainConfig {
         }
     }
 
+    /// The defaults of `uavreg tune`'s RL stage (docs/training.md, "The RL
+    /// stage over a family"): TD3 in the APC structure on the actor's
+    /// widths, the paper's γ, small exploration around the base (a
+    /// correction's whole range is ±1), critic-only updates first, the actor's output pulled toward zero
+    /// (`action_l2`: quit-n5, 300 episodes, training days' mean ratio to the
+    /// base 0.983 with 0, 0.988 with 0.1, 0.988 with 1; 0.985 with 0.1 and a
+    /// tenth of the actor's rate), no warm start (the untrained residual is
+    /// the planner's clone), no search of its own.
+    pub fn family_stage(seed: u64, episodes: u64, hidden: &[usize]) -> Self {
+        Self {
+            algorithm: Algorithm::Apc,
+            td3: true,
+            seed,
+            episodes,
+            max_minutes: 20.0,
+            hidden: hidden.to_vec(),
+            actor_lr: 1e-4,
+            critic_lr: 1e-3,
+            batch: 256,
+            tau: 0.005,
+            noise_variance: 0.04,
+            noise_decay: 0.999,
+            noise_per_episode: true,
+            noise_min_variance: 0.0025,
+            action_l2: 1.0,
+            buffer: 1_000_000,
+            warmup: 5_000,
+            critic_warmup: 5_000,
+            eval_every: 50,
+            patience: 0,
+            demo_episodes: 0,
+            bc_updates: 0,
+            dagger_rounds: 0,
+            bc_weight: 0.0,
+            search_generations: 0,
+            ..Self::default()
+        }
+    }
+
     /// Checks ranges; the error names the field.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let pos = |name: &str, v: f64| {

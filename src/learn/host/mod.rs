@@ -12,6 +12,7 @@
 
 mod apc;
 mod book;
+mod family;
 mod plain;
 mod resume;
 mod warm_start;
@@ -27,12 +28,13 @@ use super::checkpoint::{Plan, RolloutState, Saved};
 use super::config::{Algorithm, TrainConfig};
 use super::ddpg::Learner;
 use super::error::TrainError;
-use super::family::{Day, FamilyTask};
+use super::family::FamilyTask;
 use super::replay::{Batch, Replay};
 use super::rollout::{Noise, Rollout, Task};
 use crate::env::{Env, EnvConfig};
-use crate::policy::{ActorWeights, Normalization, PolicyMeta};
+use crate::policy::{ActorWeights, Normalization};
 use book::Book;
+pub use family::{FamilyRun, Stage, run_family, stage};
 use warm_start::gather_labels;
 
 /// One finished training episode, as the host logs it.
@@ -104,17 +106,6 @@ pub fn greedy(
     let mut env = Env::new(Arc::clone(config));
     super::search::greedy_score(&mut env, w, norm, &cfg.eval_space(config))
         .expect("exported weights are valid")
-}
-
-/// A residual policy trained over a family's training days
-/// ([`run_family`]): the days, and the sidecar to be, whose residual,
-/// normalisation and state size the actor has.
-#[derive(Debug, Clone)]
-pub struct FamilyRun {
-    /// The training days, each with its warm base.
-    pub days: Arc<[Day]>,
-    /// The sidecar to be.
-    pub meta: PolicyMeta,
 }
 
 /// One training run in progress: the learner, the replay buffer and the book
@@ -337,43 +328,6 @@ pub fn run_with(
     }
     let stopped = if cfg.episodes == 0 {
         "warm start only".to_string()
-    } else {
-        match cfg.algorithm {
-            Algorithm::Ddpg => t.plain(stop, progress)?,
-            Algorithm::Apc => t.apc(stop, progress)?,
-        }
-    };
-    Ok(t.finish(stopped))
-}
-
-/// Trains the residual policy `family.meta` over `family.days` with `cfg`'s
-/// DDPG or TD3, in the APC structure or plainly (`config` is the family's
-/// scenario file, which gives the UAVs). There is no warm start: the
-/// untrained actor is the policy's base, the planner's clone. Its greedy
-/// tests are the mean ratio of the policy's SC to the base's over the
-/// training days. Not checkpointed: a family run is minutes long.
-pub fn run_family(
-    config: &Arc<EnvConfig>,
-    cfg: &TrainConfig,
-    family: FamilyRun,
-    stop: &AtomicBool,
-    progress: Progress<'_>,
-) -> Result<RunResult, TrainError> {
-    let has_base = family
-        .meta
-        .residual
-        .as_ref()
-        .and_then(crate::control::trained::residual_base)
-        .is_some();
-    if !has_base || family.days.is_empty() {
-        return Err(TrainError::Config(crate::learn::ConfigError::rule(
-            "family",
-            "a family run needs a residual policy with a base and at least one training day",
-        )));
-    }
-    let mut t = Training::for_family(config, cfg, family)?;
-    let stopped = if cfg.episodes == 0 {
-        "no episodes".to_string()
     } else {
         match cfg.algorithm {
             Algorithm::Ddpg => t.plain(stop, progress)?,
