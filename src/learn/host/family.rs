@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 
 use super::{Progress, RunResult, Training};
 use crate::env::EnvConfig;
-use crate::learn::config::{Algorithm, TrainConfig};
+use crate::learn::config::TrainConfig;
 use crate::learn::error::TrainError;
 use crate::learn::family::{BaseRun, Day, mean_ratio};
 use crate::policy::{ActorWeights, PolicyMeta};
@@ -51,10 +51,7 @@ pub fn run_family(
     let stopped = if cfg.episodes == 0 {
         "no episodes".to_string()
     } else {
-        match cfg.algorithm {
-            Algorithm::Ddpg => t.plain(stop, progress)?,
-            Algorithm::Apc => t.apc(stop, progress)?,
-        }
+        t.fine_tune(stop, progress)?
     };
     Ok(t.finish(stopped))
 }

@@ -281,6 +281,19 @@ impl Training {
         }
     }
 
+    /// Fine-tuning in the configured structure (APC or plain); returns why
+    /// it stopped.
+    pub(super) fn fine_tune(
+        &mut self,
+        stop: &AtomicBool,
+        progress: Progress<'_>,
+    ) -> Result<String, TrainError> {
+        match self.cfg.algorithm {
+            Algorithm::Ddpg => self.plain(stop, progress),
+            Algorithm::Apc => self.apc(stop, progress),
+        }
+    }
+
     pub(super) fn finish(self, stopped: String) -> RunResult {
         RunResult {
             wall_s: self.book.start.elapsed().as_secs_f64(),
@@ -329,10 +342,7 @@ pub fn run_with(
     let stopped = if cfg.episodes == 0 {
         "warm start only".to_string()
     } else {
-        match cfg.algorithm {
-            Algorithm::Ddpg => t.plain(stop, progress)?,
-            Algorithm::Apc => t.apc(stop, progress)?,
-        }
+        t.fine_tune(stop, progress)?
     };
     Ok(t.finish(stopped))
 }
