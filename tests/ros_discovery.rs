@@ -1,6 +1,7 @@
 //! What a peer discovers of the nodes: the locators in their SPDP
 //! announcements, read off the wire (RTPS, as every DDS parses it), with
-//! and without `ROS_LOCALHOST_ONLY=1` / `ROS_AUTOMATIC_DISCOVERY_RANGE`.
+//! and without `ROS_LOCALHOST_ONLY=1` / `ROS_AUTOMATIC_DISCOVERY_RANGE`;
+//! and a SIGINT that comes while a node is still starting.
 
 mod common;
 
@@ -105,8 +106,10 @@ fn announced(domain: u16, env: &[(&str, &str)]) -> Vec<Ipv4Addr> {
             found = spdp_locators(&buf[..n]).filter(|l| !l.is_empty());
         }
     }
-    common::signal(&gc, 2);
-    let _ = gc.wait();
+    // SIGINT right after the first announcement: the node is still
+    // starting, and must stop all the same.
+    let status = common::stop_within(&mut gc, 2, Duration::from_secs(10));
+    assert!(status.success(), "ground_control after SIGINT: {status}");
     found.expect("an SPDP announcement with locators within 20 s")
 }
 
@@ -174,4 +177,46 @@ fn a_reader_whose_qos_cannot_match_is_warned_about() {
             && l["msg"].as_str().unwrap().contains("incompatible QoS")
     });
     assert!(on_rosout, "{got}");
+}
+
+#[test]
+fn either_node_stops_on_sigint_however_early_it_comes() {
+    // SIGINT while the node is still starting, into a process that
+    // inherited SIGINT ignored (as a non-interactive shell's background
+    // jobs do, and so CI's tests): before the listeners were installed
+    // first thing, a third of such ground_controls and half such fleet_sims
+    // never heard it and ran on.
+    let domain = common::unique_domain(3);
+    let nodes: [&[&str]; 2] = [
+        &[
+            "ground-control",
+            "--policy",
+            "policies/quit-n5.toml",
+            "--quiet",
+        ],
+        &["fleet-sim", "--scenario", "bringup/scenarios/quit-n5.toml"],
+    ];
+    for args in nodes {
+        for ms in [30u64, 60, 90, 120, 150, 200, 260, 320] {
+            let mut child = std::process::Command::new("sh")
+                .arg("-c")
+                .arg("trap '' INT; exec \"$0\" \"$@\"")
+                .arg(env!("CARGO_BIN_EXE_uavreg"))
+                .args(args)
+                .current_dir(common::root())
+                .env("ROS_DOMAIN_ID", domain.to_string())
+                .stdin(std::process::Stdio::null())
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .unwrap();
+            std::thread::sleep(Duration::from_millis(ms));
+            let status = common::stop_within(&mut child, 2, Duration::from_secs(5));
+            assert!(
+                status.success(),
+                "{} after SIGINT at {ms} ms: {status}",
+                args[0]
+            );
+        }
+    }
 }

@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 
 /// The repository root.
 pub fn root() -> PathBuf {
@@ -122,6 +122,25 @@ pub fn signal(child: &Child, sig: i32) {
         .arg(format!("-{sig}"))
         .arg(child.id().to_string())
         .status();
+}
+
+/// Sends `sig` to a child and waits for it to exit; kills it and panics
+/// when it is still running after `within` (a node that ignores SIGINT is
+/// a failure, not a hung test).
+pub fn stop_within(child: &mut Child, sig: i32, within: std::time::Duration) -> ExitStatus {
+    signal(child, sig);
+    let t0 = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("wait for the child") {
+            return status;
+        }
+        if t0.elapsed() > within {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("still running {within:?} after signal {sig}; killed");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
 }
 
 /// A file under the repository.

@@ -31,7 +31,7 @@ use crate::ros::msg::{
 use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::graph::{self, WriterGid, hex, participant_of};
 use crate::ros::rcl::identity::NodeIdentity;
-use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
+use crate::ros::rcl::node::{RosNode, ShutdownSignals, runtime};
 use crate::ros::rcl::params::handles::fs;
 use crate::ros::rcl::params::{self, ParamSpec};
 use crate::ros::rcl::topics::{
@@ -185,11 +185,6 @@ type Command = (usize, Result<(MoveCommand, WriterGid), ReadError>);
 /// Why the run ended, or the error that ended it.
 type Outcome = Result<String, RosError>;
 
-/// What a shutdown signal says about itself.
-fn signalled(s: Result<&'static str, RosError>) -> String {
-    s.map(str::to_string).unwrap_or_else(|e| e.to_string())
-}
-
 /// One episode over DDS: the fleet, its recording and its clock.
 struct Sim<'a> {
     ros: &'a RosNode,
@@ -341,10 +336,10 @@ impl Sim<'_> {
 /// found; RustDDS peers within 0.1 s), and a lockstep run reaches its last
 /// epoch in well under a second. Without it such an echo lost the run's first epochs, or all of
 /// them (docs/ros.md, "Discovery before the run").
-async fn wait_for_control<S>(sim: &Sim<'_>, signal: &mut S) -> Result<Option<String>, RosError>
-where
-    S: std::future::Future<Output = Result<&'static str, RosError>> + Unpin,
-{
+async fn wait_for_control(
+    sim: &Sim<'_>,
+    signals: &mut ShutdownSignals,
+) -> Result<Option<String>, RosError> {
     let (ros, io, opts, started) = (sim.ros, sim.io, sim.opts, sim.started);
     let wait = opts.wait_for_control;
     let t0 = Instant::now();
@@ -367,7 +362,7 @@ where
                 while started.elapsed() < settle {
                     tokio::select! {
                         _ = tokio::time::sleep(Duration::from_millis(10)) => {}
-                        s = &mut *signal => return Ok(Some(signalled(s))),
+                        s = signals.recv() => return Ok(Some(s.to_string())),
                     }
                     let now = io.state_readers(&ros.node);
                     if now != readers {
@@ -392,16 +387,14 @@ where
         }
         tokio::select! {
             _ = tokio::time::sleep(Duration::from_millis(20)) => {}
-            s = &mut *signal => return Ok(Some(signalled(s))),
+            s = signals.recv() => return Ok(Some(s.to_string())),
         }
     }
 }
 
 /// Runs the episode to its end (or a signal): publish, gather, step.
-async fn episode(sim: &mut Sim<'_>) -> Outcome {
-    let signal = shutdown_signal();
-    tokio::pin!(signal);
-    if let Some(why) = wait_for_control(sim, &mut signal).await? {
+async fn episode(sim: &mut Sim<'_>, signals: &mut ShutdownSignals) -> Outcome {
+    if let Some(why) = wait_for_control(sim, signals).await? {
         return Ok(why);
     }
     let mut inputs = sim.io.commands();
@@ -412,7 +405,7 @@ async fn episode(sim: &mut Sim<'_>) -> Outcome {
             return Ok("end of episode".to_string());
         }
         let deadline = tokio::time::Instant::now() + sim.gather_time(start);
-        let lost = match gather(sim, &mut inputs, deadline, &mut signal).await? {
+        let lost = match gather(sim, &mut inputs, deadline, signals).await? {
             Gathered::Lost(lost) => lost,
             Gathered::Signalled(why) => return Ok(why),
         };
@@ -443,15 +436,12 @@ const RESEND_AFTER: Duration = Duration::from_millis(500);
 /// Takes this epoch's commands until every UAV has one (lockstep) or the
 /// deadline passes; in lockstep, publishes the epoch's states again every
 /// [`RESEND_AFTER`] while commands are missing.
-async fn gather<S>(
+async fn gather(
     sim: &mut Sim<'_>,
     inputs: &mut SelectAll<BoxStream<'_, Command>>,
     deadline: tokio::time::Instant,
-    signal: &mut S,
-) -> Result<Gathered, RosError>
-where
-    S: std::future::Future<Output = Result<&'static str, RosError>> + Unpin,
-{
+    signals: &mut ShutdownSignals,
+) -> Result<Gathered, RosError> {
     let now = sim.ros_epoch();
     let mut resend =
         tokio::time::interval_at(tokio::time::Instant::now() + RESEND_AFTER, RESEND_AFTER);
@@ -485,7 +475,7 @@ where
                 }
                 return Ok(Gathered::Lost(None));
             }
-            s = &mut *signal => return Ok(Gathered::Signalled(signalled(s))),
+            s = signals.recv() => return Ok(Gathered::Signalled(s.to_string())),
         }
     }
 }
@@ -626,6 +616,9 @@ pub fn wall_epoch_offset(now: f64, period: f64, horizon: u32) -> Result<u32, Ros
 /// writes the recording, when asked). Stops early on SIGINT or SIGTERM,
 /// keeping what was recorded.
 pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
+    // Listening for SIGINT/SIGTERM first (as ground_control does).
+    let rt = runtime()?;
+    let mut signals = ShutdownSignals::install(&rt)?;
     let scenario = Scenario::load(&opts.scenario)?;
     let scenario = if opts.draw == 0 {
         scenario
@@ -702,7 +695,7 @@ pub fn run(opts: FleetSimOptions) -> Result<RunSummary, RosError> {
         started_ns,
         diagnosed: None,
     };
-    let outcome = runtime().and_then(|rt| rt.block_on(episode(&mut sim)));
+    let outcome = rt.block_on(episode(&mut sim, &mut signals));
     // The run's last word on /diagnostics, however short it was: it says
     // the run has ended, so a controller need not wait for DDS to see this
     // fleet leave before the next one binds.

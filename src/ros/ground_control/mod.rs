@@ -37,7 +37,7 @@ use crate::ros::msg::{
 use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::graph;
 use crate::ros::rcl::identity::NodeIdentity;
-use crate::ros::rcl::node::{RosNode, runtime, shutdown_signal};
+use crate::ros::rcl::node::{RosNode, ShutdownSignals, runtime};
 use crate::ros::rcl::params::handles::gc;
 use crate::ros::rcl::params::{self, ParamSpec};
 use crate::ros::rcl::topics::{
@@ -523,6 +523,11 @@ pub fn run(
     opts: GroundControlOptions,
     stop: Option<tokio::sync::oneshot::Receiver<()>>,
 ) -> Result<GroundControlReport, RosError> {
+    // Listening for SIGINT/SIGTERM first: a signal while the node starts is
+    // kept for the event loop (where SIGINT came in ignored, as it does for
+    // a shell's background jobs, it would otherwise be lost).
+    let rt = runtime()?;
+    let mut signals = ShutdownSignals::install(&rt)?;
     let decider = load_decider(&opts)?;
     let names = decider.config().uavs.clone();
     let mut ros = opts
@@ -580,44 +585,37 @@ pub fn run(
         diagnostics: &endpoints.diagnostics,
         diagnosed: (Instant::now(), diagnostics::Since::default()),
     };
-    let outcome = runtime().and_then(|rt| {
-        rt.block_on(async {
-            let mut inputs = endpoints.inputs(&uav_names, &opts.frame_id);
-            let mut tick = tokio::time::interval(Duration::from_millis(20));
-            tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
-            let signal = shutdown_signal();
-            tokio::pin!(signal);
-            let stop = stopped(stop);
-            tokio::pin!(stop);
-            loop {
-                tokio::select! {
-                    input = inputs.next() => match input {
-                        Some(input) => {
-                            control.on_input(input)?;
-                            if control.life == lifecycle::Primary::Finalized {
-                                // Let the shutdown's answer and events go out.
-                                tokio::time::sleep(Duration::from_millis(300)).await;
-                                break;
-                            }
+    let outcome = rt.block_on(async {
+        let mut inputs = endpoints.inputs(&uav_names, &opts.frame_id);
+        let mut tick = tokio::time::interval(Duration::from_millis(20));
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        let stop = stopped(stop);
+        tokio::pin!(stop);
+        loop {
+            tokio::select! {
+                input = inputs.next() => match input {
+                    Some(input) => {
+                        control.on_input(input)?;
+                        if control.life == lifecycle::Primary::Finalized {
+                            // Let the shutdown's answer and events go out.
+                            tokio::time::sleep(Duration::from_millis(300)).await;
+                            break;
                         }
-                        None => break,
-                    },
-                    _ = tick.tick() => control.on_tick()?,
-                    s = &mut signal => {
-                        control.report.stopped_by = match s {
-                            Ok(name) => name.to_string(),
-                            Err(e) => e.to_string(),
-                        };
-                        break;
                     }
-                    _ = &mut stop => {
-                        control.report.stopped_by = "stop".into();
-                        break;
-                    }
+                    None => break,
+                },
+                _ = tick.tick() => control.on_tick()?,
+                s = signals.recv() => {
+                    control.report.stopped_by = s.to_string();
+                    break;
+                }
+                _ = &mut stop => {
+                    control.report.stopped_by = "stop".into();
+                    break;
                 }
             }
-            Ok(())
-        })
+        }
+        Ok(())
     });
     let report = std::mem::take(&mut control.report);
     drop(endpoints);
