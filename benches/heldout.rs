@@ -2,7 +2,8 @@
 //! (`heldout::score_draws`: the shipped quit-n5 policy, passive and
 //! planner:1 on 4 days, on the machine's threads), with every static-optimum
 //! search done afresh and with the searches remembered across the
-//! controllers of a day; and one static optimum at N = 5 / 100 users.
+//! controllers of a day; and one static optimum at N = 5 / 100 users and
+//! at 16 UAVs / 1,000 users.
 
 use std::hint::black_box;
 use std::path::Path;
@@ -42,6 +43,31 @@ fn bench(c: &mut Criterion) {
                 &access,
                 s.config.crowd.initial(),
                 5,
+                p.area_side,
+                &SearchConfig::default(),
+                None,
+            ))
+        })
+    });
+    // 16 UAVs on a 4 × 4 grid over 1,000 users: the four hot spots at 175
+    // each and 300 spread uniformly.
+    let mut text = String::from(
+        "name = \"big-16\"\n[users]\nspot_counts = [175, 175, 175, 175]\nuniform = 300\n",
+    );
+    for i in 0..16 {
+        let (x, y) = (1.5 + 2.33 * f64::from(i % 4), 1.5 + 2.33 * f64::from(i / 4));
+        text.push_str(&format!("[[uavs]]\nx = {x:.2}\ny = {y:.2}\n"));
+    }
+    let big = Scenario::parse(&text, Path::new("big-16.toml")).expect("scenario");
+    let p = &big.config.params;
+    let big_access = AccessModel::new(p);
+    g.bench_function("static optimum/16 UAVs, 1,000 users", |b| {
+        b.iter(|| {
+            forget_searches();
+            black_box(static_optimum(
+                &big_access,
+                big.config.crowd.initial(),
+                16,
                 p.area_side,
                 &SearchConfig::default(),
                 None,

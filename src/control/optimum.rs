@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use serde::Serialize;
 
-use crate::model::{AccessModel, Evaluator, Point};
+use crate::model::{AccessModel, Evaluator, MoveEvaluator, Point};
 
 /// The search's knobs. The same knobs, users and warm start give the same
 /// placement on every machine.
@@ -40,31 +40,24 @@ pub struct Placement {
     pub positions: Vec<Point>,
 }
 
+/// One annealing run's search state.
 struct Search<'a> {
     access: &'a AccessModel,
     users: &'a [Point],
     side: f64,
-    eval: Evaluator,
-    evaluations: u64,
 }
 
 impl Search<'_> {
-    fn score(&mut self, pos: &[Point]) -> usize {
-        self.evaluations += 1;
-        self.eval.served(self.access, pos, self.users)
-    }
-
     fn clamp(&self, p: Point) -> Point {
         Point::new(p.x.clamp(0.0, self.side), p.y.clamp(0.0, self.side))
     }
 
-    fn anneal(&mut self, start: Vec<Point>, iterations: u32, rng: &mut ChaCha8Rng) -> Placement {
+    fn anneal(&self, start: &[Point], iterations: u32, rng: &mut ChaCha8Rng) -> Placement {
         let n = start.len();
-        let mut cur = start;
-        let mut cur_s = self.score(&cur);
+        let mut cur = MoveEvaluator::new(self.access, start, self.users);
         let mut best = Placement {
-            served: cur_s,
-            positions: cur.clone(),
+            served: cur.served(),
+            positions: start.to_vec(),
         };
         let unit = Normal::new(0.0, 1.0).expect("valid");
         for it in 0..iterations {
@@ -72,7 +65,7 @@ impl Search<'_> {
             let temp = 2.0 * (1.0 - frac) + 0.05;
             let step = 2.0 * (1.0 - frac) + 0.03;
             let i = rng.random_range(0..n);
-            let old = cur[i];
+            let old = cur.positions()[i];
             let proposal = if rng.random_bool(0.1) && !self.users.is_empty() {
                 let u = self.users[rng.random_range(0..self.users.len())];
                 Point::new(u.x + 0.3 * unit.sample(rng), u.y + 0.3 * unit.sample(rng))
@@ -82,22 +75,21 @@ impl Search<'_> {
                     old.y + step * unit.sample(rng),
                 )
             };
-            cur[i] = self.clamp(proposal);
-            let s = self.score(&cur);
+            let cur_s = cur.served();
+            let s = cur.propose(self.access, self.users, i, self.clamp(proposal));
             let accept = s >= cur_s || {
                 let delta = s as f64 - cur_s as f64;
                 rng.random_bool((delta / temp).exp().min(1.0))
             };
             if accept {
-                cur_s = s;
                 if s > best.served {
                     best = Placement {
                         served: s,
-                        positions: cur.clone(),
+                        positions: cur.positions().to_vec(),
                     };
                 }
             } else {
-                cur[i] = old;
+                cur.reject();
             }
         }
         self.polish(best)
@@ -105,7 +97,7 @@ impl Search<'_> {
 
     /// Pattern search: moves one UAV at a time along 8 directions at shrinking
     /// scales, keeping strict improvements.
-    fn polish(&mut self, mut p: Placement) -> Placement {
+    fn polish(&self, best: Placement) -> Placement {
         const D: f64 = std::f64::consts::FRAC_1_SQRT_2;
         let dirs: [(f64, f64); 8] = [
             (1.0, 0.0),
@@ -117,29 +109,31 @@ impl Search<'_> {
             (D, -D),
             (-D, -D),
         ];
+        let mut cur = MoveEvaluator::new(self.access, &best.positions, self.users);
         for &scale in &[0.5, 0.25, 0.1, 0.05, 0.02] {
             let mut improved = true;
             let mut rounds = 0;
             while improved && rounds < 20 {
                 improved = false;
                 rounds += 1;
-                for i in 0..p.positions.len() {
+                for i in 0..best.positions.len() {
                     for &(dx, dy) in &dirs {
-                        let old = p.positions[i];
-                        p.positions[i] =
-                            self.clamp(Point::new(old.x + scale * dx, old.y + scale * dy));
-                        let s = self.score(&p.positions);
-                        if s > p.served {
-                            p.served = s;
+                        let served = cur.served();
+                        let old = cur.positions()[i];
+                        let to = self.clamp(Point::new(old.x + scale * dx, old.y + scale * dy));
+                        if cur.propose(self.access, self.users, i, to) > served {
                             improved = true;
                         } else {
-                            p.positions[i] = old;
+                            cur.reject();
                         }
                     }
                 }
             }
         }
-        p
+        Placement {
+            served: cur.served(),
+            positions: cur.positions().to_vec(),
+        }
     }
 }
 
@@ -230,12 +224,10 @@ pub fn static_optimum_observed(
     warm: Option<&[Point]>,
     on_run: &mut dyn FnMut(u32),
 ) -> Placement {
-    let mut search = Search {
+    let search = Search {
         access,
         users,
         side,
-        eval: Evaluator::new(),
-        evaluations: 0,
     };
     if n == 0 {
         return Placement {
@@ -243,21 +235,24 @@ pub fn static_optimum_observed(
             positions: Vec::new(),
         };
     }
-    let mut best: Option<Placement> = warm.map(|w| {
+    let warm: Option<Placement> = warm.map(|w| {
         let positions: Vec<Point> = w.iter().map(|p| search.clamp(*p)).collect();
         Placement {
-            served: search.score(&positions),
+            served: Evaluator::new().served(access, &positions, users),
             positions,
         }
     });
-    for r in 0..cfg.restarts.max(1) {
+    // Each run is a pure function of its index (its own seeded stream, and
+    // the warm start for run 0), so the runs share the machine's threads
+    // and the best is picked in run order, as one thread would.
+    let run = |r: u32| -> Placement {
         let mut rng = ChaCha8Rng::seed_from_u64(
             cfg.seed
                 .wrapping_mul(0x9E37_79B9_7F4A_7C15)
                 .wrapping_add(u64::from(r)),
         );
-        let start: Vec<Point> = match (r, &best, warm) {
-            (0, Some(b), Some(_)) => b.positions.clone(),
+        let start: Vec<Point> = match (r, &warm) {
+            (0, Some(w)) => w.positions.clone(),
             _ => (0..n)
                 .map(|_| {
                     if users.is_empty() {
@@ -268,13 +263,64 @@ pub fn static_optimum_observed(
                 })
                 .collect(),
         };
-        let found = search.anneal(start, cfg.iterations, &mut rng);
-        if best.as_ref().is_none_or(|b| found.served > b.served) {
-            best = Some(found);
+        search.anneal(&start, cfg.iterations, &mut rng)
+    };
+    let runs = cfg.restarts.max(1);
+    let found = in_parallel(runs, &run, on_run);
+    let mut best = warm;
+    for p in found {
+        if best.as_ref().is_none_or(|b| p.served > b.served) {
+            best = Some(p);
         }
-        on_run(r + 1);
     }
     best.expect("at least one run")
+}
+
+/// `run(0..runs)` on the machine's threads (at most one per run), in run
+/// order; `on_run(k)` after the k-th run to finish.
+fn in_parallel(
+    runs: u32,
+    run: &(dyn Fn(u32) -> Placement + Sync),
+    on_run: &mut dyn FnMut(u32),
+) -> Vec<Placement> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |t| t.get())
+        .min(runs as usize);
+    if threads <= 1 {
+        return (0..runs)
+            .map(|r| {
+                let p = run(r);
+                on_run(r + 1);
+                p
+            })
+            .collect();
+    }
+    let next = std::sync::atomic::AtomicU32::new(0);
+    let (tx, rx) = std::sync::mpsc::channel();
+    let mut found: Vec<Option<Placement>> = vec![None; runs as usize];
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            let tx = tx.clone();
+            let next = &next;
+            scope.spawn(move || {
+                loop {
+                    let r = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if r >= runs || tx.send((r, run(r))).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        drop(tx);
+        for (done, (r, p)) in rx.iter().enumerate() {
+            found[r as usize] = Some(p);
+            on_run(done as u32 + 1);
+        }
+    });
+    found
+        .into_iter()
+        .map(|p| p.expect("every run reports"))
+        .collect()
 }
 
 #[cfg(test)]

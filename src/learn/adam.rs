@@ -13,6 +13,7 @@
 //! p ← p − lr · (m / (1 − β₁ᵗ)) / (√(v / (1 − β₂ᵗ)) + ε)
 //! ```
 
+use super::error::TrainError;
 use tch::{Kind, Tensor, nn};
 
 /// Torch's defaults: β₁ = 0.9, β₂ = 0.999, ε = 1e-8.
@@ -123,17 +124,18 @@ impl Adam {
         prefix: &str,
         step: i64,
         saved: &std::collections::HashMap<String, Tensor>,
-    ) -> Result<(), String> {
+    ) -> Result<(), TrainError> {
+        let bad = TrainError::Checkpoint;
         for (name, _, m, v) in &mut self.slots {
             for (kind, dst) in [("m", &mut *m), ("v", &mut *v)] {
                 let key = format!("{prefix}.{kind}.{name}");
-                let src = saved.get(&key).ok_or_else(|| format!("no {key}"))?;
+                let src = saved.get(&key).ok_or_else(|| bad(format!("no {key}")))?;
                 if src.size() != dst.size() {
-                    return Err(format!(
+                    return Err(bad(format!(
                         "{key}: shape {:?}, not {:?}",
                         src.size(),
                         dst.size()
-                    ));
+                    )));
                 }
                 tch::no_grad(|| dst.copy_(&src.to_kind(Kind::Float)));
             }

@@ -159,7 +159,6 @@ pub fn replay_from(
         len,
         next,
     )
-    .map_err(TrainError::Checkpoint)
 }
 
 /// An actor's layers as tensors named `PREFIX.K.weight` / `.bias`, with

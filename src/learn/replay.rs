@@ -1,5 +1,6 @@
 //! The experience replay buffer: flat f32 arrays, uniform sampling.
 
+use super::error::TrainError;
 use rand::Rng;
 
 /// One transition (S_t normalised, A_t, the return, the state it bootstraps
@@ -158,7 +159,8 @@ impl Replay {
         [s, a, r, s2, discount]: [Vec<f32>; 5],
         len: usize,
         next: usize,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, TrainError> {
+        let bad = TrainError::Checkpoint;
         let widths = [
             ("s", &s, sdim),
             ("a", &a, adim),
@@ -167,16 +169,16 @@ impl Replay {
         ];
         for (name, v, w) in widths.into_iter().chain([("discount", &discount, 1)]) {
             if v.len() != len * w {
-                return Err(format!(
+                return Err(bad(format!(
                     "replay.{name} holds {} values, not {len} rows of {w}",
                     v.len()
-                ));
+                )));
             }
         }
         if len > capacity || next >= capacity.max(1) {
-            return Err(format!(
+            return Err(bad(format!(
                 "replay: {len} rows, next row {next}, capacity {capacity}"
-            ));
+            )));
         }
         Ok(Self {
             capacity,

@@ -54,11 +54,101 @@ impl AccessModel {
     }
 }
 
-#[derive(Debug, Clone, Copy, Default)]
-struct Candidate {
-    sinr: f64,
-    uav: u16,
-    need: u16,
+/// One covering UAV of a user: the link's SINR and RB need (0: more than a
+/// whole UAV's RBs).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(super) struct Candidate {
+    pub(super) sinr: f64,
+    pub(super) uav: u16,
+    pub(super) need: u16,
+}
+
+/// Fills `row[..n]` with the candidates of a user covered by the UAVs
+/// `covering[..n]` (in UAV order) with link gains `gains[..n]`, sorted by
+/// decreasing SINR (ties: lower UAV index).
+#[inline]
+pub(super) fn candidate_row(
+    model: &AccessModel,
+    gains: &[f64],
+    covering: &[u16],
+    row: &mut [Candidate],
+) {
+    let radio = &model.radio;
+    let n = gains.len();
+    for (c, slot) in row[..n].iter_mut().enumerate() {
+        let interference = if n == 1 {
+            0.0
+        } else {
+            // Σ over the others, added in UAV order (not total − own,
+            // which would round differently).
+            let mut s = 0.0;
+            for (k, g) in gains.iter().enumerate() {
+                if k != c {
+                    s += g;
+                }
+            }
+            s
+        };
+        let q = sinr(radio.tx_psd, gains[c], radio.noise_psd, interference);
+        *slot = Candidate {
+            sinr: q,
+            uav: covering[c],
+            need: model.need(q) as u16,
+        };
+    }
+    // Insertion sort: n is small. Stable, so ties keep UAV order.
+    for a in 1..n {
+        let mut b = a;
+        while b > 0 && row[b - 1].sinr < row[b].sinr {
+            row.swap(b - 1, b);
+            b -= 1;
+        }
+    }
+}
+
+/// The greedy pass over `order` (covered users in decreasing best SINR,
+/// ties: lower index): each user to its best candidate in `cands` (rows of
+/// `width`, `n_cands` long) with RBs left in `remaining` (reset to
+/// `capacity`). Returns the served count; `assoc` gets each user's UAV.
+pub(super) fn greedy_pass(
+    order: &[(f64, u32)],
+    cands: &[Candidate],
+    n_cands: &[u8],
+    width: usize,
+    remaining: &mut [u32],
+    capacity: u32,
+    mut assoc: Option<&mut Vec<Option<usize>>>,
+) -> usize {
+    for r in remaining.iter_mut() {
+        *r = capacity;
+    }
+    let mut served = 0usize;
+    for &(_, u) in order {
+        let u = u as usize;
+        let n = n_cands[u] as usize;
+        for c in &cands[u * width..u * width + n] {
+            let need = u32::from(c.need);
+            if need == 0 {
+                break; // lower SINR needs even more
+            }
+            let r = &mut remaining[c.uav as usize];
+            if *r >= need {
+                *r -= need;
+                served += 1;
+                if let Some(assoc) = assoc.as_deref_mut() {
+                    assoc[u] = Some(c.uav as usize);
+                }
+                break;
+            }
+        }
+    }
+    served
+}
+
+/// The order of the greedy pass: decreasing best SINR, ties by user index.
+#[inline]
+pub(super) fn greedy_order(a: &(f64, u32), b: &(f64, u32)) -> std::cmp::Ordering {
+    b.0.total_cmp(&a.0).then(a.1.cmp(&b.1))
 }
 
 /// Computes served counts and associations; keeps its scratch buffers between
@@ -189,36 +279,12 @@ impl Evaluator {
                 n += 1;
             }
         }
-        let row = &mut self.cands[at..at + n];
-        for (c, slot) in row.iter_mut().enumerate() {
-            let interference = if n == 1 {
-                0.0
-            } else {
-                // Σ over the others, added in UAV order (not total − own,
-                // which would round differently).
-                let mut s = 0.0;
-                for (k, g) in self.gains[..n].iter().enumerate() {
-                    if k != c {
-                        s += g;
-                    }
-                }
-                s
-            };
-            let q = sinr(radio.tx_psd, self.gains[c], radio.noise_psd, interference);
-            *slot = Candidate {
-                sinr: q,
-                uav: self.covering[c],
-                need: model.need(q) as u16,
-            };
-        }
-        // Insertion sort: n is small. Stable, so ties keep UAV order.
-        for a in 1..n {
-            let mut b = a;
-            while b > 0 && row[b - 1].sinr < row[b].sinr {
-                row.swap(b - 1, b);
-                b -= 1;
-            }
-        }
+        candidate_row(
+            model,
+            &self.gains[..n],
+            &self.covering[..n],
+            &mut self.cands[at..at + n],
+        );
         n
     }
 
@@ -241,7 +307,7 @@ impl Evaluator {
         capacity: u32,
         n_users: usize,
         width: usize,
-        mut assoc: Option<&mut Vec<Option<usize>>>,
+        assoc: Option<&mut Vec<Option<usize>>>,
     ) -> usize {
         self.order.clear();
         for u in 0..n_users {
@@ -249,32 +315,16 @@ impl Evaluator {
                 self.order.push((self.cands[u * width].sinr, u as u32));
             }
         }
-        self.order
-            .sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-        for r in self.remaining.iter_mut() {
-            *r = capacity;
-        }
-        let mut served = 0usize;
-        for &(_, u) in &self.order {
-            let u = u as usize;
-            let n = self.n_cands[u] as usize;
-            for c in &self.cands[u * width..u * width + n] {
-                let need = u32::from(c.need);
-                if need == 0 {
-                    break; // lower SINR needs even more
-                }
-                let r = &mut self.remaining[c.uav as usize];
-                if *r >= need {
-                    *r -= need;
-                    served += 1;
-                    if let Some(assoc) = assoc.as_deref_mut() {
-                        assoc[u] = Some(c.uav as usize);
-                    }
-                    break;
-                }
-            }
-        }
-        served
+        self.order.sort_unstable_by(greedy_order);
+        greedy_pass(
+            &self.order,
+            &self.cands,
+            &self.n_cands,
+            width,
+            &mut self.remaining,
+            capacity,
+            assoc,
+        )
     }
 }
 

@@ -113,7 +113,7 @@ impl Learner {
             )));
         }
         for ((prefix, opt), &step) in opts.into_iter().zip(&state.adam_steps) {
-            opt.restore(prefix, step, saved).map_err(bad)?;
+            opt.restore(prefix, step, saved)?;
         }
         self.rng = state
             .rng

@@ -101,23 +101,34 @@ pub fn repair(dir: &Path, out: Option<&Path>) -> Result<Repaired, BagError> {
 /// `w`. On an error the half-written MCAP writer is forgotten, not dropped:
 /// its drop would finish the file, and mcap panics finishing after a failed
 /// write.
-fn rewrite<W: Write + Seek>(bytes: &[u8], w: W) -> Result<Rewritten, String> {
+fn rewrite<W: Write + Seek>(bytes: &[u8], w: W) -> Result<Rewritten, RewriteError> {
     let stream = MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
-        .map_err(|e| format!("not an MCAP file: {e}"))?;
+        .map_err(RewriteError::NotMcap)?;
     let mut out = mcap::WriteOptions::new()
         .profile("ros2")
         .library("uavreg")
         .compression(None)
         .create(w)
-        .map_err(|e| with_sources(&e))?;
+        .map_err(RewriteError::Write)?;
     let copied = copy(stream, &mut out).and_then(|r| out.finish().map(|_| r));
     match copied {
         Ok(r) => Ok(r),
         Err(e) => {
             std::mem::forget(out);
-            Err(with_sources(&e))
+            Err(RewriteError::Write(e))
         }
     }
+}
+
+/// Why a recording could not be copied.
+#[derive(Debug, thiserror::Error)]
+enum RewriteError {
+    /// Its bytes do not start an MCAP file.
+    #[error("not an MCAP file: {0}")]
+    NotMcap(mcap::McapError),
+    /// The copy could not be written (a full disk, say).
+    #[error("{}", with_sources(.0))]
+    Write(mcap::McapError),
 }
 
 /// `e` and its sources, `: `-joined (mcap's I/O error hides the OS's
@@ -264,7 +275,7 @@ mod tests {
                 inner: std::io::Cursor::new(Vec::new()),
                 room,
             };
-            let e = rewrite(&bytes, full).err().expect("no room");
+            let e = rewrite(&bytes, full).err().expect("no room").to_string();
             assert!(e.contains("No space left on device"), "{room}: {e}");
             assert!(!e.contains('\n'));
         }

@@ -155,10 +155,22 @@ pub struct Change {
     pub failure: (TransitionDescription, Primary),
 }
 
+/// A transition asked for that the current state does not have.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("no transition {asked} from {from}: {}", available.join(", "))]
+pub struct NoTransition {
+    /// The transition asked for: its id, or its label in backquotes.
+    pub asked: String,
+    /// The state's label.
+    pub from: String,
+    /// The transitions it has, `ID label` each.
+    pub available: Vec<String>,
+}
+
 /// What asking for `t` in `now` does: by id, or by label when the id is 0
 /// (`TRANSITION_CREATE`, never asked for), as rcl_lifecycle looks it up.
 /// The reason, when `now` has no such transition.
-pub fn change(now: Primary, t: &Transition) -> Result<Change, String> {
+pub fn change(now: Primary, t: &Transition) -> Result<Change, NoTransition> {
     let asked = GRAPH
         .iter()
         .filter(|e| e.0 < 10 && e.2 == now.id())
@@ -175,15 +187,15 @@ pub fn change(now: Primary, t: &Transition) -> Result<Change, String> {
             } else {
                 format!("{}", t.id)
             };
-            format!(
-                "no transition {what} from {}: {}",
-                now.state().label,
-                now.available()
+            NoTransition {
+                asked: what,
+                from: now.state().label.clone(),
+                available: now
+                    .available()
                     .iter()
                     .map(|d| format!("{} {}", d.transition.id, d.transition.label))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
+                    .collect(),
+            }
         })?;
     let result = |label: &str| {
         let e = GRAPH
@@ -388,21 +400,21 @@ impl Control<'_> {
     /// `configure`: loads and checks the policy again (it must drive the
     /// UAVs the node was started for), and checks the fleet's constants
     /// when they have come.
-    fn configure(&mut self) -> Result<(), String> {
-        let decider = load_decider(self.opts).map_err(|e| e.to_string())?;
+    fn configure(&mut self) -> Result<(), RosError> {
+        let decider = load_decider(self.opts)?;
         if decider.config().uavs != self.names {
-            return Err(format!(
+            return Err(RosError::Setup(format!(
                 "{} now drives [{}], not the UAVs [{}] the node was started for",
                 self.policy_name,
                 decider.config().uavs.join(", "),
                 self.names.join(", ")
-            ));
+            )));
         }
         self.decider = decider;
         self.pending.clear();
         self.checked_fleet = false;
         match self.constants.clone() {
-            Some(c) => self.misfit(&c).map_or(Ok(()), Err),
+            Some(c) => self.misfit(&c).map_or(Ok(()), |m| Err(RosError::Setup(m))),
             None => Ok(()),
         }
     }
@@ -455,7 +467,9 @@ mod tests {
         assert_eq!(by_label.asked.transition.id, 7);
         assert_eq!(by_label.success.1, Primary::Finalized);
         let e = change(Primary::Active, &t(1, "")).unwrap_err();
-        assert!(e.contains("no transition 1 from active"), "{e}");
-        assert!(e.contains("4 deactivate"), "{e}");
+        assert_eq!((e.asked.as_str(), e.from.as_str()), ("1", "active"));
+        assert!(e.available.iter().any(|a| a == "4 deactivate"), "{e}");
+        let line = e.to_string();
+        assert!(line.starts_with("no transition 1 from active: "), "{line}");
     }
 }

@@ -7,6 +7,7 @@
 //! node name, and SROS2 is the answer there (docs/ros.md, "Who binds to
 //! whom").
 
+use crate::ros::error::ArgsError;
 use std::collections::HashSet;
 
 use ros2_client::Node;
@@ -55,7 +56,7 @@ pub fn is_a_ros_participant(node: &Node, prefix: &[u8; 12]) -> bool {
 /// The fully qualified name of node `name` as seen from `namespace`: an
 /// absolute name as it is, a relative one inside the namespace, as rcl
 /// resolves names; refused when it is not a valid ROS 2 node name.
-pub fn resolve_node(namespace: &str, name: &str) -> Result<String, String> {
+pub fn resolve_node(namespace: &str, name: &str) -> Result<String, ArgsError> {
     let full = if name.starts_with('/') {
         name.to_string()
     } else if namespace == "/" {
@@ -67,7 +68,7 @@ pub fn resolve_node(namespace: &str, name: &str) -> Result<String, String> {
     let ns = if ns.is_empty() { "/" } else { ns };
     ros2_client::NodeName::new(ns, base)
         .map(|n| n.fully_qualified_name())
-        .map_err(|e| format!("`{name}` is not a node name ({e:?})"))
+        .map_err(|e| ArgsError::new(name, format!("`{name}` is not a node name ({e:?})")))
 }
 
 /// The key under which a fleet announces, in its `/fleet/status` writer's
