@@ -18,6 +18,12 @@ use crate::learn::{export, host};
 use crate::policy::{ActorWeights, Artifacts, Normalization, sha256_hex};
 use crate::scenario::Scenario;
 
+mod command;
+mod search_stage;
+
+use command::command_line;
+use search_stage::direct_search;
+
 /// Options of `train`. The same options, saved in a checkpoint, let
 /// `--resume` go on with the run as it was started.
 #[derive(Debug, clap::Args, serde::Serialize, serde::Deserialize)]
@@ -149,70 +155,14 @@ pub fn config(a: &Args, scenario: &Scenario) -> Result<TrainConfig> {
 /// Trains, shows progress, writes the policy and its log.
 pub fn run(a: Args) -> Result<()> {
     let (a, saved) = resumed(a)?;
-    if a.draw >= crate::heldout::HELD_OUT_FIRST {
-        return Err(anyhow!(
-            "--draw {}: seeds from {} on are held-out days, which no training uses",
-            a.draw,
-            crate::heldout::HELD_OUT_FIRST
-        ));
-    }
-    let scenario_path = a.scenario()?.clone();
-    let scenario = super::load_draw(&scenario_path, a.draw)?;
-    let scenario_sha256 = sha256_hex(
-        &std::fs::read(&scenario_path)
-            .with_context(|| format!("{}: cannot read", scenario_path.display()))?,
-    );
-    let cfg = match &saved {
-        Some(s) => {
-            if s.state.scenario_sha256 != scenario_sha256 {
-                return Err(anyhow!(
-                    "--resume: {} changed since the checkpoint was written; resuming would train on another scenario",
-                    scenario_path.display()
-                ));
-            }
-            let mut sets = a.sets.clone();
-            if let Some(e) = a.episodes {
-                sets.push(format!("episodes={e}"));
-            }
-            s.state
-                .config
-                .with_overrides(&sets)
-                .map_err(|e| anyhow!("--resume: {e}"))?
-        }
-        None => config(&a, &scenario)?,
-    };
+    let (scenario, scenario_sha256, cfg) = prepare(&a, saved.as_ref())?;
     HANDLER.get_or_init(|| {
         let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
     });
-    let bar = ProgressBar::new(cfg.episodes);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] episode {pos}/{len} {msg} (ETA {eta})",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
+    let bar = progress_bar(cfg.episodes, "episode");
     let files = Artifacts::at(a.out()?).ok_or_else(|| anyhow!("--out: needs a file name"))?;
-    let name = files.name().to_string();
-    let sidecar = files.sidecar();
     let log_path = files.training_log();
-    if let Some(dir) = log_path.parent() {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("{}: cannot create", dir.display()))?;
-    }
-    // The log is written as episodes finish, so an interrupted run keeps it;
-    // a resumed one starts it again with the checkpoint's episodes.
-    let mut log = std::io::BufWriter::new(
-        std::fs::File::create(&log_path)
-            .with_context(|| format!("{}: cannot create", log_path.display()))?,
-    );
-    writeln!(log, "{}", export::LOG_HEADER)?;
-    if let Some(s) = &saved {
-        for e in &s.state.book.log {
-            writeln!(log, "{}", export::log_row(e))?;
-        }
-        log.flush()?;
-    }
+    let mut log = open_log(&log_path, saved.as_ref())?;
     let plan = (a.checkpoint_minutes > 0.0).then(|| Plan {
         dir: a.resume.clone().unwrap_or_else(|| files.checkpoint()),
         every_s: a.checkpoint_minutes * 60.0,
@@ -240,9 +190,98 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(err) = log_error {
         return Err(anyhow!("{}: cannot write: {err}", log_path.display()));
     }
-    let (start_score, start) = export::best_candidate(&scenario, &cfg, &result);
+    finish(&a, &scenario, &cfg, &result, &files)
+}
+
+/// The scenario (at the draw), its file's SHA-256, and the run's
+/// configuration: a resumed run's saved one with the stopping overrides,
+/// otherwise [`config`].
+fn prepare(a: &Args, saved: Option<&Saved>) -> Result<(Scenario, String, TrainConfig)> {
+    if a.draw >= crate::heldout::HELD_OUT_FIRST {
+        return Err(anyhow!(
+            "--draw {}: seeds from {} on are held-out days, which no training uses",
+            a.draw,
+            crate::heldout::HELD_OUT_FIRST
+        ));
+    }
+    let scenario_path = a.scenario()?.clone();
+    let scenario = super::load_draw(&scenario_path, a.draw)?;
+    let scenario_sha256 = sha256_hex(
+        &std::fs::read(&scenario_path)
+            .with_context(|| format!("{}: cannot read", scenario_path.display()))?,
+    );
+    let cfg = match saved {
+        Some(s) => {
+            if s.state.scenario_sha256 != scenario_sha256 {
+                return Err(anyhow!(
+                    "--resume: {} changed since the checkpoint was written; resuming would train on another scenario",
+                    scenario_path.display()
+                ));
+            }
+            let mut sets = a.sets.clone();
+            if let Some(e) = a.episodes {
+                sets.push(format!("episodes={e}"));
+            }
+            s.state
+                .config
+                .with_overrides(&sets)
+                .map_err(|e| anyhow!("--resume: {e}"))?
+        }
+        None => config(a, &scenario)?,
+    };
+    Ok((scenario, scenario_sha256, cfg))
+}
+
+/// A progress bar over `len` steps of `what`.
+fn progress_bar(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:30}}] {what} {{pos}}/{{len}} {{msg}} (ETA {{eta}})"
+        ))
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar
+}
+
+/// The episode log, created (with its folder) and headed; a resumed run's
+/// episodes are written first. It is written as episodes finish, so an
+/// interrupted run keeps it.
+fn open_log(
+    path: &std::path::Path,
+    saved: Option<&Saved>,
+) -> Result<std::io::BufWriter<std::fs::File>> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create", dir.display()))?;
+    }
+    let mut log = std::io::BufWriter::new(
+        std::fs::File::create(path)
+            .with_context(|| format!("{}: cannot create", path.display()))?,
+    );
+    writeln!(log, "{}", export::LOG_HEADER)?;
+    if let Some(s) = saved {
+        for e in &s.state.book.log {
+            writeln!(log, "{}", export::log_row(e))?;
+        }
+        log.flush()?;
+    }
+    Ok(log)
+}
+
+/// After the learner: the best candidate, the direct search from it when
+/// configured, the policy written with its sidecar, and what was done.
+fn finish(
+    a: &Args,
+    scenario: &Scenario,
+    cfg: &TrainConfig,
+    result: &host::RunResult,
+    files: &Artifacts,
+) -> Result<()> {
+    let (start_score, start) = export::best_candidate(scenario, cfg, result);
     let (weights, summary) = if cfg.search_generations > 0 {
-        let searched = direct_search(&a, &scenario, &cfg, &start, result.wall_s)?;
+        let searched = direct_search(a, scenario, cfg, &start, result.wall_s)?;
         println!(
             "direct search: SC {:.0} -> {:.0} in {} generations, {} episodes, {:.0} s",
             searched.start_score,
@@ -261,17 +300,18 @@ pub fn run(a: Args) -> Result<()> {
     } else {
         (start, None)
     };
-    let chosen = export::evaluate(&scenario, &cfg, weights, summary);
-    let command = command_line(&a, &cfg)?;
+    let chosen = export::evaluate(scenario, cfg, weights, summary);
+    let command = command_line(a, cfg)?;
     let meta = export::policy_meta(
-        &name,
-        &scenario,
-        &cfg,
-        &result,
+        files.name(),
+        scenario,
+        cfg,
+        result,
         &chosen,
         &command,
         &super::commit(),
     )?;
+    let sidecar = files.sidecar();
     export::save(&sidecar, &meta, &chosen.weights)?;
     let e = &chosen.eval;
     println!(
@@ -299,132 +339,4 @@ pub fn run(a: Args) -> Result<()> {
         println!("interrupted: kept the best agent found so far");
     }
     Ok(())
-}
-
-/// The command that reproduces this run, for the sidecar: the flags given,
-/// the seed, and every `--set` in order.
-fn command_line(a: &Args, cfg: &TrainConfig) -> Result<String> {
-    let mut command = format!(
-        "uavreg train --scenario {} --out {}",
-        a.scenario()?.display(),
-        a.out()?.display(),
-    );
-    for (flag, given) in [
-        ("--draw", (a.draw != 0).then(|| a.draw.to_string())),
-        ("--algorithm", a.algorithm.clone()),
-        ("--workers", a.workers.map(|w| w.to_string())),
-        ("--episodes", a.episodes.map(|e| e.to_string())),
-    ] {
-        if let Some(v) = given {
-            command += &format!(" {flag} {v}");
-        }
-    }
-    command += &format!(" --seed {}", cfg.seed);
-    if a.paper {
-        command += " --paper";
-    }
-    for s in &a.sets {
-        command += &format!(" --set {}", shell_word(s));
-    }
-    Ok(command)
-}
-
-/// `s` as one shell word: as it is when it holds only characters a shell
-/// leaves alone, otherwise in single quotes (a `'` inside written `'\''`),
-/// so that the sidecar's command runs as given.
-fn shell_word(s: &str) -> String {
-    let plain = s
-        .chars()
-        .all(|c| c.is_ascii_alphanumeric() || "-_=.,:/+@%".contains(c));
-    if plain {
-        s.to_string()
-    } else {
-        format!("'{}'", s.replace('\'', "'\\''"))
-    }
-}
-
-/// The direct-search stage: from the best trained actor, on the episode
-/// score; writes OUT.search.csv (generation, episodes, elapsed_s, score).
-fn direct_search(
-    a: &Args,
-    scenario: &Scenario,
-    cfg: &TrainConfig,
-    start: &ActorWeights,
-    trained_s: f64,
-) -> Result<SearchOutcome> {
-    let out = a.out()?;
-    let path = Artifacts::at(out)
-        .map(|f| f.search_log())
-        .unwrap_or_else(|| out.with_file_name("policy.search.csv"));
-    let mut log = std::io::BufWriter::new(
-        std::fs::File::create(&path)
-            .with_context(|| format!("{}: cannot create", path.display()))?,
-    );
-    writeln!(log, "generation,episodes,elapsed_s,score,generation_best")?;
-    let bar = ProgressBar::new(cfg.search_generations);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{elapsed_precise} [{bar:30}] search generation {pos}/{len} {msg} (ETA {eta})",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    let mut log_error = None;
-    let settings = SearchSettings {
-        generations: cfg.search_generations,
-        directions: cfg.search_directions,
-        sigma: cfg.search_sigma,
-        step: cfg.search_step,
-        top: cfg.search_top,
-        threads: cfg.search_threads,
-        seed: cfg.seed,
-        // Its own budget when given, otherwise what is left of the run's.
-        max_seconds: if cfg.search_max_minutes > 0.0 {
-            cfg.search_max_minutes * 60.0
-        } else {
-            (cfg.max_minutes * 60.0 - trained_s).max(1.0)
-        },
-    };
-    let norm = Normalization::for_scenario(&scenario.config);
-    let out = search(
-        &scenario.config,
-        &norm,
-        &cfg.eval_space(&scenario.config),
-        start,
-        &settings,
-        &STOP,
-        &mut |g| {
-            if let Err(e) = writeln!(
-                log,
-                "{},{},{:.3},{},{}",
-                g.generation, g.episodes, g.elapsed_s, g.score, g.generation_best
-            ) {
-                log_error.get_or_insert(e);
-            }
-            bar.set_position(g.generation);
-            bar.set_message(format!("SC {:.0}, {} episodes", g.score, g.episodes));
-        },
-    )?;
-    bar.finish_and_clear();
-    log.flush()?;
-    if let Some(e) = log_error {
-        return Err(anyhow!("{}: cannot write: {e}", path.display()));
-    }
-    Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::shell_word;
-
-    #[test]
-    fn sidecar_words_survive_a_shell() {
-        assert_eq!(shell_word("bc_l2=0"), "bc_l2=0");
-        assert_eq!(shell_word("hidden=[400, 300]"), "'hidden=[400, 300]'");
-        assert_eq!(
-            shell_word("teachers=[\"passive\"]"),
-            "'teachers=[\"passive\"]'"
-        );
-        assert_eq!(shell_word("a'b"), "'a'\\''b'");
-    }
 }
