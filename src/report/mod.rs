@@ -4,16 +4,23 @@
 //! the page.
 
 mod chain;
+mod dynamic;
+mod experiments;
 pub mod heldout;
 mod heldout_ablation;
 mod learner;
 pub mod plot;
+mod shipped;
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use plot::{Ground, PlotError, Series};
+use plot::{PlotError, Series};
+
+use dynamic::dynamic_users;
+use experiments::{ablation, mean_sd, network_size};
+use shipped::shipped;
 
 use crate::control::Controller;
 use crate::control::optimum::{SearchConfig, static_optimum};
@@ -371,201 +378,4 @@ fn static_optimum_table(w: &mut String, rows: &[Row]) {
         );
     }
     let _ = writeln!(w);
-}
-
-/// Mean and sample standard deviation.
-fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let k = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / k.max(1.0);
-    let sd = if v.len() > 1 {
-        (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (k - 1.0)).sqrt()
-    } else {
-        0.0
-    };
-    (mean, sd)
-}
-
-/// (scenario, variant) and its runs' (wall time, score).
-type Group = ((String, String), Vec<(f64, f64)>);
-
-/// Groups `(scenario, variant, seed, wall_s, score)` rows by the first two
-/// fields, in order of appearance.
-fn grouped(rows: &[Vec<String>]) -> Vec<Group> {
-    let mut out: Vec<Group> = Vec::new();
-    for r in rows.iter().filter(|r| r.len() >= 5) {
-        let (Ok(wall), Ok(score)) = (r[3].parse::<f64>(), r[4].parse::<f64>()) else {
-            continue;
-        };
-        let key = (r[0].clone(), r[1].clone());
-        match out.iter_mut().find(|(k, _)| *k == key) {
-            Some((_, v)) => v.push((wall, score)),
-            None => out.push((key, vec![(wall, score)])),
-        }
-    }
-    out
-}
-
-/// Section 4. The ablation, from `ablation.csv` (written by `bringup/ablation.sh`).
-fn ablation(w: &mut String, out: &Path) {
-    experiment_table(
-        w,
-        &out.join("ablation.csv"),
-        "## Ablation\n\nEach variant trained at the same wall-time budget per scenario (`bringup/ablation.sh`, `ablation.csv`); episode score of the greedy policy, mean ± standard deviation over the seeds run.",
-        "variant",
-    );
-}
-
-/// Section 5. Network sizes at equal wall time, from `network-size.csv`.
-fn network_size(w: &mut String, out: &Path) {
-    experiment_table(
-        w,
-        &out.join("network-size.csv"),
-        "## Network size\n\nThe shipped recipe with each hidden size at the same wall-time budget (`bringup/ablation.sh sizes`, `network-size.csv`); the paper's 400-300 stays as its row.",
-        "hidden",
-    );
-}
-
-/// A table of `(scenario, variant, seed, wall_s, score, passive_score)`
-/// rows from `path` under `heading`: per (scenario, variant), the seeds
-/// run, the mean wall time and the score's mean ± standard deviation, and
-/// that mean over passive reaction's. Nothing when the file is absent.
-fn experiment_table(w: &mut String, path: &Path, heading: &str, variant: &str) {
-    let Some(rows) = read_csv(path) else {
-        return;
-    };
-    let _ = writeln!(
-        w,
-        "{heading}\n\n| scenario | {variant} | seeds | wall time | episode score | / passive |\n|---|---|---|---|---|---|"
-    );
-    for ((scenario, name), v) in grouped(&rows) {
-        let (m, sd) = mean_sd(&v.iter().map(|x| x.1).collect::<Vec<_>>());
-        let wall = mean_sd(&v.iter().map(|x| x.0).collect::<Vec<_>>()).0;
-        let passive = rows
-            .iter()
-            .find(|r| r.len() >= 6 && r[0] == scenario)
-            .and_then(|r| r[5].parse::<f64>().ok());
-        let _ = writeln!(
-            w,
-            "| {scenario} | {name} | {} | {wall:.0} s | {m:.0} ± {sd:.0} | {} |",
-            v.len(),
-            passive.map_or("—".into(), |p| format!("{:.1}%", 100.0 * m / p))
-        );
-    }
-    let _ = writeln!(w);
-}
-
-/// Section 7. Dynamic users: epoch-wise reward and trajectories over the users.
-fn dynamic_users(w: &mut String, rows: &[Row], fig: &Path) -> Result<(), ReportError> {
-    let _ = writeln!(
-        w,
-        "## Dynamic users: epoch-wise reward and trajectories\n\nTrajectories over epochs 0–50, as the paper shows them: the users at the start (grey dots) and each snapshot's hot-spot centres (crosses, darker later).\n"
-    );
-    let dynamic: Vec<&Row> = rows
-        .iter()
-        .filter(|r| r.entry.kind == Kind::Dynamic)
-        .collect();
-    for r in &dynamic {
-        let p = &r.scenario.config.params;
-        let nu = r.scenario.config.crowd.len() as f64;
-        let reward = |label: &str, ep: &Episode| {
-            Series::per_epoch(label, &ep.served, |n| (n as f64 / nu).powf(p.beta))
-        };
-        let mut series = vec![reward("passive", &r.passive), reward("planner", &r.planner)];
-        let best = r.policy.as_ref().map_or(&r.planner, |(_, ep)| ep);
-        if let Some((_, ep)) = &r.policy {
-            series.push(reward("policy", ep));
-        }
-        plot::lines(
-            &fig.join(format!("reward-{}.svg", r.entry.name)),
-            &format!("{}: epoch reward", r.entry.name),
-            "epoch",
-            "(n/N_u)^2",
-            &series,
-        )?;
-        let k = best.frames.len().min(51);
-        let n = best.frames[0].len();
-        let uavs: Vec<Vec<(f64, f64)>> = (0..n)
-            .map(|i| {
-                best.frames[..k]
-                    .iter()
-                    .map(|f| (f[i].pos.x, f[i].pos.y))
-                    .collect()
-            })
-            .collect();
-        let climbing: Vec<usize> = (0..n)
-            .map(|i| {
-                best.frames[..k]
-                    .iter()
-                    .position(|f| f[i].status == Status::Serving)
-                    .unwrap_or(0)
-            })
-            .collect();
-        let crowd = &r.scenario.config.crowd;
-        let mut centres: Vec<Vec<(f64, f64)>> = Vec::new();
-        for t in 0..k as u32 {
-            let c: Vec<(f64, f64)> = crowd.centres_at(t).iter().map(|c| (c.x, c.y)).collect();
-            if centres.last() != Some(&c) {
-                centres.push(c);
-            }
-        }
-        let ground = Ground {
-            users: crowd.initial().iter().map(|u| (u.x, u.y)).collect(),
-            centres,
-        };
-        plot::trajectories(
-            &fig.join(format!("traj-{}.svg", r.entry.name)),
-            &format!(
-                "{} ({}), epochs 0–50",
-                r.entry.name,
-                if r.policy.is_some() {
-                    "policy"
-                } else {
-                    "planner"
-                }
-            ),
-            p.area_side,
-            &uavs,
-            &climbing,
-            &ground,
-        )?;
-    }
-    for r in &dynamic {
-        let _ = writeln!(
-            w,
-            "![{0} reward](fig/reward-{0}.svg) ![{0} trajectories](fig/traj-{0}.svg)\n",
-            r.entry.name
-        );
-    }
-    Ok(())
-}
-
-/// Section 8. The shipped policies and how each was made.
-fn shipped(w: &mut String, rows: &[Row], inputs: &Inputs) {
-    let _ = writeln!(
-        w,
-        "## How the shipped policies were made\n\nEach shipped policy is a *residual policy* (docs/model.md, \"Residual policies\"): its base is the observed planner (planner:1 seeing only what a ground station sees: the UAVs and the users now; on the dyn-* families `planner:1:forecast`, which also knows the family's hot-spot motion and forecasts the users from the users now), and its actor, which reads the scenario's state and a view of the users (the base's moves and the users in each UAV's disk), adds a correction of at most 0.2·d_max to each move. The actor starts at zero (the policy is its base) and its weights are searched by `uavreg tune` on the mean ratio to the base over 16 *training* days of the family (seeds 1..16; the held-out days start at seed 1,000,000), the same days for every candidate, the incumbent kept unless beaten, and the result kept only if it also beats the base by at least 0.1% on 32 validation days (seeds 17..48) with no validation day worse. *training-day gain* is what the search added on the training days; no shipped policy kept it, so each is its base. No shipped policy was trained by DDPG or TD3: the paper's learner can run as a stage of this recipe (`tune --rl-episodes`, TD3 in the APC structure over the same training days, from the zero actor), and the held-out ablation above shows what it does there.\n\n| policy | stages | hidden | search episodes | training-day gain | wall time | SC (file) | passive SC (file) | command |\n|---|---|---|---|---|---|---|---|---|"
-    );
-    for r in rows {
-        if let Some((p, ep)) = &r.policy {
-            let t = &p.meta.training;
-            let log = Artifacts::new(&inputs.policies, &p.meta.name).search_log();
-            let gain = read_csv(&log).and_then(|rows| {
-                let last: f64 = rows.last()?.get(3)?.parse().ok()?;
-                Some(format!("{:+.4}%", 100.0 * (last - 1.0)))
-            });
-            let _ = writeln!(
-                w,
-                "| {} | {} | {:?} | {} | {} | {:.0} s | {:.0} | {:.0} | `{}` |",
-                p.meta.name,
-                t.algorithm,
-                p.meta.actor.hidden,
-                t.search_episodes,
-                gain.unwrap_or_else(|| "–".into()),
-                t.wall_time_s,
-                r.sc(ep),
-                r.sc(&r.passive),
-                t.command
-            );
-        }
-    }
 }

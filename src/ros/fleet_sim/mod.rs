@@ -34,9 +34,10 @@ use crate::ros::msg::{
 use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::graph::{self, WriterGid, hex, participant_of};
 use crate::ros::rcl::identity::NodeIdentity;
-use crate::ros::rcl::node::{RosNode, ShutdownSignals, runtime};
+use crate::ros::rcl::node::RosNode;
 use crate::ros::rcl::params::handles::fs;
 use crate::ros::rcl::params::{self, ParamSpec};
+use crate::ros::rcl::signals::{ShutdownSignals, runtime};
 use crate::ros::rcl::topics::{
     CLOCK, DIAGNOSTICS, FLEET_CONSTANTS, FLEET_MARKERS, FLEET_STATUS, Naming, USERS, UavTopics,
     qos_clock, qos_latched, qos_reliable,

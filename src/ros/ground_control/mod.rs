@@ -40,9 +40,10 @@ use crate::ros::msg::{
 use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::graph;
 use crate::ros::rcl::identity::NodeIdentity;
-use crate::ros::rcl::node::{RosNode, ShutdownSignals, runtime};
+use crate::ros::rcl::node::RosNode;
 use crate::ros::rcl::params::handles::gc;
 use crate::ros::rcl::params::{self, ParamSpec};
+use crate::ros::rcl::signals::{ShutdownSignals, runtime};
 use crate::ros::rcl::topics::{
     DIAGNOSTICS, FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, default_names,
     qos_latched, qos_reliable, qos_states,

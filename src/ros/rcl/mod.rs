@@ -4,11 +4,14 @@
 //! who on the graph.
 
 pub mod args;
+pub mod environment;
 pub mod graph;
 pub mod identity;
+pub mod logging;
 pub mod middleware_log;
 pub mod node;
 pub mod params;
 pub mod params_file;
 pub mod ratelimit;
+pub mod signals;
 pub mod topics;

@@ -4,9 +4,9 @@
 //! (`ground_control/mod.rs`) only feeds it messages and publishes what it
 //! returns.
 //!
-//! - [`config`]: its settings, in model units, and the epoch of a stamp.
-//! - [`readings`]: a UAV's readings, taken or refused.
-//! - [`commands`]: an epoch's decision.
+//! - `config.rs`: its settings, in model units, and the epoch of a stamp.
+//! - `readings.rs`: a UAV's readings, taken or refused.
+//! - `commands.rs`: an epoch's decision.
 
 mod commands;
 mod config;
