@@ -8,13 +8,16 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::ros::error::CdrError;
-
+mod cdr;
+mod definition;
 mod diagnostics;
 pub mod lifecycle;
 mod markers;
 mod type_hash;
 
+pub use cdr::{CDR_LE_HEADER, from_cdr, to_cdr};
+pub(crate) use definition::{DEP_HEADER, TIME_MSG, concat};
+pub use definition::{FLEET_CONSTANTS_MSG, FLEET_STATUS_MSG, MOVE_COMMAND_MSG, RosMessage};
 pub use diagnostics::{DiagnosticArray, DiagnosticStatus, KeyValue, Level};
 pub use markers::{ColorRGBA, Marker, MarkerArray, Vector3};
 pub use type_hash::{announced_type_hashes, type_hash, type_hash_user_data};
@@ -319,219 +322,6 @@ impl FleetStatus {
     pub const SERVING: u8 = 2;
     /// Battery at the threshold; out for good.
     pub const QUIT: u8 = 3;
-}
-
-/// A message type we put on a topic: its ROS name and its definition.
-pub trait RosMessage: Serialize + for<'de> Deserialize<'de> + Clone + Send + 'static {
-    /// Package, e.g. "geometry_msgs".
-    const PACKAGE: &'static str;
-    /// Type, e.g. "PoseStamped".
-    const NAME: &'static str;
-    /// The full `ros2msg` definition: the type's own `.msg` text, then each
-    /// dependency after a line of 80 `=` and `MSG: pkg/Type`.
-    fn definition() -> String;
-
-    /// "pkg/msg/Type", as rosbag2 writes it.
-    fn ros_name() -> String {
-        format!("{}/msg/{}", Self::PACKAGE, Self::NAME)
-    }
-}
-
-pub(crate) const TIME_MSG: &str = "int32 sec\nuint32 nanosec\n";
-const HEADER_MSG: &str = "builtin_interfaces/Time stamp\nstring frame_id\n";
-const POINT_MSG: &str = "float64 x\nfloat64 y\nfloat64 z\n";
-const QUATERNION_MSG: &str = "float64 x 0\nfloat64 y 0\nfloat64 z 0\nfloat64 w 1\n";
-const POSE_MSG: &str = "Point position\nQuaternion orientation\n";
-const POSE_STAMPED_MSG: &str = "std_msgs/Header header\nPose pose\n";
-const POSE_ARRAY_MSG: &str = "std_msgs/Header header\nPose[] poses\n";
-const BATTERY_STATE_MSG: &str = "\
-uint8 POWER_SUPPLY_STATUS_UNKNOWN = 0
-uint8 POWER_SUPPLY_STATUS_CHARGING = 1
-uint8 POWER_SUPPLY_STATUS_DISCHARGING = 2
-uint8 POWER_SUPPLY_STATUS_NOT_CHARGING = 3
-uint8 POWER_SUPPLY_STATUS_FULL = 4
-uint8 POWER_SUPPLY_HEALTH_UNKNOWN = 0
-uint8 POWER_SUPPLY_HEALTH_GOOD = 1
-uint8 POWER_SUPPLY_HEALTH_OVERHEAT = 2
-uint8 POWER_SUPPLY_HEALTH_DEAD = 3
-uint8 POWER_SUPPLY_HEALTH_OVERVOLTAGE = 4
-uint8 POWER_SUPPLY_HEALTH_UNSPEC_FAILURE = 5
-uint8 POWER_SUPPLY_HEALTH_COLD = 6
-uint8 POWER_SUPPLY_HEALTH_WATCHDOG_TIMER_EXPIRE = 7
-uint8 POWER_SUPPLY_HEALTH_SAFETY_TIMER_EXPIRE = 8
-uint8 POWER_SUPPLY_TECHNOLOGY_UNKNOWN = 0
-uint8 POWER_SUPPLY_TECHNOLOGY_NIMH = 1
-uint8 POWER_SUPPLY_TECHNOLOGY_LION = 2
-uint8 POWER_SUPPLY_TECHNOLOGY_LIPO = 3
-uint8 POWER_SUPPLY_TECHNOLOGY_LIFE = 4
-uint8 POWER_SUPPLY_TECHNOLOGY_NICD = 5
-uint8 POWER_SUPPLY_TECHNOLOGY_LIMN = 6
-uint8 POWER_SUPPLY_TECHNOLOGY_TERNARY = 7
-uint8 POWER_SUPPLY_TECHNOLOGY_VRLA = 8
-std_msgs/Header header
-float32 voltage
-float32 temperature
-float32 current
-float32 charge
-float32 capacity
-float32 design_capacity
-float32 percentage
-uint8 power_supply_status
-uint8 power_supply_health
-uint8 power_supply_technology
-bool present
-float32[] cell_voltage
-float32[] cell_temperature
-string location
-string serial_number
-";
-const FLOAT64_MSG: &str = "float64 data\n";
-const CLOCK_MSG: &str = "builtin_interfaces/Time clock\n";
-
-/// `msg/MoveCommand.msg`, the file a ROS 2 user builds.
-pub const MOVE_COMMAND_MSG: &str = include_str!("../../../msg/msg/MoveCommand.msg");
-/// `msg/FleetConstants.msg`, the file a ROS 2 user builds.
-pub const FLEET_CONSTANTS_MSG: &str = include_str!("../../../msg/msg/FleetConstants.msg");
-/// `msg/FleetStatus.msg`, the file a ROS 2 user builds.
-pub const FLEET_STATUS_MSG: &str = include_str!("../../../msg/msg/FleetStatus.msg");
-
-pub(crate) fn concat(own: &str, deps: &[(&str, &str)]) -> String {
-    let mut s = own.to_string();
-    for (name, text) in deps {
-        if !s.ends_with('\n') {
-            s.push('\n');
-        }
-        s.push_str(&"=".repeat(80));
-        s.push_str("\nMSG: ");
-        s.push_str(name);
-        s.push('\n');
-        s.push_str(text);
-    }
-    s
-}
-
-pub(crate) const DEP_HEADER: [(&str, &str); 2] = [
-    ("std_msgs/Header", HEADER_MSG),
-    ("builtin_interfaces/Time", TIME_MSG),
-];
-
-impl RosMessage for PoseStamped {
-    const PACKAGE: &'static str = "geometry_msgs";
-    const NAME: &'static str = "PoseStamped";
-    fn definition() -> String {
-        concat(
-            POSE_STAMPED_MSG,
-            &[
-                DEP_HEADER[0],
-                DEP_HEADER[1],
-                ("geometry_msgs/Pose", POSE_MSG),
-                ("geometry_msgs/Point", POINT_MSG),
-                ("geometry_msgs/Quaternion", QUATERNION_MSG),
-            ],
-        )
-    }
-}
-
-impl RosMessage for PoseArray {
-    const PACKAGE: &'static str = "geometry_msgs";
-    const NAME: &'static str = "PoseArray";
-    fn definition() -> String {
-        concat(
-            POSE_ARRAY_MSG,
-            &[
-                DEP_HEADER[0],
-                DEP_HEADER[1],
-                ("geometry_msgs/Pose", POSE_MSG),
-                ("geometry_msgs/Point", POINT_MSG),
-                ("geometry_msgs/Quaternion", QUATERNION_MSG),
-            ],
-        )
-    }
-}
-
-impl RosMessage for BatteryState {
-    const PACKAGE: &'static str = "sensor_msgs";
-    const NAME: &'static str = "BatteryState";
-    fn definition() -> String {
-        concat(BATTERY_STATE_MSG, &DEP_HEADER)
-    }
-}
-
-impl RosMessage for Float64 {
-    const PACKAGE: &'static str = "std_msgs";
-    const NAME: &'static str = "Float64";
-    fn definition() -> String {
-        FLOAT64_MSG.to_string()
-    }
-}
-
-impl RosMessage for Clock {
-    const PACKAGE: &'static str = "rosgraph_msgs";
-    const NAME: &'static str = "Clock";
-    fn definition() -> String {
-        concat(CLOCK_MSG, &DEP_HEADER[1..])
-    }
-}
-
-impl RosMessage for MoveCommand {
-    const PACKAGE: &'static str = "uavreg_msgs";
-    const NAME: &'static str = "MoveCommand";
-    fn definition() -> String {
-        concat(MOVE_COMMAND_MSG, &DEP_HEADER)
-    }
-}
-
-impl RosMessage for FleetConstants {
-    const PACKAGE: &'static str = "uavreg_msgs";
-    const NAME: &'static str = "FleetConstants";
-    fn definition() -> String {
-        concat(FLEET_CONSTANTS_MSG, &DEP_HEADER)
-    }
-}
-
-impl RosMessage for FleetStatus {
-    const PACKAGE: &'static str = "uavreg_msgs";
-    const NAME: &'static str = "FleetStatus";
-    fn definition() -> String {
-        concat(FLEET_STATUS_MSG, &DEP_HEADER)
-    }
-}
-
-/// The 4-byte encapsulation header of little-endian plain CDR.
-pub const CDR_LE_HEADER: [u8; 4] = [0x00, 0x01, 0x00, 0x00];
-
-/// `msg` as a serialised CDR payload (encapsulation header included), as it
-/// travels in a DDS DATA submessage and is stored in a rosbag2 file.
-pub fn to_cdr<M: Serialize>(msg: &M) -> Result<Vec<u8>, CdrError> {
-    let body = ros2_client::dds::rustdds::cdr_encoding::to_vec::<M, byteorder::LittleEndian>(msg)
-        .map_err(|e| CdrError(format!("CDR serialisation failed: {e}")))?;
-    let mut out = Vec::with_capacity(body.len() + 4);
-    out.extend_from_slice(&CDR_LE_HEADER);
-    out.extend_from_slice(&body);
-    Ok(out)
-}
-
-/// Reads a CDR payload (encapsulation header included; little or big endian).
-pub fn from_cdr<M: for<'de> Deserialize<'de>>(bytes: &[u8]) -> Result<M, CdrError> {
-    use ros2_client::dds::rustdds::cdr_encoding::from_bytes;
-    if bytes.len() < 4 {
-        return Err(CdrError(format!(
-            "CDR payload of {} bytes has no header",
-            bytes.len()
-        )));
-    }
-    let (body, rep) = (&bytes[4..], [bytes[0], bytes[1]]);
-    let r = match rep {
-        [0x00, 0x01] => from_bytes::<M, byteorder::LittleEndian>(body),
-        [0x00, 0x00] => from_bytes::<M, byteorder::BigEndian>(body),
-        other => {
-            return Err(CdrError(format!(
-                "unsupported CDR representation {other:02x?}"
-            )));
-        }
-    };
-    r.map(|(m, _)| m)
-        .map_err(|e| CdrError(format!("CDR deserialisation failed: {e}")))
 }
 
 #[cfg(test)]

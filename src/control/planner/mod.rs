@@ -41,6 +41,13 @@ use crate::model::energy::EnergyModel;
 use crate::model::users::{Crowd, SpotMotion};
 use crate::model::{AccessModel, Point};
 
+mod change;
+mod handover_targets;
+mod sweep;
+
+use change::next_change;
+use sweep::{next_to_quit, sweep_step};
+
 /// A serving set and a user snapshot.
 type PlanKey = (Vec<bool>, usize);
 /// Target of each UAV of a set, by UAV index.
@@ -166,114 +173,38 @@ impl Planner {
         self
     }
 
-    /// Before a join: the targets of the set serving now (the handover's
-    /// waiting placement, matched to them) and of the set after the join
-    /// (the same UAVs to the serving placement, the joiner last), cached
-    /// like any other targets.
-    fn prepare_handover(
-        &mut self,
+    /// The users forecast from the users now, when forecasting.
+    fn forecast_users(&self, view: &View<'_>) -> Option<Crowd> {
+        match &self.forecast {
+            Forecast::Off => None,
+            Forecast::Motion(m) => Some(m.crowd_seen(view.users, view.epoch)),
+            Forecast::CrowdMotion => view
+                .config
+                .crowd
+                .spot_motion()
+                .map(|m| m.crowd_seen(view.users, view.epoch)),
+        }
+    }
+
+    /// Which set to place, over which users' epoch: the post-change set
+    /// within `lead` of a lineup change, else the next snapshot within
+    /// `lead` of a user move, else now.
+    fn placement(
+        &self,
         view: &View<'_>,
         now: &[bool],
         change: &Option<(u32, Vec<bool>)>,
-    ) {
-        let Some((tc, after)) = change else { return };
-        let joiners: Vec<usize> = (0..after.len()).filter(|&i| after[i] && !now[i]).collect();
-        let pre = (now.to_vec(), self.users_key(view, view.epoch));
-        let post = (after.clone(), self.users_key(view, *tc));
-        if joiners.len() != 1 || self.cache.contains_key(&pre) || self.cache.contains_key(&post) {
-            return;
-        }
-        let p = &view.config.params;
-        self.load_users(view, *tc);
-        let access = self.access.get_or_insert_with(|| AccessModel::new(p));
-        let idx: Vec<usize> = (0..now.len()).filter(|&i| now[i] && after[i]).collect();
-        if idx.len() + 1 != after.iter().filter(|a| **a).count() || idx.is_empty() {
-            return;
-        }
-        let h = handover(
-            access,
-            &self.users,
-            idx.len(),
-            p.area_side,
-            p.d_max,
-            &HandoverSearch::default(),
-        );
-        if h.wait.len() != idx.len() {
-            return;
-        }
-        let here: Vec<Point> = idx.iter().map(|&i| view.uavs[i].pos).collect();
-        let slot = assign(&here, &h.wait);
-        let wait: Targets = idx
-            .iter()
-            .zip(&slot)
-            .map(|(&i, &k)| (i, h.wait[k]))
-            .collect();
-        let mut serve: Targets = idx
-            .iter()
-            .zip(&slot)
-            .map(|(&i, &k)| (i, h.serve[k]))
-            .collect();
-        serve.push((joiners[0], h.serve[idx.len()]));
-        serve.sort_by_key(|(i, _)| *i);
-        self.cache.insert(pre, wait);
-        self.cache.insert(post, serve);
-    }
-
-    /// The sweep axis for UAV `i` placed at `targets` over the users of
-    /// `users_epoch`: of 7 directions (k·π/8, k = 1..7), the one whose two
-    /// sweep ends (±d_max/2) inside the area keep the most users served at the
-    /// worse end. The east–west axis (k = 0) is left out: flying east is
-    /// α = 0 ≡ 2π, where the actor's α = π(a + 1) needs a saturated tanh
-    /// (a = ±1), and an actor imitating an east–west sweep did not learn it
-    /// (quit-n6: imitation loss 0.30, the sweeper hovered).
-    fn axis_for(
-        &mut self,
-        view: &View<'_>,
-        set: &[bool],
-        users_epoch: u32,
-        targets: &Targets,
-        i: usize,
-    ) -> Point {
-        let key = ((set.to_vec(), self.users_key(view, users_epoch)), i);
-        if let Some(a) = self.axes.get(&key) {
-            return *a;
-        }
-        let p = &view.config.params;
-        self.load_users(view, users_epoch);
-        let access = self.access.get_or_insert_with(|| AccessModel::new(p));
-        let half = p.d_max / 2.0;
-        let centre = targets.iter().find(|(j, _)| *j == i).map(|(_, q)| *q);
-        let mut best = (i64::MIN, Point::new(1.0, 0.0));
-        if let Some(q) = centre {
-            let mut eval = crate::model::Evaluator::new();
-            for k in 1..8 {
-                let ang = std::f64::consts::PI * f64::from(k) / 8.0;
-                let u = Point::new(ang.cos(), ang.sin());
-                let ends = [
-                    Point::new(q.x + half * u.x, q.y + half * u.y),
-                    Point::new(q.x - half * u.x, q.y - half * u.y),
-                ];
-                if !ends.iter().all(|e| e.inside_square(p.area_side)) {
-                    continue;
-                }
-                let worst = ends
-                    .iter()
-                    .map(|e| {
-                        let pos: Vec<Point> = targets
-                            .iter()
-                            .map(|(j, t)| if *j == i { *e } else { *t })
-                            .collect();
-                        eval.served(access, &pos, &self.users) as i64
-                    })
-                    .min()
-                    .unwrap_or(0);
-                if worst > best.0 {
-                    best = (worst, u);
-                }
+    ) -> (Vec<bool>, u32) {
+        let t = view.epoch;
+        match (change, self.schedule(view)) {
+            (Some((tc, after)), _) if *tc <= t + self.lead => (after.clone(), *tc),
+            (_, None) => (now.to_vec(), t),
+            (_, Some(crowd)) => {
+                let soon =
+                    (t + 1..=t + self.lead).find(|&e| crowd.snapshot_at(e) != crowd.snapshot_at(t));
+                (now.to_vec(), soon.unwrap_or(t))
             }
         }
-        self.axes.insert(key, best.1);
-        best.1
     }
 
     /// Targets for the UAVs of `set` over the users of `users_epoch`,
@@ -303,51 +234,6 @@ impl Planner {
     }
 }
 
-/// The serving set after the next lineup change and the epoch of that change,
-/// as predicted at `view` (quits at `costs[i]` unit·s per slot).
-fn next_change(view: &View<'_>, costs: &[f64], observed: bool) -> Option<(u32, Vec<bool>)> {
-    let p = &view.config.params;
-    let t = view.epoch;
-    // Observed, the battery may come as a float32 fraction (ROS's
-    // BatteryState): a quit due exactly at a slot boundary must not move by
-    // its rounding (about 1e-5 slot at E_cap = 2000).
-    let tol = if observed { 1e-3 } else { 1e-9 };
-    let climb_slots = |alt: f64| {
-        ((p.altitude - alt) / p.climb_per_slot - 1e-9)
-            .ceil()
-            .max(1.0) as u32
-    };
-    let when: Vec<Option<u32>> = view
-        .uavs
-        .iter()
-        .zip(costs)
-        .map(|(u, &cost)| match u.status {
-            Status::Serving => {
-                Some(t + ((u.energy - p.e_thre) / cost - tol).ceil().max(1.0) as u32)
-            }
-            Status::Ascending => Some(t + climb_slots(u.altitude)),
-            Status::Waiting if observed => None,
-            Status::Waiting => u.launch.map(|l| l + climb_slots(p.h_min)),
-            Status::Quit => None,
-        })
-        .collect();
-    let t_next = when.iter().flatten().copied().min()?;
-    if t_next > p.horizon {
-        return None;
-    }
-    let after = view
-        .uavs
-        .iter()
-        .zip(&when)
-        .map(|(u, w)| match u.status {
-            Status::Serving => *w != Some(t_next),
-            Status::Ascending | Status::Waiting => *w == Some(t_next),
-            Status::Quit => false,
-        })
-        .collect();
-    Some((t_next, after))
-}
-
 impl Controller for Planner {
     fn name(&self) -> String {
         if self.forecast != Forecast::Off {
@@ -368,15 +254,7 @@ impl Controller for Planner {
 
     fn act(&mut self, view: &View<'_>) -> Vec<Move> {
         let p = &view.config.params;
-        self.seen = match &self.forecast {
-            Forecast::Off => None,
-            Forecast::Motion(m) => Some(m.crowd_seen(view.users, view.epoch)),
-            Forecast::CrowdMotion => view
-                .config
-                .crowd
-                .spot_motion()
-                .map(|m| m.crowd_seen(view.users, view.epoch)),
-        };
+        self.seen = self.forecast_users(view);
         let energy = EnergyModel::new(p);
         let hover = energy.slot(0.0);
         let now: Vec<bool> = view
@@ -388,19 +266,7 @@ impl Controller for Planner {
         // The next UAV to quit (within the horizon, at hover consumption)
         // sweeps, when sweeping; its quit then comes at the sweep's cost.
         let sweeper = if self.sweep {
-            view.uavs
-                .iter()
-                .enumerate()
-                .filter(|(_, u)| u.status == Status::Serving)
-                .map(|(i, u)| {
-                    (
-                        i,
-                        t + ((u.energy - p.e_thre) / hover).ceil().max(1.0) as u32,
-                    )
-                })
-                .filter(|&(_, q)| q <= p.horizon)
-                .min_by_key(|&(_, q)| q)
-                .map(|(i, _)| i)
+            next_to_quit(view, hover)
         } else {
             None
         };
@@ -417,18 +283,7 @@ impl Controller for Planner {
         if self.handover {
             self.prepare_handover(view, &now, &change);
         }
-        // Which set to place, over which users: the post-change set within
-        // `lead` of a lineup change, else the next snapshot within `lead` of a
-        // user move, else now.
-        let (set, users_epoch) = match (&change, self.schedule(view)) {
-            (Some((tc, after)), _) if *tc <= t + self.lead => (after.clone(), *tc),
-            (_, None) => (now.clone(), t),
-            (_, Some(crowd)) => {
-                let soon =
-                    (t + 1..=t + self.lead).find(|&e| crowd.snapshot_at(e) != crowd.snapshot_at(t));
-                (now.clone(), soon.unwrap_or(t))
-            }
-        };
+        let (set, users_epoch) = self.placement(view, &now, &change);
         let targets = self.targets_for(view, &set, users_epoch);
         // The sweeper sweeps around its place in the current set until it
         // quits, even while the others already head for theirs after it.
@@ -465,24 +320,6 @@ impl Controller for Planner {
                 target.map_or(Move::HOVER, |q| fly_toward(u.pos, q, p.d_max))
             })
             .collect()
-    }
-}
-
-/// One slot of a sweep across `centre` along `axis` between the ends
-/// centre ± d_max/2: from the + half of the sweep (the side of the
-/// perpendicular through `centre` that the + end is on) to the − end,
-/// otherwise to the + end. The rule only looks at which side `pos` is on, so
-/// a UAV a little off the line or past an end (exploration noise, an actor
-/// imitating it) still gets a consistent label: fly to the far end.
-fn sweep_step(pos: Point, centre: Point, axis: Point, d_max: f64) -> Move {
-    let half = d_max / 2.0;
-    let along = (pos.x - centre.x) * axis.x + (pos.y - centre.y) * axis.y;
-    let plus = Point::new(centre.x + half * axis.x, centre.y + half * axis.y);
-    let minus = Point::new(centre.x - half * axis.x, centre.y - half * axis.y);
-    if along > 1e-9 {
-        fly_toward(pos, minus, d_max)
-    } else {
-        fly_toward(pos, plus, d_max)
     }
 }
 

@@ -21,6 +21,11 @@ use crate::model::users::Crowd;
 use crate::model::{Params, Point};
 use crate::policy::{Policy, Schedule, Stage, Until};
 
+mod seen;
+mod slots;
+
+pub use seen::Seen;
+
 /// One fleet UAV as the schedule sees it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Member {
@@ -189,49 +194,6 @@ impl Runner {
         std::mem::take(&mut self.warnings)
     }
 
-    /// The fleet indices filling `stage`'s slots for the fleet `members`.
-    pub fn fill(&self, stage: &Stage, members: &[Member]) -> Result<Vec<usize>, SlotError> {
-        if let Rule::Identity = self.rule {
-            return if members.len() == stage.len() {
-                Ok((0..stage.len()).collect())
-            } else {
-                Err(SlotError(format!(
-                    "{} drives {} UAVs but the fleet has {}",
-                    stage.label(),
-                    stage.len(),
-                    members.len()
-                )))
-            };
-        }
-        if let Some(names) = &stage.slots {
-            return names
-                .iter()
-                .map(|n| {
-                    self.names
-                        .iter()
-                        .position(|m| m == n)
-                        .ok_or_else(|| SlotError(format!("unknown UAV `{n}`")))
-                })
-                .collect();
-        }
-        fill_by_rule(stage, members).ok_or_else(|| {
-            let count = |s: Status| members.iter().filter(|m| m.status == s).count();
-            SlotError(format!(
-                "{} drives {} UAVs{}, but the fleet has {} serving, {} ascending and {} waiting",
-                stage.label(),
-                stage.len(),
-                if stage.joiner.is_some() {
-                    " (one of them joining)"
-                } else {
-                    ""
-                },
-                count(Status::Serving),
-                count(Status::Ascending),
-                count(Status::Waiting)
-            ))
-        })
-    }
-
     /// Starts stage `k` at `epoch`, if its slots can be filled.
     fn start(&mut self, k: usize, epoch: u32, members: &[Member]) -> bool {
         match self.fill(&self.stages[k], members) {
@@ -330,137 +292,6 @@ impl Runner {
         }
         out
     }
-}
-
-impl Runner {
-    /// Stage `k`'s residual policy on the UAVs in `slots`, over the users
-    /// seen ([`Runner::see`]).
-    fn residual_moves(
-        &mut self,
-        k: usize,
-        epoch: u32,
-        slots: &[usize],
-        members: &[Member],
-    ) -> Vec<Move> {
-        let meta = &self.stages[k].policy.meta.scenario;
-        let picked: Vec<Member> = slots.iter().map(|&i| members[i]).collect();
-        let seen = Seen::of(
-            &picked,
-            &self.users,
-            self.params.clone(),
-            meta.layout,
-            &meta.name,
-        );
-        match self.residual[k].as_mut() {
-            Some(c) => c.act(&seen.view(epoch)),
-            None => vec![Move::HOVER; slots.len()],
-        }
-    }
-}
-
-/// What a controller sees of UAVs known only by their readings (ground
-/// control): the UAVs, the users and a configuration made of the model's
-/// constants, from which a [`View`] is lent. The configuration's crowd is
-/// the users seen now; a controller that reads the future of the users
-/// (the planner without `observed`) must not be run on it.
-#[derive(Debug, Clone)]
-pub struct Seen {
-    uavs: Vec<Uav>,
-    users: Vec<Point>,
-    config: EnvConfig,
-}
-
-impl Seen {
-    /// `members` (in the controller's order) and `users` under `params`,
-    /// the state in `layout`; `name` names the configuration.
-    pub fn of(
-        members: &[Member],
-        users: &[Point],
-        params: Params,
-        layout: crate::env::StateLayout,
-        name: &str,
-    ) -> Self {
-        let uavs: Vec<Uav> = members
-            .iter()
-            .map(|m| Uav {
-                pos: m.pos,
-                energy: m.energy,
-                altitude: m.altitude,
-                status: m.status,
-                launch: None,
-                climbed: 0,
-            })
-            .collect();
-        let config = EnvConfig {
-            name: name.to_string(),
-            params,
-            crowd: Crowd::fixed(users.to_vec()),
-            uavs: uavs
-                .iter()
-                .map(|u| UavInit {
-                    pos: u.pos,
-                    energy: u.energy,
-                    launch: None,
-                })
-                .collect(),
-            layout,
-        };
-        Self {
-            uavs,
-            users: users.to_vec(),
-            config,
-        }
-    }
-
-    /// The view at `epoch`.
-    pub fn view(&self, epoch: u32) -> View<'_> {
-        View {
-            epoch,
-            uavs: &self.uavs,
-            users: &self.users,
-            config: &self.config,
-        }
-    }
-}
-
-/// docs/model.md's rule; `None` when the fleet cannot fill the slots.
-fn fill_by_rule(stage: &Stage, members: &[Member]) -> Option<Vec<usize>> {
-    let mut slots: Vec<Option<usize>> = vec![None; stage.len()];
-    let mut free: Vec<usize> = members
-        .iter()
-        .enumerate()
-        .filter(|(_, m)| m.status.is_flying())
-        .map(|(i, _)| i)
-        .collect();
-    if let Some(j) = stage.joiner {
-        let climbing = free
-            .iter()
-            .copied()
-            .find(|&i| members[i].status == Status::Ascending);
-        let joiner =
-            climbing.or_else(|| members.iter().position(|m| m.status == Status::Waiting))?;
-        free.retain(|&i| i != joiner);
-        slots[j] = Some(joiner);
-    }
-    if let Some(q) = stage.quitter {
-        let low = free
-            .iter()
-            .copied()
-            .filter(|&i| members[i].status == Status::Serving)
-            .min_by(|&a, &b| members[a].energy.total_cmp(&members[b].energy))?;
-        free.retain(|&i| i != low);
-        slots[q] = Some(low);
-    }
-    let open: Vec<usize> = (0..stage.len()).filter(|&s| slots[s].is_none()).collect();
-    if open.len() != free.len() {
-        return None;
-    }
-    let from: Vec<Point> = free.iter().map(|&i| members[i].pos).collect();
-    let targets: Vec<Point> = open.iter().map(|&s| stage.starts[s]).collect();
-    for (u, t) in assign(&from, &targets).into_iter().enumerate() {
-        slots[open[t]] = Some(free[u]);
-    }
-    slots.into_iter().collect()
 }
 
 /// A schedule as an eval controller: [`Runner`] on the environment's UAVs,
