@@ -243,7 +243,7 @@ fn fuzz_safetensors() {
         .take(4)
         .collect();
     let n = fuzz("safetensors", read_all(&paths), |b| {
-        let _ = uavreg::policy::file::weights_from_safetensors(b);
+        let _ = uavreg::policy::tensors::weights_from_safetensors(b);
     });
     assert!(n > 0);
 }

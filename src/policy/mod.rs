@@ -7,6 +7,7 @@ pub mod artifacts;
 pub mod error;
 pub mod file;
 pub mod schedule;
+pub mod tensors;
 
 pub use actor::{Actor, ActorWeights, LayerWeights, Normalization};
 pub use artifacts::Artifacts;

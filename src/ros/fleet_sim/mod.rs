@@ -31,7 +31,6 @@ use crate::ros::msg::{
     BatteryState, Clock, DiagnosticArray, FleetConstants, FleetStatus, Float64, Header,
     MarkerArray, MoveCommand, PoseArray, PoseStamped, Time,
 };
-use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::graph::{self, WriterGid, hex, participant_of};
 use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::node::RosNode;
@@ -42,6 +41,7 @@ use crate::ros::rcl::topics::{
     CLOCK, DIAGNOSTICS, FLEET_CONSTANTS, FLEET_MARKERS, FLEET_STATUS, Naming, USERS, UavTopics,
     qos_clock, qos_latched, qos_reliable,
 };
+use crate::ros::rcl::values::ToParameter;
 
 use alone::alone;
 use endpoints::Endpoints;

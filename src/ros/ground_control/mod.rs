@@ -37,7 +37,6 @@ use crate::ros::msg::{
     BatteryState, DiagnosticArray, FRAME_ID, FleetConstants, FleetStatus, Float64, MoveCommand,
     PoseArray, PoseStamped, Time,
 };
-use crate::ros::rcl::args::ToParameter;
 use crate::ros::rcl::graph;
 use crate::ros::rcl::identity::NodeIdentity;
 use crate::ros::rcl::node::RosNode;
@@ -48,6 +47,7 @@ use crate::ros::rcl::topics::{
     DIAGNOSTICS, FLEET_CONSTANTS, FLEET_STATUS, Naming, USERS, UavTopics, default_names,
     qos_latched, qos_reliable, qos_states,
 };
+use crate::ros::rcl::values::ToParameter;
 
 use control::Control;
 use endpoints::{Endpoints, Input};

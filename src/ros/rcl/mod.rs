@@ -15,3 +15,4 @@ pub mod params_file;
 pub mod ratelimit;
 pub mod signals;
 pub mod topics;
+pub mod values;

@@ -8,7 +8,8 @@ use std::marker::PhantomData;
 
 use super::{FLEET_SIM, GROUND_CONTROL, Kind, ParamSpec};
 use crate::ros::error::ArgsError;
-use crate::ros::rcl::args::{FromParameter, RosArgs, lookup};
+use crate::ros::rcl::args::{RosArgs, lookup};
+use crate::ros::rcl::values::FromParameter;
 
 /// The kind of parameter a Rust type reads.
 pub trait Typed: FromParameter {
