@@ -217,49 +217,16 @@ impl Env {
             };
         }
         let p = &self.config.params;
-        let side = p.area_side;
         let mut terminated = false;
         let mut lineup_changed = false;
         for (i, uav) in self.uavs.iter_mut().enumerate() {
             if !uav.status.is_flying() {
                 continue; // waiting and quit UAVs ignore their action
             }
-            // 1. Move, or cancel a move that would leave the area.
-            let m = moves
-                .get(i)
-                .copied()
-                .unwrap_or(Move::HOVER)
-                .sanitized(p.d_max);
-            let mut flown = 0.0;
-            if m.distance > 0.0 {
-                let to = uav.pos.moved(m.direction, m.distance);
-                let lo = -EDGE_TOLERANCE;
-                let hi = side + EDGE_TOLERANCE;
-                if to.x < lo || to.x > hi || to.y < lo || to.y > hi {
-                    terminated = true;
-                } else {
-                    uav.pos = Point::new(to.x.clamp(0.0, side), to.y.clamp(0.0, side));
-                    flown = m.distance;
-                }
-            }
-            // 2. Energy; a serving UAV at or below the threshold quits.
-            uav.energy -= self.energy.slot(flown);
-            if uav.status == Status::Serving && uav.energy <= p.e_thre {
-                uav.status = Status::Quit;
-                lineup_changed = true;
-            }
-            // 3. Climb; reaching H, serve.
-            if uav.status == Status::Ascending {
-                uav.climbed += 1;
-                let alt = p.h_min + f64::from(uav.climbed) * p.climb_per_slot;
-                if alt >= p.altitude - 1e-9 {
-                    uav.altitude = p.altitude;
-                    uav.status = Status::Serving;
-                    lineup_changed = true;
-                } else {
-                    uav.altitude = alt;
-                }
-            }
+            let m = moves.get(i).copied().unwrap_or(Move::HOVER);
+            let slot = fly_slot(uav, m, p, &self.energy);
+            terminated |= slot.left_area;
+            lineup_changed |= slot.lineup_changed;
         }
         // 4. Launch.
         let next = self.epoch + 1;
@@ -291,4 +258,55 @@ impl Env {
             lineup_changed,
         }
     }
+}
+
+/// What one slot did to a flying UAV.
+#[derive(Debug, Clone, Copy, Default)]
+struct SlotOutcome {
+    /// Its move would have left the area (the move is cancelled and the
+    /// episode terminates).
+    left_area: bool,
+    /// It quit or began serving.
+    lineup_changed: bool,
+}
+
+/// Steps 1–3 of docs/model.md's slot for one flying UAV: it moves (or its
+/// move is cancelled at the edge), spends the slot's energy and quits at
+/// the threshold, and climbs, serving at H.
+fn fly_slot(uav: &mut Uav, m: Move, p: &Params, energy: &EnergyModel) -> SlotOutcome {
+    let mut out = SlotOutcome::default();
+    // 1. Move, or cancel a move that would leave the area.
+    let m = m.sanitized(p.d_max);
+    let side = p.area_side;
+    let mut flown = 0.0;
+    if m.distance > 0.0 {
+        let to = uav.pos.moved(m.direction, m.distance);
+        let lo = -EDGE_TOLERANCE;
+        let hi = side + EDGE_TOLERANCE;
+        if to.x < lo || to.x > hi || to.y < lo || to.y > hi {
+            out.left_area = true;
+        } else {
+            uav.pos = Point::new(to.x.clamp(0.0, side), to.y.clamp(0.0, side));
+            flown = m.distance;
+        }
+    }
+    // 2. Energy; a serving UAV at or below the threshold quits.
+    uav.energy -= energy.slot(flown);
+    if uav.status == Status::Serving && uav.energy <= p.e_thre {
+        uav.status = Status::Quit;
+        out.lineup_changed = true;
+    }
+    // 3. Climb; reaching H, serve.
+    if uav.status == Status::Ascending {
+        uav.climbed += 1;
+        let alt = p.h_min + f64::from(uav.climbed) * p.climb_per_slot;
+        if alt >= p.altitude - 1e-9 {
+            uav.altitude = p.altitude;
+            uav.status = Status::Serving;
+            out.lineup_changed = true;
+        } else {
+            uav.altitude = alt;
+        }
+    }
+    out
 }

@@ -252,12 +252,7 @@ pub fn search_objective(
             .collect();
         let r = score_candidates(objective, start, &theta, s, g, &jobs, threads);
         episodes += r.len() as u64;
-        // Pairs (k, SC(θ+σδ_k), SC(θ−σδ_k)), the best `top` by their better side.
-        let mut pairs: Vec<(usize, f64, f64)> = (0..s.directions)
-            .map(|k| (k, r[2 * k], r[2 * k + 1]))
-            .collect();
-        pairs.sort_by(|a, b| b.1.max(b.2).total_cmp(&a.1.max(a.2)).then(a.0.cmp(&b.0)));
-        pairs.truncate(s.top);
+        let pairs = ranked_pairs(&r, s);
         let (best_i, best_r) =
             r.iter().enumerate().fold(
                 (0, f64::NEG_INFINITY),
@@ -265,23 +260,10 @@ pub fn search_objective(
                     if v > acc.1 { (i, v) } else { acc }
                 },
             );
-        let used: Vec<f64> = pairs.iter().flat_map(|p| [p.1, p.2]).collect();
-        let mean = used.iter().sum::<f64>() / used.len() as f64;
-        let sd = (used.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / used.len() as f64).sqrt();
         let mut candidates: Vec<(Vec<f32>, f64)> = Vec::new();
-        if sd > 0.0 && sd.is_finite() {
-            let mut next = theta.clone();
-            let coef = s.step * s.sigma / (pairs.len() as f64 * sd);
-            for &(k, plus, minus) in &pairs {
-                direction(s.seed, g, k, theta.len(), &mut delta);
-                let c = (coef * (plus - minus)) as f32;
-                for (t, d) in next.iter_mut().zip(&delta) {
-                    *t += c * d;
-                }
-            }
-            let sc = objective(&unflatten(start, &next));
+        if let Some(c) = step_along(objective, start, &theta, s, g, &pairs, &mut delta) {
             episodes += 1;
-            candidates.push((next, sc));
+            candidates.push(c);
         }
         if best_r > score {
             let (k, sign) = jobs[best_i];
@@ -314,6 +296,48 @@ pub fn search_objective(
         generations,
         wall_s: began.elapsed().as_secs_f64(),
     }
+}
+
+/// A generation's pairs (k, SC(θ+σδ_k), SC(θ−σδ_k)) from the scores `r`
+/// of its mirrored jobs, the best `top` by their better side (ties by k).
+fn ranked_pairs(r: &[f64], s: &SearchSettings) -> Vec<(usize, f64, f64)> {
+    let mut pairs: Vec<(usize, f64, f64)> = (0..s.directions)
+        .map(|k| (k, r[2 * k], r[2 * k + 1]))
+        .collect();
+    pairs.sort_by(|a, b| b.1.max(b.2).total_cmp(&a.1.max(a.2)).then(a.0.cmp(&b.0)));
+    pairs.truncate(s.top);
+    pairs
+}
+
+/// The step from `theta` along the `pairs`' differences, scaled by their
+/// spread (ARS), and its score; `None` when the pairs' scores do not
+/// spread.
+fn step_along(
+    objective: &Objective<'_>,
+    start: &ActorWeights,
+    theta: &[f32],
+    s: &SearchSettings,
+    g: u64,
+    pairs: &[(usize, f64, f64)],
+    delta: &mut Vec<f32>,
+) -> Option<(Vec<f32>, f64)> {
+    let used: Vec<f64> = pairs.iter().flat_map(|p| [p.1, p.2]).collect();
+    let mean = used.iter().sum::<f64>() / used.len() as f64;
+    let sd = (used.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / used.len() as f64).sqrt();
+    if !(sd > 0.0 && sd.is_finite()) {
+        return None;
+    }
+    let mut next = theta.to_vec();
+    let coef = s.step * s.sigma / (pairs.len() as f64 * sd);
+    for &(k, plus, minus) in pairs {
+        direction(s.seed, g, k, theta.len(), delta);
+        let c = (coef * (plus - minus)) as f32;
+        for (t, d) in next.iter_mut().zip(delta.iter()) {
+            *t += c * d;
+        }
+    }
+    let sc = objective(&unflatten(start, &next));
+    Some((next, sc))
 }
 
 #[cfg(test)]

@@ -119,36 +119,14 @@ impl Params {
 
     /// Checks every field against its physical range.
     pub fn validate(&self) -> Result<(), ParamError> {
-        fn positive(field: &'static str, v: f64) -> Result<(), ParamError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(ParamError {
-                    field,
-                    reason: format!("must be a finite number > 0 (got {v})"),
-                })
-            }
-        }
-        fn non_negative(field: &'static str, v: f64) -> Result<(), ParamError> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(ParamError {
-                    field,
-                    reason: format!("must be a finite number >= 0 (got {v})"),
-                })
-            }
-        }
-        fn finite(field: &'static str, v: f64) -> Result<(), ParamError> {
-            if v.is_finite() {
-                Ok(())
-            } else {
-                Err(ParamError {
-                    field,
-                    reason: format!("must be finite (got {v})"),
-                })
-            }
-        }
+        self.check_geometry()?;
+        self.check_radio()?;
+        self.check_flight_and_energy()?;
+        self.check_episode()
+    }
+
+    /// The area, the serving altitude, the cone and the flight limits.
+    fn check_geometry(&self) -> Result<(), ParamError> {
         positive("unit_m", self.unit_m)?;
         positive("area_side", self.area_side)?;
         positive("altitude", self.altitude)?;
@@ -172,6 +150,11 @@ impl Params {
                 ),
             });
         }
+        Ok(())
+    }
+
+    /// The carrier, the link budget and the resource blocks.
+    fn check_radio(&self) -> Result<(), ParamError> {
         positive("carrier_hz", self.carrier_hz)?;
         positive("speed_of_light", self.speed_of_light)?;
         finite("los_excess_db", self.los_excess_db)?;
@@ -185,6 +168,12 @@ impl Params {
         }
         positive("rb_bandwidth_hz", self.rb_bandwidth_hz)?;
         positive("rate_bps", self.rate_bps)?;
+        Ok(())
+    }
+
+    /// The propulsion power's constants, the slot, the move time and the
+    /// battery.
+    fn check_flight_and_energy(&self) -> Result<(), ParamError> {
         positive("weight_n", self.weight_n)?;
         positive("air_density", self.air_density)?;
         positive("rotor_area_m2", self.rotor_area_m2)?;
@@ -222,6 +211,11 @@ impl Params {
                 ),
             });
         }
+        Ok(())
+    }
+
+    /// The reward's exponent and the horizon.
+    fn check_episode(&self) -> Result<(), ParamError> {
         positive("beta", self.beta)?;
         if self.horizon == 0 || self.horizon > 100_000 {
             return Err(ParamError {
@@ -230,5 +224,41 @@ impl Params {
             });
         }
         Ok(())
+    }
+}
+
+/// `Ok` when `v` is finite and above zero; the error names `field`.
+fn positive(field: &'static str, v: f64) -> Result<(), ParamError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError {
+            field,
+            reason: format!("must be a finite number > 0 (got {v})"),
+        })
+    }
+}
+
+/// `Ok` when `v` is finite and not below zero.
+fn non_negative(field: &'static str, v: f64) -> Result<(), ParamError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(ParamError {
+            field,
+            reason: format!("must be a finite number >= 0 (got {v})"),
+        })
+    }
+}
+
+/// `Ok` when `v` is finite.
+fn finite(field: &'static str, v: f64) -> Result<(), ParamError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(ParamError {
+            field,
+            reason: format!("must be finite (got {v})"),
+        })
     }
 }

@@ -31,6 +31,24 @@ impl Control<'_> {
     pub(super) fn diagnostics(&self, since: &mut Since) -> DiagnosticArray {
         let fqn = self.ros.node.fully_qualified_name();
         let node = fqn.trim_start_matches('/');
+        let mut status = self.uav_statuses(node);
+        status.push(self.controller_status(node, since));
+        let r = &self.report;
+        *since = Since {
+            timeouts: r.timeouts,
+            decisions: r.decisions,
+        };
+        DiagnosticArray {
+            header: Header {
+                stamp: Time::from_nanos(self.ros.node.time_now().to_nanos()),
+                frame_id: String::new(),
+            },
+            status,
+        }
+    }
+
+    /// One status per UAV: its readings' freshness and its battery.
+    fn uav_statuses(&self, node: &str) -> Vec<DiagnosticStatus> {
         let c = self.decider.config();
         let now = self
             .decider
@@ -68,6 +86,13 @@ impl Control<'_> {
             }
             status.push(s);
         }
+        status
+    }
+
+    /// The controller's status: its lifecycle state, who is in charge, and
+    /// how its decisions went since the last report (`since`).
+    fn controller_status(&self, node: &str, since: &Since) -> DiagnosticStatus {
+        let c = self.decider.config();
         let r = &self.report;
         let guard = self.decider.guard_in_charge();
         let in_charge = match guard {
@@ -110,35 +135,22 @@ impl Control<'_> {
         } else {
             (Level::Ok, "the policy decides".to_string())
         };
-        status.push(
-            DiagnosticStatus::new(level, &name(node, "controller"), "", &message)
-                .value("lifecycle state", self.life.state().label)
-                .value("in charge", in_charge)
-                .value("guard", guard.map_or("off", |_| "on"))
-                .value("epochs decided", r.decisions)
-                .value(
-                    "last decided epoch",
-                    self.decider
-                        .decided()
-                        .map_or("none".into(), |e| e.to_string()),
-                )
-                .value(
-                    "last decision time (ms)",
-                    last_ms.map_or("none".into(), |ms| format!("{ms:.2}")),
-                )
-                .value("decided on the timeout", r.timeouts)
-                .value("readings dropped", r.dropped),
-        );
-        *since = Since {
-            timeouts: r.timeouts,
-            decisions: r.decisions,
-        };
-        DiagnosticArray {
-            header: Header {
-                stamp: Time::from_nanos(self.ros.node.time_now().to_nanos()),
-                frame_id: String::new(),
-            },
-            status,
-        }
+        DiagnosticStatus::new(level, &name(node, "controller"), "", &message)
+            .value("lifecycle state", self.life.state().label)
+            .value("in charge", in_charge)
+            .value("guard", guard.map_or("off", |_| "on"))
+            .value("epochs decided", r.decisions)
+            .value(
+                "last decided epoch",
+                self.decider
+                    .decided()
+                    .map_or("none".into(), |e| e.to_string()),
+            )
+            .value(
+                "last decision time (ms)",
+                last_ms.map_or("none".into(), |ms| format!("{ms:.2}")),
+            )
+            .value("decided on the timeout", r.timeouts)
+            .value("readings dropped", r.dropped)
     }
 }

@@ -101,6 +101,18 @@ impl Endpoints {
         names: &'a [String],
         frame_id: &'a str,
     ) -> futures::stream::SelectAll<BoxStream<'a, Input>> {
+        let mut streams = self.uav_inputs(names, frame_id);
+        streams.extend(self.fleet_inputs(frame_id));
+        select_all(streams)
+    }
+
+    /// Each UAV's pose, battery and altitude readings (a pose in another
+    /// frame refused).
+    fn uav_inputs<'a>(
+        &'a self,
+        names: &'a [String],
+        frame_id: &'a str,
+    ) -> Vec<BoxStream<'a, Input>> {
         let mut streams: Vec<BoxStream<'_, Input>> = Vec::new();
         for (k, s) in self.poses.iter().enumerate() {
             let s = s.async_stream().map(move |r| {
@@ -148,6 +160,13 @@ impl Endpoints {
             });
             streams.push(s.boxed());
         }
+        streams
+    }
+
+    /// The fleet's status, users, constants and diagnostics, and the
+    /// lifecycle calls.
+    fn fleet_inputs<'a>(&'a self, frame_id: &'a str) -> Vec<BoxStream<'a, Input>> {
+        let mut streams: Vec<BoxStream<'_, Input>> = Vec::new();
         let status = self.status.async_stream().map(move |r| {
             Input::Status(
                 r.map(|(m, i)| (m, i.publisher_gid()))
@@ -195,6 +214,6 @@ impl Endpoints {
         for calls in self.lifecycle.calls() {
             streams.push(calls.map(Input::Lifecycle).boxed());
         }
-        select_all(streams)
+        streams
     }
 }

@@ -199,26 +199,11 @@ impl Decider {
         if uav >= self.held.len() {
             return Err(bad("no such UAV".into()));
         }
-        let (epoch, ns) = match stamp {
-            Some(stamp) => {
-                let secs = stamp
-                    .to_secs()
-                    .ok_or_else(|| bad(format!("stamp nanosec {} out of range", stamp.nanosec)))?;
-                if secs < 0.0 {
-                    return Err(bad(format!("negative stamp {secs} s")));
-                }
-                (epoch_of(secs, c.epoch_period), stamp.to_nanos())
-            }
-            None => {
-                let next = self.decided.map_or(0, |d| d.saturating_add(1));
-                let newest = self.held[uav].newest_epoch().unwrap_or(0);
-                (next.max(newest).max(self.start.unwrap_or(0)), i64::MIN)
-            }
-        };
-        let side_m = c.area_side * c.unit_m;
-        let tol = 1e-6 * c.unit_m;
-        let in_range = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo - tol && v <= hi + tol;
-        let max_alt_m = c.max_altitude * c.unit_m;
+        let (epoch, ns) = self.reading_epoch(uav, stamp).map_err(bad)?;
+        if let Some(why) = self.out_of_range(&reading) {
+            return Err(bad(why));
+        }
+        let c = &self.config;
         let held = &mut self.held[uav];
         let k = reading.kind();
         let fresh = (ns == i64::MIN || ns >= held.stamp_ns[k])
@@ -227,19 +212,11 @@ impl Decider {
                 1 => held.energy.is_none_or(|p| p.0 <= epoch),
                 _ => held.altitude.is_none_or(|p| p.0 <= epoch),
             };
+        if !fresh {
+            return Ok(Ingest::Old);
+        }
         match reading {
-            Reading::Pose { x, y, z } => {
-                if !in_range(x, 0.0, side_m) || !in_range(y, 0.0, side_m) {
-                    return Err(bad(format!(
-                        "position ({x}, {y}) m is not inside [0, {side_m}]²"
-                    )));
-                }
-                if !in_range(z, 0.0, max_alt_m) {
-                    return Err(bad(format!("z = {z} m is not in [0, {max_alt_m}]")));
-                }
-                if !fresh {
-                    return Ok(Ingest::Old);
-                }
+            Reading::Pose { x, y, .. } => {
                 let p = Point::new(
                     (x / c.unit_m).clamp(0.0, c.area_side),
                     (y / c.unit_m).clamp(0.0, c.area_side),
@@ -247,14 +224,7 @@ impl Decider {
                 held.pose = Some((epoch, p));
             }
             Reading::Battery { percentage } => {
-                let p = f64::from(percentage);
-                if !(p.is_finite() && (0.0..=1.0).contains(&p)) {
-                    return Err(bad(format!("percentage {percentage} is not in [0, 1]")));
-                }
-                if !fresh {
-                    return Ok(Ingest::Old);
-                }
-                let e = p * c.battery_capacity;
+                let e = f64::from(percentage) * c.battery_capacity;
                 held.energy = Some((epoch, e));
                 // The percentage is an f32: allow its rounding at E_Thre.
                 if e <= c.e_thre + f64::from(f32::EPSILON) * c.battery_capacity {
@@ -262,14 +232,6 @@ impl Decider {
                 }
             }
             Reading::Altitude { metres } => {
-                if !in_range(metres, 0.0, max_alt_m) {
-                    return Err(bad(format!(
-                        "altitude {metres} m is not in [0, {max_alt_m}]"
-                    )));
-                }
-                if !fresh {
-                    return Ok(Ingest::Old);
-                }
                 held.altitude = Some((epoch, (metres / c.unit_m).max(0.0)));
             }
         }
@@ -278,5 +240,58 @@ impl Decider {
         }
         self.start = Some(self.start.map_or(epoch, |s| s.min(epoch)));
         Ok(Ingest::Stored(epoch))
+    }
+
+    /// The epoch of a reading of `uav` and its stamp in nanoseconds
+    /// (`i64::MIN`: none): its stamp's epoch, or without a stamp the next
+    /// epoch to decide, never before what `uav` or the run already holds.
+    fn reading_epoch(&self, uav: usize, stamp: Option<Time>) -> Result<(u32, i64), String> {
+        match stamp {
+            Some(stamp) => {
+                let secs = stamp
+                    .to_secs()
+                    .ok_or_else(|| format!("stamp nanosec {} out of range", stamp.nanosec))?;
+                if secs < 0.0 {
+                    return Err(format!("negative stamp {secs} s"));
+                }
+                Ok((epoch_of(secs, self.config.epoch_period), stamp.to_nanos()))
+            }
+            None => {
+                let next = self.decided.map_or(0, |d| d.saturating_add(1));
+                let newest = self.held[uav].newest_epoch().unwrap_or(0);
+                Ok((next.max(newest).max(self.start.unwrap_or(0)), i64::MIN))
+            }
+        }
+    }
+
+    /// Why `reading` is not a reading of this fleet (off the area, above
+    /// the highest altitude, a battery fraction outside [0, 1]), if it is
+    /// not.
+    fn out_of_range(&self, reading: &Reading) -> Option<String> {
+        let c = &self.config;
+        let side_m = c.area_side * c.unit_m;
+        let tol = 1e-6 * c.unit_m;
+        let in_range = |v: f64, lo: f64, hi: f64| v.is_finite() && v >= lo - tol && v <= hi + tol;
+        let max_alt_m = c.max_altitude * c.unit_m;
+        match *reading {
+            Reading::Pose { x, y, z } => {
+                if !in_range(x, 0.0, side_m) || !in_range(y, 0.0, side_m) {
+                    return Some(format!(
+                        "position ({x}, {y}) m is not inside [0, {side_m}]²"
+                    ));
+                }
+                if !in_range(z, 0.0, max_alt_m) {
+                    return Some(format!("z = {z} m is not in [0, {max_alt_m}]"));
+                }
+                None
+            }
+            Reading::Battery { percentage } => {
+                let p = f64::from(percentage);
+                (!(p.is_finite() && (0.0..=1.0).contains(&p)))
+                    .then(|| format!("percentage {percentage} is not in [0, 1]"))
+            }
+            Reading::Altitude { metres } => (!in_range(metres, 0.0, max_alt_m))
+                .then(|| format!("altitude {metres} m is not in [0, {max_alt_m}]")),
+        }
     }
 }
