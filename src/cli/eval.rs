@@ -9,14 +9,14 @@ use serde_json::json;
 
 use super::SearchArgs;
 use crate::control::Controller;
-use crate::control::guard::{GuardConfig, Guarded};
+use crate::control::guard::{GuardConfig, Guarded, Switch as GuardSwitch};
 use crate::control::optimum::SearchConfig;
 use crate::control::passive::Passive;
 use crate::control::schedule::{ScheduleController, Switch};
 use crate::control::trained::PolicyController;
 use crate::env::{Env, default_names};
 use crate::episode::{Episode, run_episode_observed};
-use crate::measure::{episode_score, transition_gain};
+use crate::measure::{TransitionGain, episode_score, transition_gain};
 use crate::policy::file::sha256_hex;
 use crate::policy::{Policy, Schedule};
 use crate::scenario::Scenario;
@@ -204,23 +204,7 @@ pub fn run(a: Args) -> Result<()> {
     let guard = ctrl.guard_switches().to_vec();
     let switches: Option<Vec<Switch>> = scheduled.as_ref().map(|c| c.runner().switches().to_vec());
     let score = episode_score(&ep.served, p.beta, p.horizon);
-    let gain = match base {
-        None => None,
-        Some(mut passive) => {
-            let bar = super::progress::bar(horizon, "eval passive (for --compare)");
-            let pe = run_episode_observed(&mut env, &mut passive, &mut |t| {
-                bar.set_position(u64::from(t))
-            });
-            bar.finish_and_clear();
-            Some(transition_gain(
-                &pe.served,
-                &pe.changes,
-                &ep.served,
-                &ep.changes,
-                p.beta,
-            ))
-        }
-    };
+    let gain = base.map(|passive| compared_gain(&mut env, passive, &ep));
     if let Some(path) = &a.csv {
         write_csv(path, &ep, p.beta)?;
     }
@@ -237,7 +221,24 @@ pub fn run(a: Args) -> Result<()> {
     if s.draw != 0 {
         outln!(out, "draw {} of the {} family", s.draw, s.name());
     }
-    for g in &guard {
+    print_guard(&mut out, &guard)?;
+    print_text(out, s.name(), &ep, score, gain, switches)
+}
+
+/// The transition gain of `ep` over passive reaction's episode in `env`
+/// (`--compare passive`).
+fn compared_gain(env: &mut Env, mut passive: Passive, ep: &Episode) -> Option<TransitionGain> {
+    let horizon = u64::from(env.config().params.horizon);
+    let bar = super::progress::bar(horizon, "eval passive (for --compare)");
+    let pe = run_episode_observed(env, &mut passive, &mut |t| bar.set_position(u64::from(t)));
+    bar.finish_and_clear();
+    let beta = env.config().params.beta;
+    transition_gain(&pe.served, &pe.changes, &ep.served, &ep.changes, beta)
+}
+
+/// A line per guard hand-over.
+fn print_guard(mut out: impl Write, guard: &[GuardSwitch]) -> Result<()> {
+    for g in guard {
         match g.reason {
             Some(r) => outln!(
                 out,
@@ -253,7 +254,7 @@ pub fn run(a: Args) -> Result<()> {
             ),
         }
     }
-    print_text(out, s.name(), &ep, score, gain, switches)
+    Ok(())
 }
 
 type Gain = Option<Option<crate::measure::TransitionGain>>;

@@ -15,7 +15,7 @@ use crate::control::guard::Guarded;
 use crate::heldout::{DrawRow, Summary, score_draws, summarise};
 
 /// Scores `n` days from `a.seed` and prints the summary.
-pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
+pub fn run(a: &Args, n: u64, out: impl Write) -> Result<()> {
     let s = super::load(&a.scenario)?;
     let search = a.search.config();
     let seeds: Vec<u64> = (a.seed..a.seed.saturating_add(n)).collect();
@@ -42,6 +42,38 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
         &|| bar.inc(1),
     )?;
     bar.finish_and_clear();
+    let (names, tested) = controller_names(a);
+    let with_refs = with_references(&rows);
+    let sums: Vec<(Summary, Summary)> =
+        (0..names.len()).map(|k| summarise(&with_refs, k)).collect();
+    let scored = Scored {
+        names,
+        tested,
+        rows,
+        with_refs,
+        sums,
+    };
+    if a.json {
+        write_json(out, a, s.name(), n, &scored)
+    } else {
+        write_text(out, a, s.name(), n, &scored)
+    }
+}
+
+/// The days scored, per controller: the controllers tested first (then
+/// passive and planner:1), each day's row with and without the
+/// references, and each controller's summary over passive and planner:1.
+struct Scored {
+    names: Vec<String>,
+    tested: usize,
+    rows: Vec<DrawRow>,
+    with_refs: Vec<DrawRow>,
+    sums: Vec<(Summary, Summary)>,
+}
+
+/// The controllers' names in their columns' order, and how many were
+/// tested (the rest are the references, passive and planner:1).
+fn controller_names(a: &Args) -> (Vec<String>, usize) {
     let mut names = vec![a.controller.clone()];
     if a.guard {
         names.push(format!("{} (guarded)", a.controller));
@@ -49,9 +81,13 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
     names.extend(a.with.iter().cloned());
     let tested = names.len();
     names.extend(["passive".to_string(), "planner:1".to_string()]);
-    // The references are summarised as controllers too.
-    let with_refs: Vec<DrawRow> = rows
-        .iter()
+    (names, tested)
+}
+
+/// Each day's row with passive and planner:1 as two more controllers, so
+/// that the references are summarised as controllers too.
+fn with_references(rows: &[DrawRow]) -> Vec<DrawRow> {
+    rows.iter()
         .map(|r| {
             let mut scores = r.scores.clone();
             scores.extend([r.passive, r.planner]);
@@ -66,31 +102,40 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
                 ..r.clone()
             }
         })
-        .collect();
-    let sums: Vec<(Summary, Summary)> =
-        (0..names.len()).map(|k| summarise(&with_refs, k)).collect();
-    if a.json {
-        let o = json!({
-            "scenario": s.name(),
-            "seed": a.seed,
-            "draws": n,
-            "controllers": names,
-            "summary": names.iter().zip(&sums).enumerate().map(|(k, (c, (p, q)))| json!({
-                "controller": c,
-                "mean_score": mean(with_refs.iter().map(|r| r.scores[k])),
-                "vs_passive": p,
-                "vs_planner": q,
-                "worst_draw": rows.get(p.worst_at).map(|r| r.draw),
-            })).collect::<Vec<_>>(),
-            "rows": rows,
-        });
-        outln!(out, "{o}");
-        return Ok(());
-    }
+        .collect()
+}
+
+/// `--json`: the summary per controller and every day's row.
+fn write_json(mut out: impl Write, a: &Args, scenario: &str, n: u64, d: &Scored) -> Result<()> {
+    let (names, sums, rows, with_refs) = (&d.names, &d.sums, &d.rows, &d.with_refs);
+    let o = json!({
+        "scenario": scenario,
+        "seed": a.seed,
+        "draws": n,
+        "controllers": names,
+        "summary": names.iter().zip(sums).enumerate().map(|(k, (c, (p, q)))| json!({
+            "controller": c,
+            "mean_score": mean(with_refs.iter().map(|r| r.scores[k])),
+            "vs_passive": p,
+            "vs_planner": q,
+            "worst_draw": rows.get(p.worst_at).map(|r| r.draw),
+        })).collect::<Vec<_>>(),
+        "rows": rows,
+    });
+    outln!(out, "{o}");
+    Ok(())
+}
+
+/// The table: per controller its mean SC, its ratios to passive and
+/// planner:1 with 95% intervals, its share of days at or above passive
+/// and its worst day; then the guard's takeovers and the days a move left
+/// the area.
+fn write_text(mut out: impl Write, a: &Args, scenario: &str, n: u64, d: &Scored) -> Result<()> {
+    let (names, sums, rows, with_refs) = (&d.names, &d.sums, &d.rows, &d.with_refs);
     outln!(
         out,
         "{} family, {n} days (draws {}..{}): ratio of each day's SC to passive's and planner:1's",
-        s.name(),
+        scenario,
         a.seed,
         a.seed + n - 1
     );
@@ -104,7 +149,7 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
         "≥ passive",
         "worst (draw)"
     );
-    for (k, (c, (p, q))) in names.iter().zip(&sums).enumerate() {
+    for (k, (c, (p, q))) in names.iter().zip(sums).enumerate() {
         let worst_draw = rows.get(p.worst_at).map_or(0, |r| r.draw);
         outln!(
             out,
@@ -128,7 +173,7 @@ pub fn run(a: &Args, n: u64, mut out: impl Write) -> Result<()> {
             "the guard handed {total} times to passive reaction, on {days} of {n} days"
         );
     }
-    for (k, c) in names.iter().enumerate().take(tested) {
+    for (k, c) in names.iter().enumerate().take(d.tested) {
         let terminated = rows.iter().filter(|r| r.terminated[k]).count();
         if terminated > 0 {
             outln!(

@@ -10,7 +10,7 @@ use super::{Inputs, ReportError};
 use crate::control::optimum::SearchConfig;
 use crate::control::passive::Passive;
 use crate::control::planner::Planner;
-use crate::control::schedule::ScheduleController;
+use crate::control::schedule::{ScheduleController, Switch};
 use crate::env::{Env, default_names};
 use crate::episode::{Episode, run_episode};
 use crate::measure::episode_score;
@@ -67,27 +67,7 @@ pub(super) fn section(w: &mut String, inputs: &Inputs, fig: &Path) -> Result<(),
                 .collect::<Vec<_>>()
                 .join(", ")
         );
-        for s in switches {
-            let stage = &schedule.stages[s.stage];
-            let slots: Vec<&str> = s.slots.iter().map(|&i| names[i].as_str()).collect();
-            let meta = &stage.policy.meta;
-            let _ = writeln!(
-                details,
-                "| {} | `{}` | `{}` | {} | {} | {:.0} / {:.0} | {:.0} s | `{}` |",
-                s.stage + 1,
-                stage.label(),
-                stage
-                    .trained_on
-                    .file_name()
-                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
-                s.epoch,
-                slots.join(", "),
-                meta.evaluation.score,
-                meta.evaluation.passive_score,
-                meta.training.wall_time_s,
-                meta.training.command
-            );
-        }
+        stage_rows(&mut details, &schedule, switches, &names);
         let served = |label: &str, ep: &Episode| Series::per_epoch(label, &ep.served, |n| n as f64);
         let file = format!("served-{}.svg", entry.name);
         let marks: Vec<f64> = switches[1..].iter().map(|s| f64::from(s.epoch)).collect();
@@ -108,4 +88,30 @@ pub(super) fn section(w: &mut String, inputs: &Inputs, fig: &Path) -> Result<(),
     w.push_str(&details);
     w.push('\n');
     Ok(())
+}
+
+/// One row per stage the schedule ran: its policy, what it was trained on,
+/// when it started deciding and on which UAVs, and how it was made.
+fn stage_rows(details: &mut String, schedule: &Schedule, switches: &[Switch], names: &[String]) {
+    for s in switches {
+        let stage = &schedule.stages[s.stage];
+        let slots: Vec<&str> = s.slots.iter().map(|&i| names[i].as_str()).collect();
+        let meta = &stage.policy.meta;
+        let _ = writeln!(
+            details,
+            "| {} | `{}` | `{}` | {} | {} | {:.0} / {:.0} | {:.0} s | `{}` |",
+            s.stage + 1,
+            stage.label(),
+            stage
+                .trained_on
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+            s.epoch,
+            slots.join(", "),
+            meta.evaluation.score,
+            meta.evaluation.passive_score,
+            meta.training.wall_time_s,
+            meta.training.command
+        );
+    }
 }

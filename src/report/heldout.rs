@@ -148,38 +148,7 @@ pub fn section(w: &mut String, results: &Path, fig: &Path) -> Result<(), ReportE
             h.seed,
             takeover_days,
         ));
-        let file = fig.join(format!("heldout-{}.svg", e.name));
-        let sorted = |k: usize| -> Vec<(f64, f64)> {
-            let mut v: Vec<f64> = rows
-                .iter()
-                .map(|r| 100.0 * crate::heldout::ratio(r.scores[k], r.passive))
-                .collect();
-            v.sort_by(f64::total_cmp);
-            let n = v.len().max(1) as f64;
-            v.into_iter()
-                .enumerate()
-                .map(|(i, y)| (100.0 * (i as f64 + 0.5) / n, y))
-                .collect()
-        };
-        let series = [
-            Series {
-                label: "policy".into(),
-                points: sorted(0),
-                band: Vec::new(),
-            },
-            Series {
-                label: "policy, guarded".into(),
-                points: sorted(1),
-                band: Vec::new(),
-            },
-        ];
-        lines(
-            &file,
-            &format!("{}: held-out days, policy / passive", e.name),
-            "share of days (%), sorted by the ratio",
-            "SC / passive's SC (%)",
-            &series,
-        )?;
+        ratio_figure(&fig.join(format!("heldout-{}.svg", e.name)), e.name, &rows)?;
         figures.push(e.name);
     }
     let _ = writeln!(
@@ -213,5 +182,42 @@ pub fn section(w: &mut String, results: &Path, fig: &Path) -> Result<(), ReportE
     for name in figures {
         let _ = writeln!(w, "![{name}](fig/heldout-{name}.svg)\n");
     }
+    Ok(())
+}
+
+/// The figure of a family's held-out days: the policy's and the guarded
+/// policy's ratio to passive, each sorted over the days.
+fn ratio_figure(file: &Path, name: &str, rows: &[DrawRow]) -> Result<(), ReportError> {
+    let sorted = |k: usize| -> Vec<(f64, f64)> {
+        let mut v: Vec<f64> = rows
+            .iter()
+            .map(|r| 100.0 * crate::heldout::ratio(r.scores[k], r.passive))
+            .collect();
+        v.sort_by(f64::total_cmp);
+        let n = v.len().max(1) as f64;
+        v.into_iter()
+            .enumerate()
+            .map(|(i, y)| (100.0 * (i as f64 + 0.5) / n, y))
+            .collect()
+    };
+    let series = [
+        Series {
+            label: "policy".into(),
+            points: sorted(0),
+            band: Vec::new(),
+        },
+        Series {
+            label: "policy, guarded".into(),
+            points: sorted(1),
+            band: Vec::new(),
+        },
+    ];
+    lines(
+        file,
+        &format!("{name}: held-out days, policy / passive"),
+        "share of days (%), sorted by the ratio",
+        "SC / passive's SC (%)",
+        &series,
+    )?;
     Ok(())
 }

@@ -1,11 +1,13 @@
 //! APC (paper Algorithms 1 and 2): K worker threads run whole episodes
 //! with the newest actor they were handed; the host trains without pause.
 
+use std::collections::VecDeque;
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
 use std::sync::mpsc;
 use std::time::Duration;
 
+use super::RolloutState;
 use super::{Progress, Training};
 use crate::learn::error::TrainError;
 use crate::learn::replay::n_step;
@@ -17,6 +19,22 @@ struct Job {
     version: u64,
     /// The episode's noise variance, when it decays per episode.
     noise: Option<f64>,
+}
+
+/// The worker threads: a job sender per worker, the receiver of their
+/// finished episodes, and the threads.
+struct Workers {
+    jobs: Vec<mpsc::Sender<Job>>,
+    done: mpsc::Receiver<Done>,
+    handles: Vec<std::thread::JoinHandle<()>>,
+}
+
+/// The parameters last handed to workers: the weights, their actor and
+/// the learner's update count they were taken at.
+struct Handed {
+    weights: Arc<ActorWeights>,
+    actor: Arc<Actor>,
+    version: u64,
 }
 
 struct Done {
@@ -58,8 +76,75 @@ impl Training {
         } else {
             0
         };
+        let Workers {
+            jobs: job_txs,
+            done: done_rx,
+            handles,
+        } = self.spawn_workers(k, offset, resumed.as_deref());
+        let mut handed = self.handed(0)?;
+        let mut used: Vec<Arc<ActorWeights>> = vec![Arc::clone(&handed.weights); k];
+        for tx in &job_txs {
+            let _ = tx.send(self.job(&handed));
+        }
+        let mut pending: VecDeque<usize> = VecDeque::new();
+        let warm = self.cfg.warmup.max(self.cfg.batch);
+        let per_step = self.cfg.updates_per_step;
+        let stopped = loop {
+            if let Some(why) = self.out_of_budget(stop) {
+                break why;
+            }
+            let logged = self.book.log.len();
+            let allowed = per_step * self.book.steps as f64;
+            let train_now = self.replay.len() >= warm && (self.learner.updates() as f64) < allowed;
+            // Finished episodes; wait briefly for one when there is nothing
+            // to train on.
+            let mut incoming = Vec::new();
+            if !train_now && let Ok(d) = done_rx.recv_timeout(Duration::from_millis(20)) {
+                incoming.push(d);
+            }
+            incoming.extend(done_rx.try_iter());
+            let converged = self.take_episodes(incoming, &used, &mut pending, &mut *progress);
+            if converged {
+                break "converged".to_string();
+            }
+            if self.book.log.len() != logged {
+                self.checkpoint(self.worker_states(), 0.0, false)?;
+            }
+            let allowed = per_step * self.book.steps as f64;
+            let can_train = self.replay.len() >= warm;
+            // Hand fresh parameters to waiting workers once the host has
+            // caught up with the steps collected (at once before training).
+            while !pending.is_empty() && (!can_train || self.learner.updates() as f64 >= allowed) {
+                let w = pending.pop_front().expect("non-empty");
+                if handed.version != self.learner.updates() {
+                    handed = self.handed(self.learner.updates())?;
+                }
+                used[w] = Arc::clone(&handed.weights);
+                let _ = job_txs[w].send(self.job(&handed));
+            }
+            if can_train && (self.learner.updates() as f64) < allowed {
+                self.update();
+            }
+        };
+        drop(job_txs);
+        for h in handles {
+            let _ = h.join();
+        }
+        self.checkpoint(self.worker_states(), 0.0, true)?;
+        Ok(stopped)
+    }
+
+    /// Starts `k` workers, each with its own rollout seed (a resumed run's
+    /// offset by the episodes it had) and noise variance (a resumed run's
+    /// as saved).
+    fn spawn_workers(
+        &mut self,
+        k: usize,
+        offset: u64,
+        resumed: Option<&[RolloutState]>,
+    ) -> Workers {
         self.worker_noise = vec![self.cfg.noise_variance; k];
-        if let Some(r) = &resumed {
+        if let Some(r) = resumed {
             for (w, s) in r.iter().take(k).enumerate() {
                 self.worker_noise[w] = s.noise_variance;
             }
@@ -99,88 +184,63 @@ impl Training {
                 }
             }));
         }
-        drop(done_tx);
-        let mut weights = Arc::new(self.learner.actor_weights());
-        let mut actor = Arc::new(Actor::new(&weights, &self.norm)?);
-        let mut weights_version = 0;
-        let mut used: Vec<Arc<ActorWeights>> = vec![Arc::clone(&weights); k];
-        for tx in &job_txs {
-            let _ = tx.send(Job {
-                actor: Arc::clone(&actor),
-                version: 0,
-                noise: self.episode_noise(),
-            });
+        Workers {
+            jobs: job_txs,
+            done: done_rx,
+            handles,
         }
-        let mut pending: std::collections::VecDeque<usize> = Default::default();
-        let warm = self.cfg.warmup.max(self.cfg.batch);
-        let per_step = self.cfg.updates_per_step;
-        let stopped = loop {
-            if let Some(why) = self.out_of_budget(stop) {
-                break why;
+    }
+
+    /// Takes finished episodes into the replay buffer and the book (the
+    /// rest once the episode budget is spent are dropped), marking their
+    /// workers as waiting for parameters; whether the run converged.
+    fn take_episodes(
+        &mut self,
+        incoming: Vec<Done>,
+        used: &[Arc<ActorWeights>],
+        pending: &mut VecDeque<usize>,
+        progress: Progress<'_>,
+    ) -> bool {
+        let mut converged = false;
+        for d in incoming {
+            if self.book.log.len() as u64 >= self.cfg.episodes {
+                break; // over budget: the rest are not used
             }
-            let logged = self.book.log.len();
-            let allowed = per_step * self.book.steps as f64;
-            let train_now = self.replay.len() >= warm && (self.learner.updates() as f64) < allowed;
-            // Finished episodes; wait briefly for one when there is nothing
-            // to train on.
-            let mut incoming = Vec::new();
-            if !train_now && let Ok(d) = done_rx.recv_timeout(Duration::from_millis(20)) {
-                incoming.push(d);
+            for t in n_step(&d.data.transitions, self.cfg.n_step) {
+                self.replay.push(&t);
             }
-            incoming.extend(done_rx.try_iter());
-            let mut converged = false;
-            for d in incoming {
-                if self.book.log.len() as u64 >= self.cfg.episodes {
-                    break; // over budget: the rest are not used
-                }
-                for t in n_step(&d.data.transitions, self.cfg.n_step) {
-                    self.replay.push(&t);
-                }
-                converged |= self.book.episode(
-                    d.worker,
-                    d.version,
-                    &d.data,
-                    d.noise_variance,
-                    &self.learner,
-                    Some(&used[d.worker]),
-                    &mut *progress,
-                );
-                self.worker_noise[d.worker] = d.noise_variance;
-                pending.push_back(d.worker);
-            }
-            if converged {
-                break "converged".to_string();
-            }
-            if self.book.log.len() != logged {
-                self.checkpoint(self.worker_states(), 0.0, false)?;
-            }
-            let allowed = per_step * self.book.steps as f64;
-            let can_train = self.replay.len() >= warm;
-            // Hand fresh parameters to waiting workers once the host has
-            // caught up with the steps collected (at once before training).
-            while !pending.is_empty() && (!can_train || self.learner.updates() as f64 >= allowed) {
-                let w = pending.pop_front().expect("non-empty");
-                if weights_version != self.learner.updates() {
-                    weights = Arc::new(self.learner.actor_weights());
-                    actor = Arc::new(Actor::new(&weights, &self.norm)?);
-                    weights_version = self.learner.updates();
-                }
-                used[w] = Arc::clone(&weights);
-                let _ = job_txs[w].send(Job {
-                    actor: Arc::clone(&actor),
-                    version: weights_version,
-                    noise: self.episode_noise(),
-                });
-            }
-            if can_train && (self.learner.updates() as f64) < allowed {
-                self.update();
-            }
-        };
-        drop(job_txs);
-        for h in handles {
-            let _ = h.join();
+            converged |= self.book.episode(
+                d.worker,
+                d.version,
+                &d.data,
+                d.noise_variance,
+                &self.learner,
+                Some(&used[d.worker]),
+                &mut *progress,
+            );
+            self.worker_noise[d.worker] = d.noise_variance;
+            pending.push_back(d.worker);
         }
-        self.checkpoint(self.worker_states(), 0.0, true)?;
-        Ok(stopped)
+        converged
+    }
+
+    /// The learner's actor now, as handed to workers under `version`.
+    fn handed(&self, version: u64) -> Result<Handed, TrainError> {
+        let weights = Arc::new(self.learner.actor_weights());
+        let actor = Arc::new(Actor::new(&weights, &self.norm)?);
+        Ok(Handed {
+            weights,
+            actor,
+            version,
+        })
+    }
+
+    /// A worker's next episode with the parameters `h`.
+    fn job(&self, h: &Handed) -> Job {
+        Job {
+            actor: Arc::clone(&h.actor),
+            version: h.version,
+            noise: self.episode_noise(),
+        }
     }
 }

@@ -11,8 +11,9 @@ use super::{PAPER_STATIC, ReportError, Row, mean_sd, read_csv};
 use crate::heldout::t975;
 use crate::policy::Policy;
 
-/// Episodes whose returns make a Pendulum run's final return.
-const LAST: usize = 10;
+mod pendulum;
+
+use pendulum::pendulum;
 
 /// The runs `DIR/PREFIX-sSEED.EXT`, by seed.
 fn runs(dir: &Path, prefix: &str, ext: &str) -> Vec<(u64, PathBuf)> {
@@ -33,15 +34,6 @@ fn runs(dir: &Path, prefix: &str, ext: &str) -> Vec<(u64, PathBuf)> {
         .collect();
     out.sort();
     out
-}
-
-/// A Pendulum run's returns, episode by episode.
-fn returns(path: &Path) -> Vec<f64> {
-    read_csv(path)
-        .unwrap_or_default()
-        .iter()
-        .filter_map(|r| r.get(1)?.parse().ok())
-        .collect()
 }
 
 /// Mean and, with two seeds or more, the 95% t-interval's half-width.
@@ -89,90 +81,6 @@ fn banded(label: &str, curves: &[Vec<(f64, f64)>], band: Band) -> Series {
         }
     }
     s
-}
-
-/// The Pendulum check: the table and one figure per algorithm.
-fn pendulum(w: &mut String, out: &Path, fig: &Path) -> Result<(), ReportError> {
-    let dir = out.join("pendulum");
-    if runs(&dir, "ours-td3", ".csv").is_empty() {
-        return Ok(());
-    }
-    let _ = writeln!(
-        w,
-        "### Checked against a peer: Pendulum-v1\n\nBefore asking whether the paper's recipe learns our task, we check that our learner learns one that is not ours. `learn::pendulum` is Gymnasium's Pendulum-v1, equal to PyPI gymnasium 1.2.3's to the bit over whole episodes of random torques (`tests/pendulum.rs`). `uavreg pendulum` trains our DDPG or TD3 (tch) on it stepped as CleanRL's `ddpg_continuous_action.py` and `td3_continuous_action.py` step it, with CleanRL's hyper-parameters (256-256, Adam 3e-4, batch 256, τ = 0.005, γ = 0.99, exploration sd 0.1 of the torque range, TD3 smoothing 0.2 clipped to 0.5, delay 2); `bringup/peers/cleanrl-pendulum.sh` runs CleanRL's own files (`vendor/cleanrl`, unmodified) with the same steps on the same machine and the same torch. *final return* is the mean return of a run's last {LAST} training episodes; *within CleanRL's band* means our mean over the seeds lies within one standard deviation of CleanRL's. The differences that remain are listed in `src/learn/pendulum_run.rs`.\n\n| algorithm | implementation | seeds | steps | final return (mean ± sd) | within CleanRL's band |\n|---|---|---|---|---|---|"
-    );
-    let mut figures = Vec::new();
-    for algo in ["ddpg", "td3"] {
-        let mut finals = Vec::new();
-        let mut curves = Vec::new();
-        for who in ["ours", "cleanrl"] {
-            let rs: Vec<Vec<f64>> = runs(&dir, &format!("{who}-{algo}"), ".csv")
-                .iter()
-                .map(|(_, p)| returns(p))
-                .filter(|r| !r.is_empty())
-                .collect();
-            let f: Vec<f64> = rs
-                .iter()
-                .map(|r| {
-                    let t = &r[r.len().saturating_sub(LAST)..];
-                    t.iter().sum::<f64>() / t.len() as f64
-                })
-                .collect();
-            curves.push(banded(
-                if who == "ours" {
-                    "ours (tch)"
-                } else {
-                    "CleanRL"
-                },
-                &rs.iter()
-                    .map(|r| {
-                        r.iter()
-                            .enumerate()
-                            .map(|(k, &y)| (200.0 * (k + 1) as f64, y))
-                            .collect()
-                    })
-                    .collect::<Vec<_>>(),
-                Band::Range,
-            ));
-            finals.push((who, f, rs.first().map_or(0, |r| 200 * r.len())));
-        }
-        let (cm, csd) = mean_sd(&finals[1].1);
-        for (who, f, steps) in &finals {
-            if f.is_empty() {
-                continue;
-            }
-            let (m, sd) = mean_sd(f);
-            let verdict = if *who == "ours" && !finals[1].1.is_empty() {
-                if (m - cm).abs() <= csd {
-                    format!("yes ({:+.1} from CleanRL's mean)", m - cm)
-                } else {
-                    format!("**no** ({:+.1} from CleanRL's mean, sd {csd:.1})", m - cm)
-                }
-            } else {
-                "—".into()
-            };
-            let _ = writeln!(
-                w,
-                "| {} | {who} | {} | {steps} | {m:.1} ± {sd:.1} | {verdict} |",
-                algo.to_uppercase(),
-                f.len()
-            );
-        }
-        let name = format!("pendulum-{algo}.svg");
-        plot::lines(
-            &fig.join(&name),
-            &format!(
-                "Pendulum-v1, {}: episode return (mean; band: lowest to highest seed)",
-                algo.to_uppercase()
-            ),
-            "environment step",
-            "episode return",
-            &curves,
-        )?;
-        figures.push(format!("![Pendulum {algo}](fig/{name})"));
-    }
-    let _ = writeln!(w, "\n{}\n", figures.join("\n\n"));
-    Ok(())
 }
 
 /// One paper-recipe run: its greedy tests (episode, SC), the last episode
@@ -248,7 +156,7 @@ const PAPER_RUNS: [&str; 7] = [
 fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), ReportError> {
     let dir = out.join("paper");
     let row = |name: &str| rows.iter().find(|r| r.entry.name == name);
-    let mut all: Vec<(&str, f64, Vec<PaperRun>)> = Vec::new();
+    let mut all: Vec<RecipeRuns<'_>> = Vec::new();
     for s in PAPER_RUNS {
         let rs = paper_runs(&dir, s);
         if let Some(r) = row(s).filter(|_| !rs.is_empty()) {
@@ -258,11 +166,25 @@ fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), Re
     if all.is_empty() {
         return Ok(());
     }
+    recipe_table(w, &all);
+    recipe_figures(w, &all, fig)?;
+    table2_by_learning(w, &all, rows);
+    recipe_gains(w, &all);
+    Ok(())
+}
+
+/// A scenario's paper-recipe runs, with passive reaction's episode score
+/// on its file.
+type RecipeRuns<'a> = (&'a str, f64, Vec<PaperRun>);
+
+/// The recipe's settings and one row per run: how far it got and what it
+/// settled at.
+fn recipe_table(w: &mut String, all: &[RecipeRuns<'_>]) {
     let _ = writeln!(
         w,
         "### The paper's recipe (PSR-APC)\n\n`uavreg train --paper`: the blind state, polar actions, 400-300 ReLU/tanh, actor and critic lr 1e-4 with L2 1e-4, batch 512, τ = 0.001, γ = 0.9, exploration variance 0.6 decaying ×0.9995 per episode, the terminate edge rule, one update per collected step, and the APC host with one worker per core (2 here), for at most 10,000 episodes or until the greedy score stops improving: `--set patience=200` ends a run after 200 greedy tests in a row (2,000 episodes) without a better one, our reading of \"or until the moving average stops improving\", taken on the greedy score (the training episode's moving average is too noisy to say when it stops). The seed-1 runs were started without it and given it on resuming (it only says where a run stops; the counter of tests without a better one is in the checkpoint). The paper says the noise decays \"over time steps\"; per 100-step episode ×0.9995 a step would leave no noise after about 140 of its 10,000 episodes, so we read it per episode, which leaves σ² = 0.6·0.9995^10000 ≈ 0.004 at the end. The runs' files are in `results/paper/` (per-episode log; sidecar and weights once a run has finished, each sidecar giving its command). A run still going is shown as far as it got: they take hours here and resume from their checkpoints (`train --resume`) across sessions. *best test* is the best greedy test episode (one every 10 episodes) so far, as a share of passive reaction's episode score; *settled* the served count the chosen agent settles at; the wall time is elapsed time on the shared 2-core machine, pauses included.\n\n| scenario | seed | episodes | updates | wall time | best test / passive | settled | optimum | state |\n|---|---|---|---|---|---|---|---|---|"
     );
-    for (s, passive, rs) in &all {
+    for (s, passive, rs) in all {
         for r in rs {
             let best = r
                 .tests
@@ -292,7 +214,12 @@ fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), Re
         }
     }
     let _ = writeln!(w);
-    for (s, passive, rs) in &all {
+}
+
+/// Per scenario, the greedy test score over training, as a share of
+/// passive reaction's (a 95% band over several seeds).
+fn recipe_figures(w: &mut String, all: &[RecipeRuns<'_>], fig: &Path) -> Result<(), ReportError> {
+    for (s, passive, rs) in all {
         let share = |v: &[(f64, f64)]| -> Vec<(f64, f64)> {
             v.iter().map(|&(e, y)| (e, 100.0 * y / passive)).collect()
         };
@@ -315,6 +242,13 @@ fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), Re
         )?;
         let _ = writeln!(w, "![{s}: paper's recipe](fig/{name})\n");
     }
+    Ok(())
+}
+
+/// The paper's Table 2 beside our optimum and the settled served count of
+/// each finished static run.
+fn table2_by_learning(w: &mut String, all: &[RecipeRuns<'_>], rows: &[Row]) {
+    let row = |name: &str| rows.iter().find(|r| r.entry.name == name);
     let _ = writeln!(
         w,
         "The paper's convergence figures (its \"Convergence with 95% credit interval\" for N = 3..6 without dynamics, and for the quit and join cases) show the accumulated US score of the episode, smoothed over the latest 100 episodes, rising and settling in a narrow range within its 10,000 episodes, later for more UAVs. Ours show the greedy test episode's score instead of the noisy training episode's, so that a curve means what the policy would do.\n\n**Table 2 by learning.** The settled served count of each learned static policy (finished runs), beside the paper's and our optimum. The paper's 56/71/80/88 are what its learned agents served; our σ (the hot spots' spread, docs/model.md) was calibrated so that our *optimum* reproduces them (57/73/81/87), not to what a learner reaches.\n\n| N | paper (learned) | our optimum | paper's recipe here (settled, mean over finished seeds) |\n|---|---|---|---|"
@@ -356,6 +290,10 @@ fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), Re
         let _ = writeln!(w, "| {n} | {paper} | {optimum} | {here} |");
     }
     let _ = writeln!(w);
+}
+
+/// The transition gain of the finished quit and join runs.
+fn recipe_gains(w: &mut String, all: &[RecipeRuns<'_>]) {
     let gains: Vec<String> = all
         .iter()
         .filter(|(s, _, _)| s.starts_with("quit") || s.starts_with("join"))
@@ -377,7 +315,6 @@ fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), Re
             gains.join("\n")
         );
     }
-    Ok(())
 }
 
 /// The section.
