@@ -18,7 +18,8 @@
 //! Each module imports only modules below it, in this order from the
 //! bottom: files, measure, model, points, env, scenario, policy, control,
 //! episode, heldout, learn, report, ros, cli (`tests/layering.rs` checks
-//! it). A scenario's `[train]` table is data the trainer checks.
+//! it). No file holds over 400 lines and no function over 80, outside test
+//! modules (`tests/sizes.rs`). A scenario's `[train]` table is data the trainer checks.
 //!
 //! - [`model`]: the paper's equations; pure, no I/O.
 //! - [`env`](mod@env): the UAV status machine and reset/step (Gymnasium's contract).
