@@ -4,8 +4,9 @@
 //! fleet, a pose of uav2 far away stamped an epoch ahead, bursts of poses
 //! stamped back, a silent status writer there before the fleet; or
 //! that floods every `/uavK/cmd` before the fleet starts
-//! (tests/py/stranger.py). None may change the run: it ends as it always
-//! does, with the in-process run's served users in every epoch. And two
+//! (tests/py/stranger.py), or that joins and leaves as fifty participants.
+//! None may change the run: it ends as it always does, with the in-process
+//! run's served users in every epoch. And two
 //! fleet_sims started close together: the newer one stops.
 
 mod common;
@@ -234,4 +235,18 @@ fn bursts_of_back_stamped_poses_never_restart_the_run() {
     assert_eq!(served, in_process(&slow), "{gc_err}");
     assert!(!gc_err.contains("a new run, starting over"), "{gc_err}");
     assert!(gc_err.contains("ignored a reading of uav2"), "{gc_err}");
+}
+
+#[test]
+fn participants_joining_and_leaving_drop_no_reading() {
+    // Fifty Cyclone DDS participants alive at a time, a new one every
+    // 40 ms and the oldest leaving, each with a /clock reader: the graph's
+    // churn must not hold the clock back so far that good readings are
+    // dropped as ahead of it, and the run is the in-process one.
+    let (run, gc_err, forged, _) = loop_with_a_forger(16, "churn", None);
+    assert_eq!(forged.trim(), "forged 50", "the churn started");
+    let served: Vec<usize> = serde_json::from_value(run["served"].clone()).unwrap();
+    assert_eq!(served, in_process(&common::file(SCENARIO)), "{gc_err}");
+    assert!(!gc_err.contains("ahead of the clock"), "{gc_err}");
+    assert!(!gc_err.contains("decided on the timeout"), "{gc_err}");
 }

@@ -28,7 +28,12 @@ participant on the loop's domain.
                              heard, a burst of three uav2 poses stamped five
                              epochs back (0.2 s epochs)
 
-Prints "forged N" (messages written) once it has written them.
+  forger.py churn SECONDS    participants joining and leaving for SECONDS:
+                             a new one every 40 ms, each with a /clock
+                             reader, at most 50 alive (the oldest leaves)
+
+Prints "forged N" (messages written, or participants made) once it has
+written them.
 """
 import os
 import sys
@@ -155,6 +160,19 @@ def main():
         # pose of that epoch, which then cannot replace it.
         n = forge_uav2_poses(dp, cdr, end, lambda newest: (newest + 1.5) * 0.2,
                              Point(500.0, 500.0, 300.0), 1)
+    elif mode == "churn":
+        alive = []
+        while time.monotonic() < end:
+            p = DomainParticipant(int(os.environ.get("ROS_DOMAIN_ID", "0")))
+            alive.append((p, DataReader(p, Topic(p, "rt/clock", Clock))))
+            n += 1
+            if len(alive) > 50:
+                p, r = alive.pop(0)
+                r.__del__()  # dds_delete now, not at the next collection
+                p.__del__()
+            if n == 50:
+                print(f"forged {n}", flush=True)
+            time.sleep(0.04)
     else:
         raise SystemExit(f"unknown mode {mode}")
 
