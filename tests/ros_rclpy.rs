@@ -44,11 +44,9 @@ fn epochs(rows: &Value, scale: u64) -> BTreeSet<u64> {
         .collect()
 }
 
-#[test]
-fn an_rclpy_echo_started_first_gets_every_epoch_of_the_run() {
-    let domain = common::unique_domain(0);
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("echo.json");
+/// An rclpy echo of quit-n5's topics on `domain`, writing `out` when the
+/// run is over, once it says its readers are up.
+fn echo_ready(domain: u16, out: &std::path::Path) -> std::process::Child {
     let mut echo = common::rclpy_peer(
         domain,
         &[
@@ -62,12 +60,21 @@ fn an_rclpy_echo_started_first_gets_every_epoch_of_the_run() {
     )
     .spawn()
     .unwrap();
-    // As a user does: the echo is up before the run starts.
     let mut line = String::new();
     std::io::BufReader::new(echo.stdout.as_mut().unwrap())
         .read_line(&mut line)
         .unwrap();
     assert_eq!(line.trim(), "ready");
+    echo
+}
+
+#[test]
+fn an_rclpy_echo_started_first_gets_every_epoch_of_the_run() {
+    let domain = common::unique_domain(0);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("echo.json");
+    // As a user does: the echo is up before the run starts.
+    let echo = echo_ready(domain, &out);
     let gc = common::quit_n5_control(domain, &["--use-sim-time"])
         .spawn()
         .unwrap();
@@ -172,6 +179,72 @@ fn an_rclpy_echo_started_first_gets_every_epoch_of_the_run() {
         worst <= POSITION_TOLERANCE_M,
         "a UAV ended {worst} m from the in-process run"
     );
+}
+
+/// The topics of quit-n5 that `got` (an echo's record) lacks an epoch of:
+/// every state, command, status and marker topic.
+fn incomplete(got: &Value) -> Vec<String> {
+    let g = &got["got"];
+    let all: BTreeSet<u64> = (0..=100).collect();
+    let mut lacking = Vec::new();
+    for k in 1..=5 {
+        for leaf in ["pose", "battery"] {
+            if epochs(&g[format!("/uav{k}/{leaf}")], 10) != all {
+                lacking.push(format!("/uav{k}/{leaf}"));
+            }
+        }
+        let cmd = epochs(&g[format!("/uav{k}/cmd")], 1);
+        if !(0..100).all(|t| cmd.contains(&t)) {
+            lacking.push(format!("/uav{k}/cmd"));
+        }
+        if got["counts"][format!("/uav{k}/altitude")] != 101 {
+            lacking.push(format!("/uav{k}/altitude"));
+        }
+    }
+    let status: BTreeSet<u64> = g["/fleet/status"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["epoch"].as_u64().unwrap())
+        .collect();
+    if status != all {
+        lacking.push("/fleet/status".into());
+    }
+    if epochs(&g["/fleet/markers"], 10) != all {
+        lacking.push("/fleet/markers".into());
+    }
+    lacking
+}
+
+#[test]
+fn an_echo_first_loses_nothing_when_both_nodes_start_together() {
+    // The harder start (bringup/peers/echo-series.sh): no pause between the
+    // nodes, so their endpoints are announced while the echo is still
+    // discovering them; each run starts them a little later after the
+    // echo, as a script that polls for the echo's "ready" does. Before
+    // RustDDS announced them again, 9 of 30 such runs lost whole topics.
+    for run in 0..6u16 {
+        let domain = common::unique_domain(6 + run);
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("echo.json");
+        let echo = echo_ready(domain, &out);
+        std::thread::sleep(Duration::from_millis(20 * u64::from(run)));
+        let gc = common::quit_n5_control(domain, &["--use-sim-time"])
+            .spawn()
+            .unwrap();
+        let fleet = common::uavreg(domain, &["fleet-sim", "--scenario", SCENARIO, "--quiet"])
+            .spawn()
+            .unwrap();
+        let end = common::end_loop(fleet, gc, Duration::from_secs(120));
+        assert!(end.ok, "fleet-sim failed:\n{}", end.err);
+        let (echo_ok, _, echo_err) = common::finish(echo, Duration::from_secs(60));
+        assert!(echo_ok, "{echo_err}");
+        let lacking = incomplete(&json(&out));
+        assert!(
+            lacking.is_empty(),
+            "run {run}: the echo lacks epochs of {lacking:?}"
+        );
+    }
 }
 
 /// quit-n5 with 0.2 s epochs on simulated time in real time: both nodes

@@ -10,7 +10,7 @@ cd "$(dirname "$0")/../.."
 runs=${1:-50}
 # shellcheck source=../rclpy-env.sh
 source bringup/rclpy-env.sh
-bin=target/release/uavreg
+bin=${UAVREG_BIN:-target/release/uavreg}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"; kill "${gc:-}" 2>/dev/null || true' EXIT
 wait_ready() { # the echo prints "ready" once its readers exist

@@ -87,9 +87,14 @@ def echo(out, uavs, last_epoch, timeout):
     got = {}
     first_match = {}
 
+    heard = {"at": time.monotonic()}
+
     def reader(topic, ty, qos, row):
         got[topic] = []
-        return node.create_subscription(ty, topic, lambda m: got[topic].append(row(m)), qos)
+        def take(m):
+            got[topic].append(row(m))
+            heard["at"] = time.monotonic()
+        return node.create_subscription(ty, topic, take, qos)
 
     subs = []
     for k in range(1, uavs + 1):
@@ -117,6 +122,7 @@ def echo(out, uavs, last_epoch, timeout):
     got["/diagnostics"] = []
     diagnostics_reader(node, got["/diagnostics"])
     last = {"epoch": None}
+    snapshot = {}
     print("ready", flush=True)
 
     def finished():
@@ -124,14 +130,26 @@ def echo(out, uavs, last_epoch, timeout):
             if s.topic_name not in first_match and s.get_publisher_count() > 0:
                 first_match[s.topic_name] = time.monotonic() - t0
         st = got["/fleet/status"]
+        if st and not snapshot:
+            # The graph and the matches as the run goes, for a diagnosis.
+            snapshot["graph"] = {s.topic_name: len(node.get_publishers_info_by_topic(s.topic_name))
+                                 for s in subs}
+            snapshot["matched"] = {s.topic_name: s.get_publisher_count() for s in subs}
         # fleet_sim's final status names every UAV quit or the last epoch.
         if st and last["epoch"] is None and st[-1]["epoch"] >= last_epoch:
             last["epoch"] = time.monotonic()
-        return last["epoch"] is not None and time.monotonic() - last["epoch"] > 0.5
+        # Then 0.5 s with nothing new on any topic: what a slow reader still
+        # had to take in (repairs, a backlog) has come.
+        return last["epoch"] is not None and time.monotonic() - max(last["epoch"], heard["at"]) > 0.5
 
     spin_for(node, timeout, finished)
+    # What the graph knows of each topic's writers, beside what matched.
+    graph_writers = {s.topic_name: len(node.get_publishers_info_by_topic(s.topic_name)) for s in subs}
+    matched_writers = {s.topic_name: s.get_publisher_count() for s in subs}
     json.dump({"counts": {t: len(v) for t, v in got.items()}, "got": got,
-               "first_match_s": first_match}, open(out, "w"))
+               "first_match_s": first_match, "graph_writers": graph_writers,
+               "matched_writers": matched_writers,
+               "at_first_status": snapshot}, open(out, "w"))
 
 
 def graph(out):

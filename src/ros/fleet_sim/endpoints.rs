@@ -137,6 +137,60 @@ impl Endpoints {
         self.cmds.iter().all(|s| s.get_publisher_count(node) == 0)
     }
 
+    /// Waits, at most `max_wait` in all, until every reliable reader has
+    /// acknowledged all that the state, `/users`, status, markers and
+    /// diagnostics writers wrote; the topics still unacknowledged then. A
+    /// lockstep run ends well before a slow reader (an echo) has taken it
+    /// all in, and what was not yet acknowledged leaves with the process.
+    pub(super) fn flush(&self, max_wait: Duration) -> Vec<String> {
+        let deadline = Instant::now() + max_wait;
+        let acked = |left: Result<bool, _>| matches!(left, Ok(true));
+        let left = || deadline.saturating_duration_since(Instant::now());
+        let mut late = Vec::new();
+        for (k, t) in self.topics.iter().enumerate() {
+            for (ok, name) in [
+                (
+                    acked(self.poses[k].wait_for_acknowledgments(left())),
+                    &t.pose,
+                ),
+                (
+                    acked(self.batteries[k].wait_for_acknowledgments(left())),
+                    &t.battery,
+                ),
+                (
+                    acked(self.altitudes[k].wait_for_acknowledgments(left())),
+                    &t.altitude,
+                ),
+            ] {
+                if !ok {
+                    late.push(name.to_string());
+                }
+            }
+        }
+        for (ok, name) in [
+            (
+                acked(self.users.wait_for_acknowledgments(left())),
+                &self.users_name,
+            ),
+            (
+                acked(self.status.wait_for_acknowledgments(left())),
+                &self.status_name,
+            ),
+            (
+                acked(self.markers.wait_for_acknowledgments(left())),
+                &self.markers_name,
+            ),
+        ] {
+            if !ok {
+                late.push(name.clone());
+            }
+        }
+        if !acked(self.diagnostics.wait_for_acknowledgments(left())) {
+            late.push(DIAGNOSTICS.to_string());
+        }
+        late
+    }
+
     /// Every cmd subscription merged into one stream, tagged by UAV, each
     /// command with the DDS participant that wrote it.
     pub(super) fn commands(&self) -> SelectAll<BoxStream<'_, Command>> {

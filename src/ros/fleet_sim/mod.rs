@@ -178,6 +178,10 @@ fn describe(scenario: &Scenario, opts: &FleetSimOptions, uavs: usize, users: usi
     )
 }
 
+/// How long the end of a run waits at most for the readers to acknowledge
+/// its last samples (`Endpoints::flush`).
+const FLUSH: Duration = Duration::from_secs(2);
+
 /// Ends the run whatever ended it: the last word on `/diagnostics` (the
 /// run has ended, so a controller need not wait for DDS to see this fleet
 /// leave before the next one binds), the recording finished, the summary
@@ -195,6 +199,14 @@ fn finish(sim: &mut Sim<'_>, outcome: Outcome) -> Result<RunSummary, RosError> {
         }
         None => Ok(()),
     };
+    let late = sim.io.flush(FLUSH);
+    if !late.is_empty() {
+        ros.warn(&format!(
+            "the last samples on {} were not acknowledged by every reader within {} s",
+            late.join(", "),
+            FLUSH.as_secs_f64()
+        ));
+    }
     let (epoch, summary) = (sim.fleet.epoch(), sim.fleet.summary().clone());
     let outcome = outcome.and_then(|why| finished.map(|()| why).map_err(RosError::from));
     match &outcome {

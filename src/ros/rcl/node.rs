@@ -347,8 +347,15 @@ impl RosNode {
         self.publisher(&full, &crate::ros::rcl::topics::qos_reliable())
     }
 
-    /// Stops the spinner and waits for it.
+    /// Stops the spinner and waits for it, once the node's last `/rosout`
+    /// lines are acknowledged by the reliable readers that matched them (at
+    /// most [`ROSOUT_FLUSH`]): the writer sends from the participant's event
+    /// loop, and a process that left at once could take its last words
+    /// (the `stopped (…)` summary) with it.
     pub fn shutdown(mut self) {
+        if !self.node.wait_for_rosout_acknowledgments(ROSOUT_FLUSH) {
+            log::debug!("left with /rosout lines not yet acknowledged");
+        }
         // The middleware reports its own teardown (a spinner already
         // stopped, writers removed after the event loop) as errors: the
         // process is leaving, they say nothing about the run.
@@ -360,6 +367,10 @@ impl RosNode {
         }
     }
 }
+
+/// How long [`RosNode::shutdown`] waits at most for the last `/rosout` lines
+/// to be acknowledged.
+pub const ROSOUT_FLUSH: std::time::Duration = std::time::Duration::from_millis(300);
 
 fn setup(message: String) -> RosError {
     RosError::Setup(message)
