@@ -68,6 +68,21 @@ fn echo_ready(domain: u16, out: &std::path::Path) -> std::process::Child {
     echo
 }
 
+/// The run's end: fleet_sim done, ground_control stopped, then the echo's
+/// record of the run (`out`).
+fn echo_of_the_run(
+    fleet: std::process::Child,
+    gc: std::process::Child,
+    echo: std::process::Child,
+    out: &std::path::Path,
+) -> Value {
+    let end = common::end_loop(fleet, gc, Duration::from_secs(120));
+    assert!(end.ok, "fleet-sim failed:\n{}", end.err);
+    let (echo_ok, _, echo_err) = common::finish(echo, Duration::from_secs(60));
+    assert!(echo_ok, "{echo_err}");
+    json(out)
+}
+
 #[test]
 fn an_rclpy_echo_started_first_gets_every_epoch_of_the_run() {
     let domain = common::unique_domain(0);
@@ -90,11 +105,7 @@ fn an_rclpy_echo_started_first_gets_every_epoch_of_the_run() {
     )
     .spawn()
     .unwrap();
-    let end = common::end_loop(fleet, gc, Duration::from_secs(120));
-    assert!(end.ok, "fleet-sim failed:\n{}", end.err);
-    let (echo_ok, _, echo_err) = common::finish(echo, Duration::from_secs(60));
-    assert!(echo_ok, "{echo_err}");
-    let got = json(&out);
+    let got = echo_of_the_run(fleet, gc, echo, &out);
     let g = &got["got"];
     let all: BTreeSet<u64> = (0..=100).collect();
     for k in 1..=5 {
@@ -235,11 +246,7 @@ fn an_echo_first_loses_nothing_when_both_nodes_start_together() {
         let fleet = common::uavreg(domain, &["fleet-sim", "--scenario", SCENARIO, "--quiet"])
             .spawn()
             .unwrap();
-        let end = common::end_loop(fleet, gc, Duration::from_secs(120));
-        assert!(end.ok, "fleet-sim failed:\n{}", end.err);
-        let (echo_ok, _, echo_err) = common::finish(echo, Duration::from_secs(60));
-        assert!(echo_ok, "{echo_err}");
-        let lacking = incomplete(&json(&out));
+        let lacking = incomplete(&echo_of_the_run(fleet, gc, echo, &out));
         assert!(
             lacking.is_empty(),
             "run {run}: the echo lacks epochs of {lacking:?}"

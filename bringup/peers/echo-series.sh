@@ -4,7 +4,8 @@
 # discovery_settle 2.5 s): how many runs the echo got every epoch of every
 # state, command, status and marker topic. Prints one line per run that lost
 # something, then "K of RUNS runs complete". Needs bringup/setup.sh --rclpy
-# and a release build; each run takes some 7 s.
+# and a release build (UAVREG_BIN names another uavreg binary); each run
+# takes some 7 s.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 runs=${1:-50}

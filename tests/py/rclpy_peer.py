@@ -143,13 +143,8 @@ def echo(out, uavs, last_epoch, timeout):
         return last["epoch"] is not None and time.monotonic() - max(last["epoch"], heard["at"]) > 0.5
 
     spin_for(node, timeout, finished)
-    # What the graph knows of each topic's writers, beside what matched.
-    graph_writers = {s.topic_name: len(node.get_publishers_info_by_topic(s.topic_name)) for s in subs}
-    matched_writers = {s.topic_name: s.get_publisher_count() for s in subs}
     json.dump({"counts": {t: len(v) for t, v in got.items()}, "got": got,
-               "first_match_s": first_match, "graph_writers": graph_writers,
-               "matched_writers": matched_writers,
-               "at_first_status": snapshot}, open(out, "w"))
+               "first_match_s": first_match, "at_first_status": snapshot}, open(out, "w"))
 
 
 def graph(out):

@@ -144,50 +144,44 @@ impl Endpoints {
     /// all in, and what was not yet acknowledged leaves with the process.
     pub(super) fn flush(&self, max_wait: Duration) -> Vec<String> {
         let deadline = Instant::now() + max_wait;
-        let acked = |left: Result<bool, _>| matches!(left, Ok(true));
+        let acked = |ok: Result<bool, _>| matches!(ok, Ok(true));
         let left = || deadline.saturating_duration_since(Instant::now());
         let mut late = Vec::new();
-        for (k, t) in self.topics.iter().enumerate() {
-            for (ok, name) in [
-                (
-                    acked(self.poses[k].wait_for_acknowledgments(left())),
-                    &t.pose,
-                ),
-                (
-                    acked(self.batteries[k].wait_for_acknowledgments(left())),
-                    &t.battery,
-                ),
-                (
-                    acked(self.altitudes[k].wait_for_acknowledgments(left())),
-                    &t.altitude,
-                ),
-            ] {
-                if !ok {
-                    late.push(name.to_string());
-                }
-            }
-        }
-        for (ok, name) in [
-            (
-                acked(self.users.wait_for_acknowledgments(left())),
-                &self.users_name,
-            ),
-            (
-                acked(self.status.wait_for_acknowledgments(left())),
-                &self.status_name,
-            ),
-            (
-                acked(self.markers.wait_for_acknowledgments(left())),
-                &self.markers_name,
-            ),
-        ] {
+        let mut note = |ok: bool, name: &str| {
             if !ok {
-                late.push(name.clone());
+                late.push(name.to_string());
             }
+        };
+        for (k, t) in self.topics.iter().enumerate() {
+            note(
+                acked(self.poses[k].wait_for_acknowledgments(left())),
+                &t.pose.to_string(),
+            );
+            note(
+                acked(self.batteries[k].wait_for_acknowledgments(left())),
+                &t.battery.to_string(),
+            );
+            note(
+                acked(self.altitudes[k].wait_for_acknowledgments(left())),
+                &t.altitude.to_string(),
+            );
         }
-        if !acked(self.diagnostics.wait_for_acknowledgments(left())) {
-            late.push(DIAGNOSTICS.to_string());
-        }
+        note(
+            acked(self.users.wait_for_acknowledgments(left())),
+            &self.users_name,
+        );
+        note(
+            acked(self.status.wait_for_acknowledgments(left())),
+            &self.status_name,
+        );
+        note(
+            acked(self.markers.wait_for_acknowledgments(left())),
+            &self.markers_name,
+        );
+        note(
+            acked(self.diagnostics.wait_for_acknowledgments(left())),
+            DIAGNOSTICS,
+        );
         late
     }
 
