@@ -220,3 +220,79 @@ fn either_node_stops_on_sigint_however_early_it_comes() {
         }
     }
 }
+
+/// Whether `listener` reports the participant `leaver` (its GUID) gone as
+/// disposed within `within`.
+fn heard_leave(
+    listener: &ros2_client::dds::rustdds::DomainParticipantStatusListener,
+    leaver: ros2_client::dds::rustdds::GUID,
+    within: Duration,
+) -> bool {
+    use ros2_client::dds::rustdds::{DomainParticipantStatusEvent, LostReason, StatusEvented};
+    let t0 = Instant::now();
+    while t0.elapsed() < within {
+        match listener.try_recv_status() {
+            Some(DomainParticipantStatusEvent::ParticipantLost {
+                id,
+                reason: LostReason::Disposed,
+            }) if id == leaver.prefix => return true,
+            Some(_) => {}
+            None => std::thread::sleep(Duration::from_millis(5)),
+        }
+    }
+    false
+}
+
+#[test]
+fn a_participant_that_leaves_says_so_every_time() {
+    // A participant dropped just after it wrote its disposes: the event
+    // loop took the stop before the disposes in the same wake, and they
+    // never left. Its peers kept it (and its cmd writers: fleet_sim ran on
+    // "with a controller") until its lease ran out. Before the fix, this
+    // test lost 15 of 75 leaves; ros_loop's mismatched-fleet test failed
+    // in 3 of 17 runs beside two busy loops.
+    use ros2_client::dds::rustdds::{
+        DomainParticipant, QosPolicyBuilder, RTPSEntity, TopicKind, no_key,
+    };
+    let domain = common::unique_domain(4);
+    let observer = DomainParticipant::new(domain).expect("the observer's DDS");
+    let listener = observer.status_listener();
+    let qos = QosPolicyBuilder::new().build();
+    let mut lost = Vec::new();
+    for run in 0..25 {
+        let leaver = DomainParticipant::new(domain).expect("the leaver's DDS");
+        let guid = leaver.guid();
+        let topic = leaver
+            .create_topic(
+                "rt/leave_test".to_string(),
+                "std_msgs::msg::dds_::String_".to_string(),
+                &qos,
+                TopicKind::NoKey,
+            )
+            .unwrap();
+        let publisher = leaver.create_publisher(&qos).unwrap();
+        let writer: no_key::DataWriter<String> = publisher
+            .create_datawriter_no_key_cdr(&topic, None)
+            .unwrap();
+        let t0 = Instant::now();
+        while !observer
+            .discovered_writers()
+            .iter()
+            .any(|w| w.writer_proxy.remote_writer_guid.prefix == guid.prefix)
+        {
+            assert!(
+                t0.elapsed() < Duration::from_secs(10),
+                "run {run}: the observer never saw the leaver's writer"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        drop((writer, publisher, topic, leaver));
+        if !heard_leave(&listener, guid, Duration::from_secs(3)) {
+            lost.push(run);
+        }
+    }
+    assert!(
+        lost.is_empty(),
+        "runs {lost:?} of 25: the observer never heard the participant leave"
+    );
+}
