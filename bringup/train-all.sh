@@ -1,12 +1,15 @@
 #!/usr/bin/env bash
 # Retrains shipped policies with the command recorded in each sidecar
-# (policies/NAME.toml, [training] command), JOBS at a time, printing a line
-# as each run starts and finishes (its log: target/train-all/NAME.log).
+# (policies/NAME.toml, [training] command: `uavreg train` or `uavreg tune`),
+# JOBS at a time, printing a line as each run starts and finishes (its log:
+# target/train-all/NAME.log) and, at the end, each policy's score and wall
+# time.
 #   bringup/train-all.sh                    all shipped policies, two at a time
 #   bringup/train-all.sh -j 1 quit-n5 ...   the named ones, one at a time
 #   bringup/train-all.sh -o DIR quit-n5     write to DIR/NAME instead of over
 #                                           the shipped files (a reproduction
-#                                           check: compare the two sidecars)
+#                                           check: says whether the weights
+#                                           equal the shipped ones)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 jobs=2
@@ -45,8 +48,8 @@ for name in "${names[@]}"; do
   cmd=$(sed -n 's/^command = """\(.*\)"""$/\1/p' "$sidecar")
   [ -n "$cmd" ] || cmd=$(sed -n 's/^command = "\(.*\)"$/\1/p' "$sidecar" | sed 's/\\"/"/g')
   case $cmd in
-    "uavreg train "*) ;;
-    *) echo "train-all: $sidecar: no \`uavreg train\` command in [training]" >&2; exit 1 ;;
+    "uavreg train "* | "uavreg tune "*) ;;
+    *) echo "train-all: $sidecar: no \`uavreg train\` or \`uavreg tune\` command in [training]" >&2; exit 1 ;;
   esac
   if [ -n "$outdir" ]; then
     mkdir -p "$outdir"
@@ -66,8 +69,17 @@ done
 status=0
 for name in "${names[@]}"; do
   log=target/train-all/$name.log
-  if grep -q "^greedy policy:" "$log"; then
-    echo "$name: $(grep "^greedy policy:" "$log") (shipped: SC $(sed -n 's/^score = //p' "policies/$name.toml"))"
+  made=${outdir:-policies}/$name
+  if grep -q "wrote " "$log"; then
+    line="$name: SC $(sed -n 's/^score = //p' "$made.toml") on the file, $(sed -n 's/^wall_time_s = //p' "$made.toml") s"
+    if [ -n "$outdir" ]; then
+      if cmp -s "$made.safetensors" "policies/$name.safetensors"; then
+        line="$line; the same weights as the shipped policy"
+      else
+        line="$line; weights differ from the shipped policy's (shipped SC $(sed -n 's/^score = //p' "policies/$name.toml"))"
+      fi
+    fi
+    echo "$line"
   else
     echo "$name: FAILED, see $log" >&2
     status=1

@@ -82,7 +82,9 @@ pub struct TrainingMeta {
     pub episodes: u64,
     /// Gradient updates made.
     pub updates: u64,
-    /// Wall time of the whole run (training and search), seconds.
+    /// Wall time of the whole command that made the policy (for `tune`:
+    /// the days' bases, the RL stage, the search, the validation and the
+    /// evaluation), seconds.
     pub wall_time_s: f64,
     /// Git commit of the trainer.
     pub commit: String,

@@ -103,6 +103,7 @@ pub struct Args {
 
 /// Trains, writes the policy and prints where it went.
 pub fn run(a: Args) -> Result<()> {
+    let began = std::time::Instant::now();
     check(&a)?;
     let scenario = super::load(&a.scenario)?;
     let files = Artifacts::at(&a.out)
@@ -124,7 +125,6 @@ pub fn run(a: Args) -> Result<()> {
     meta.training.search_generations = outcome.generations;
     meta.training.search_episodes = outcome.episodes * a.days;
     meta.training.search_wall_time_s = outcome.wall_s;
-    meta.training.wall_time_s = outcome.wall_s + rl.map_or(0.0, |r| r.wall_s);
     let learner = match rl {
         Some(_) => Some(rl_config(&a)?),
         None => None,
@@ -134,6 +134,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     meta.training.algorithm = algorithm(learner.as_ref(), a.generations > 0, run.kept);
     meta.evaluation = evaluate(&scenario, &meta, &run.weights)?;
+    // The whole command: the days' bases, the stages, the validation and the
+    // evaluation, not the search alone (that is `search_wall_time_s`).
+    meta.training.wall_time_s = began.elapsed().as_secs_f64();
     Policy::save(&files.sidecar(), &meta, &run.weights)?;
     print_summary(&a, &name, rl, &run, &meta, &files)
 }
