@@ -1,7 +1,7 @@
 //! The section "The paper's learner": our DDPG and TD3 against CleanRL's on
 //! Pendulum-v1 (`results/pendulum/`), and the paper's recipe run as the
 //! paper ran it (`results/paper/`): its convergence curves, Table 2 by
-//! learning, the quit and join gains.
+//! learning, the quit and join gains, one update per step against four.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -12,8 +12,10 @@ use crate::heldout::t975;
 use crate::policy::Policy;
 
 mod pendulum;
+mod updates;
 
 use pendulum::pendulum;
+use updates::updates_per_step;
 
 /// The runs `DIR/PREFIX-sSEED.EXT`, by seed.
 fn runs(dir: &Path, prefix: &str, ext: &str) -> Vec<(u64, PathBuf)> {
@@ -170,6 +172,9 @@ fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), Re
     recipe_figures(w, &all, fig)?;
     table2_by_learning(w, &all, rows);
     recipe_gains(w, &all);
+    if let Some(r) = row("static-n5") {
+        updates_per_step(w, out, r.sc(&r.passive));
+    }
     Ok(())
 }
 
