@@ -73,7 +73,19 @@ pub(super) fn updates_per_step(w: &mut String, out: &Path, passive: f64) {
             y.1
         );
     }
-    let _ = writeln!(w);
+    // The longer run's best over all of it, for what the shorter did not get to.
+    let best = |l: &[Logged]| {
+        l.iter()
+            .filter_map(|e| Some((e.3?, e.0)))
+            .fold((f64::NEG_INFINITY, 0), |m, x| if x.0 > m.0 { x } else { m })
+    };
+    let ((b1, e1), (b4, e4)) = (best(&one), best(&four));
+    let _ = writeln!(
+        w,
+        "\nOver each whole run: one per step {:.1}% at best (episode {e1} of {a}), four per step {:.1}% (episode {e4} of {b}).\n",
+        100.0 * b1 / passive,
+        100.0 * b4 / passive,
+    );
 }
 
 #[cfg(test)]
@@ -115,5 +127,9 @@ mod tests {
         assert!(w.contains("| 500 | 50.0% | 5000 | 60.0% | 20000 |"), "{w}");
         assert!(w.contains("| 700 | 70.0% | 7000 | 60.0% | 28000 |"), "{w}");
         assert!(!w.contains("| 1000 |"), "{w}");
+        assert!(
+            w.contains("one per step 120.0% at best (episode 1200 of 1200), four per step 60.0% (episode 300 of 700)"),
+            "{w}"
+        );
     }
 }
