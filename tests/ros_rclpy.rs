@@ -821,11 +821,19 @@ fn a_lifecycle_manager_in_rclpy_drives_ground_control_through_every_transition()
             )
         })
         .collect();
+    // `t`: when step i's reply came; `sent`: when its request left. A
+    // command in the new state can come before the reply (seen under load:
+    // the first move of an activate 0.2 s before its reply).
     let t = |i: usize| steps[i]["t"].as_f64().unwrap();
+    let sent = |i: usize| steps[i]["sent"].as_f64().unwrap();
     let newest = |i: usize| steps[i]["newest_epoch"].as_i64().unwrap();
     let within = |a: f64, b: f64| cmds.iter().filter(move |c| c.0 > a && c.0 < b);
-    assert_eq!(within(0.0, t(0)).count(), 0, "commands while unconfigured");
-    let inactive: Vec<_> = within(t(0), t(1)).collect();
+    assert_eq!(
+        within(0.0, sent(0)).count(),
+        0,
+        "commands while unconfigured"
+    );
+    let inactive: Vec<_> = within(t(0), sent(1)).collect();
     assert!(inactive.len() >= 10, "{} hovers", inactive.len());
     assert!(inactive.iter().all(|c| c.2 == 0.0), "{inactive:?}");
     assert!(
@@ -835,7 +843,7 @@ fn a_lifecycle_manager_in_rclpy_drives_ground_control_through_every_transition()
     let after = newest(2) + 1;
     let hovers: Vec<_> = cmds
         .iter()
-        .filter(|c| c.1 as i64 > after && c.0 < t(4))
+        .filter(|c| c.1 as i64 > after && c.0 < sent(4))
         .collect();
     assert!(
         hovers.len() >= 10,

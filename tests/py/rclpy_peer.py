@@ -407,11 +407,14 @@ def lifecycle(out, uavs):
         req = ChangeState.Request()
         req.transition.id = tid
         req.transition.label = label
+        # The node may publish in its new state before its reply comes in:
+        # "sent" is when the request left, "t" when the reply came.
+        sent = time.monotonic() - t0
         ok = call("ground_control", "change_state", ChangeState, req).success
         t = time.monotonic() - t0
         newest = max((c[2] for c in cmds), default=-1)
-        res["steps"].append({"asked": [tid, label], "success": ok, "t": t,
-                             "newest_epoch": newest})
+        res["steps"].append({"asked": [tid, label], "success": ok, "sent": sent,
+                             "t": t, "newest_epoch": newest})
         if ask:  # not after shutdown: the node is gone
             res["steps"][-1].update(state=state("ground_control"),
                                     available=available("ground_control"))
