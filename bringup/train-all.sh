@@ -24,7 +24,8 @@ done
 names=("$@")
 if [ ${#names[@]} -eq 0 ]; then
   for f in policies/*.toml; do
-    case $f in *.schedule.toml) continue ;; esac
+    # Schedules are no policy; NAME-rl is NAME's RL stage, made by NAME's run.
+    case $f in *.schedule.toml | *-rl.toml) continue ;; esac
     names+=("$(basename "$f" .toml)")
   done
 fi

@@ -243,7 +243,10 @@ fn every_shipped_policy_loads_fits_its_scenario_and_runs() {
     for entry in std::fs::read_dir(root.join("policies")).unwrap() {
         let path = entry.unwrap().path();
         let file = path.file_name().unwrap().to_string_lossy().into_owned();
-        if !file.ends_with(".toml") || file.ends_with(".schedule.toml") {
+        if !file.ends_with(".toml")
+            || file.ends_with(".schedule.toml")
+            || file.ends_with("-rl.toml")
+        {
             continue;
         }
         let p = Policy::load(&path).unwrap_or_else(|e| panic!("{e}"));
@@ -317,4 +320,54 @@ fn every_shipped_policy_loads_fits_its_scenario_and_runs() {
         names.iter().any(|n| n == "quit-n5"),
         "the main job's policy is shipped"
     );
+}
+
+#[test]
+fn every_shipped_command_runs_the_papers_learner_before_its_search() {
+    // The shipped recipe (docs/training.md): TD3 in the APC structure over
+    // the training days, then the search, then the validation step. The
+    // stage's episode log ships beside the policy; its trained actor,
+    // NAME-rl, does not (.gitignore).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut checked = 0;
+    for entry in std::fs::read_dir(root.join("policies")).unwrap() {
+        let path = entry.unwrap().path();
+        let file = path.file_name().unwrap().to_string_lossy().into_owned();
+        if !file.ends_with(".toml") || file.ends_with(".schedule.toml") {
+            continue;
+        }
+        // The stage's trained actor, if a run left it here (not shipped).
+        if file.ends_with("-rl.toml") {
+            continue;
+        }
+        let p = Policy::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let t = &p.meta.training;
+        assert!(
+            t.command.starts_with("uavreg tune "),
+            "{file}: {}",
+            t.command
+        );
+        let episodes = t.hyperparameters["rl_episodes"].as_integer().unwrap();
+        assert!(episodes > 0, "{file}: no RL stage");
+        assert!(
+            t.command.contains(&format!("--rl-episodes {episodes}")),
+            "{file}: {}",
+            t.command
+        );
+        let rl = t.hyperparameters["rl"].as_table().unwrap();
+        assert_eq!(rl["algorithm"].as_str(), Some("apc"), "{file}");
+        assert_eq!(rl["td3"].as_bool(), Some(true), "{file}");
+        assert!(t.updates > 0, "{file}: the stage made no update");
+        let log = std::fs::read_to_string(path.with_extension("log.csv"))
+            .unwrap_or_else(|e| panic!("{file}: the RL stage's log: {e}"));
+        let rows: Vec<&str> = log.lines().skip(1).filter(|l| !l.is_empty()).collect();
+        assert_eq!(rows.len() as i64, episodes, "{file}: episodes logged");
+        let tests = rows
+            .iter()
+            .filter(|r| r.rsplit(',').next().is_some_and(|s| !s.is_empty()))
+            .count();
+        assert!(tests > 0, "{file}: the stage never tested its actor");
+        checked += 1;
+    }
+    assert!(checked >= 17, "{checked} shipped policies");
 }
