@@ -1,7 +1,8 @@
 //! The section "The paper's learner": our DDPG and TD3 against CleanRL's on
 //! Pendulum-v1 (`results/pendulum/`), and the paper's recipe run as the
 //! paper ran it (`results/paper/`): its convergence curves, Table 2 by
-//! learning, the quit and join gains, one update per step against four.
+//! learning, the quit and join gains, one update per step against four,
+//! and the recipe with one change at a time.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -11,9 +12,11 @@ use super::{PAPER_STATIC, ReportError, Row, mean_sd, read_csv};
 use crate::heldout::t975;
 use crate::policy::Policy;
 
+mod one_change;
 mod pendulum;
 mod updates;
 
+use one_change::one_change;
 use pendulum::pendulum;
 use updates::updates_per_step;
 
@@ -175,6 +178,7 @@ fn recipe(w: &mut String, rows: &[Row], out: &Path, fig: &Path) -> Result<(), Re
     if let Some(r) = row("static-n5") {
         updates_per_step(w, out, r.sc(&r.passive));
     }
+    one_change(w, out, &PAPER_RUNS, &|s| row(s).map(|r| r.sc(&r.passive)));
     Ok(())
 }
 

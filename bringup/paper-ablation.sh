@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# The paper's recipe with one change at a time, at the paper's budget
+# (docs/training.md, "The paper's recipe"): `uavreg train --paper` plus the
+# variant's one setting, up to 10,000 episodes or 200 greedy tests without a
+# better one, into results/paper/ablation/VARIANT/SCENARIO-sSEED (its
+# output: target/paper-ablation/). A run that was stopped is resumed from
+# its checkpoint; a finished one is left as it is.
+#   bringup/paper-ablation.sh VARIANT [SCENARIO] [SEED]
+#   e.g. bringup/paper-ablation.sh warm static-n5 1
+# Variants (each the paper's settings but one):
+#   cartesian  cartesian actions instead of polar
+#   small      a 128-128 network instead of 400-300
+#   td3        TD3 (twin critics, target smoothing, delayed actor) for DDPG
+#   warm       a warm start: the actor cloned from planner:1 (16
+#              demonstrations, 4 DAgger rounds) before the paper's training
+#   shorten    the shorten edge rule (a move that would leave the area is
+#              cut at the edge) instead of ending the episode
+set -euo pipefail
+cd "$(dirname "$0")/.."
+variant=${1:?variant: cartesian, small, td3, warm or shorten}
+scenario=${2:-static-n5}
+seed=${3:-1}
+case $variant in
+  cartesian) change=(--set 'decoding="cartesian"') ;;
+  small) change=(--set 'hidden=[128, 128]') ;;
+  td3) change=(--set td3=true) ;;
+  warm) change=(--set demo_episodes=16 --set bc_updates=10000 --set dagger_rounds=4) ;;
+  shorten) change=(--set 'edge="shorten"') ;;
+  *) echo "paper-ablation: unknown variant $variant (cartesian, small, td3, warm, shorten)" >&2; exit 2 ;;
+esac
+bash bringup/setup.sh --torch
+# shellcheck source=torch-env.sh
+source bringup/torch-env.sh
+cargo build --release --locked --features train --quiet
+out=results/paper/ablation/$variant/$scenario-s$seed
+log=target/paper-ablation/$variant-$scenario-s$seed.out
+mkdir -p "$(dirname "$out")" target/paper-ablation
+# A run writes its sidecar when it ends, interrupted too; it has finished
+# when its last run's summary does not say "(interrupted)".
+last=$(grep -h ' episodes, .* updates, ' "$log" 2>/dev/null | tail -1 || true)
+if [ -f "$out.toml" ] && [ -n "$last" ] && [[ $last != *"(interrupted)"* ]]; then
+  echo "paper-ablation: $out has finished: $last"
+  exit 0
+fi
+if [ -d "$out.ckpt" ]; then
+  target/release/uavreg train --resume "$out.ckpt" | tee -a "$log"
+else
+  target/release/uavreg train --scenario "bringup/scenarios/$scenario.toml" --out "$out" \
+    --seed "$seed" --paper --set max_minutes=100000 --set patience=200 "${change[@]}" | tee -a "$log"
+fi

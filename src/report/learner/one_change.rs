@@ -1,0 +1,144 @@
+//! "One change at a time": the paper's recipe with a single setting changed,
+//! at the paper's budget (`bringup/paper-ablation.sh`,
+//! `results/paper/ablation/VARIANT/`), beside the unchanged recipe's run of
+//! the same scenario and seed: which change, alone, gets the recipe to the
+//! static optimum.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use super::{PaperRun, paper_runs, why_stopped};
+
+/// The variants, in the order of the page, with what each changes.
+pub(super) const VARIANTS: [(&str, &str); 5] = [
+    ("cartesian", "cartesian actions instead of polar"),
+    ("small", "a 128-128 network instead of 400-300"),
+    ("td3", "TD3 instead of DDPG"),
+    ("warm", "a warm start: the actor cloned from planner:1"),
+    ("shorten", "the shorten edge rule instead of terminate"),
+];
+
+/// One row: how far the run got, its best test as a share of `passive`,
+/// what it settled at against the optimum, and why it stopped.
+fn row(w: &mut String, label: &str, scenario: &str, r: &PaperRun, passive: f64) {
+    let best = r
+        .tests
+        .iter()
+        .map(|t| t.1)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (episodes, _, wall) = r.logged;
+    let (settled, state) = match &r.policy {
+        Some(p) => (
+            format!(
+                "{:.1} of {}",
+                p.meta.evaluation.settled_served, p.meta.evaluation.optimum
+            ),
+            why_stopped(p),
+        ),
+        None => ("—".into(), format!("running ({episodes} of 10,000)")),
+    };
+    let _ = writeln!(
+        w,
+        "| {label} | {scenario} | {} | {episodes} | {:.1} h | {:.1}% | {settled} | {state} |",
+        r.seed,
+        wall / 3600.0,
+        100.0 * best / passive,
+    );
+}
+
+/// The table, when `out/paper/ablation/` holds a run of any variant;
+/// `passive` gives passive reaction's SC on a scenario's file.
+pub(super) fn one_change(
+    w: &mut String,
+    out: &Path,
+    scenarios: &[&str],
+    passive: &dyn Fn(&str) -> Option<f64>,
+) {
+    let dir = out.join("paper/ablation");
+    let mut lines = String::new();
+    for &s in scenarios {
+        let Some(p) = passive(s) else { continue };
+        let mut any = false;
+        let mut block = String::new();
+        for (v, _) in VARIANTS {
+            for r in paper_runs(&dir.join(v), s) {
+                row(&mut block, v, s, &r, p);
+                any = true;
+            }
+        }
+        if any {
+            for r in paper_runs(&out.join("paper"), s) {
+                row(&mut lines, "none (the paper's recipe)", s, &r, p);
+            }
+            lines.push_str(&block);
+        }
+    }
+    if lines.is_empty() {
+        return;
+    }
+    let changes: Vec<String> = VARIANTS
+        .iter()
+        .map(|(v, what)| format!("*{v}*: {what}"))
+        .collect();
+    let _ = writeln!(
+        w,
+        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one, beside the unchanged recipe's run: {}. Columns as in the recipe's table above; *settled* against the static optimum.\n\n| change | scenario | seed | episodes | wall time | best test / passive | settled | state |\n|---|---|---|---|---|---|---|---|\n{lines}",
+        changes.join("; ")
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn log(path: &Path, n: u64, score: impl Fn(u64) -> f64) {
+        let mut s = String::from(
+            "episode,worker,actor_version,steps,reward,smoothed,noise_variance,updates,elapsed_s,test_score\n",
+        );
+        for e in 1..=n {
+            let test = if e % 10 == 0 {
+                score(e).to_string()
+            } else {
+                String::new()
+            };
+            let _ = writeln!(s, "{e},0,0,100,1,1,0.6,{e},{}.0,{test}", 36 * e);
+        }
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(path, s).unwrap();
+    }
+
+    #[test]
+    fn a_variant_is_shown_beside_the_unchanged_recipe_once_it_has_a_run() {
+        let out = tempfile::tempdir().unwrap();
+        let passive = |s: &str| (s == "static-n5").then_some(1000.0);
+        log(&out.path().join("paper/static-n5-s1.log.csv"), 500, |e| {
+            e as f64
+        });
+        let mut w = String::new();
+        one_change(&mut w, out.path(), &["static-n5"], &passive);
+        assert!(w.is_empty(), "no variant run: no table");
+        log(
+            &out.path().join("paper/ablation/warm/static-n5-s1.log.csv"),
+            200,
+            |e| (900 + e) as f64,
+        );
+        // A run of a scenario with no passive score is left out.
+        log(
+            &out.path().join("paper/ablation/td3/quit-n5-s1.log.csv"),
+            100,
+            |e| e as f64,
+        );
+        one_change(&mut w, out.path(), &["static-n5", "quit-n5"], &passive);
+        assert!(
+            w.contains("| none (the paper's recipe) | static-n5 | 1 | 500 | 5.0 h | 50.0% | — | running (500 of 10,000) |"),
+            "{w}"
+        );
+        assert!(
+            w.contains(
+                "| warm | static-n5 | 1 | 200 | 2.0 h | 110.0% | — | running (200 of 10,000) |"
+            ),
+            "{w}"
+        );
+        assert!(!w.contains("quit-n5"), "{w}");
+    }
+}
