@@ -82,7 +82,7 @@ pub(super) fn one_change(
         .collect();
     let _ = writeln!(
         w,
-        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one, beside the unchanged recipe's run: {}. Columns as in the recipe's table above; *settled* against the static optimum.\n\n| change | scenario | seed | episodes | wall time | best test / passive | settled | state |\n|---|---|---|---|---|---|---|---|\n{lines}",
+        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one, beside the unchanged recipe's run: {}. Columns as in the recipe's table above: *best test* is the best greedy test of the actor in training, *settled* the served count of the agent the run chose, against the static optimum; with a warm start the chosen agent can be a clone that no tested actor beat.\n\n| change | scenario | seed | episodes | wall time | best test / passive | settled | state |\n|---|---|---|---|---|---|---|---|\n{lines}",
         changes.join("; ")
     );
 }
