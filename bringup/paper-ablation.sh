@@ -35,11 +35,13 @@ cargo build --release --locked --features train --quiet
 out=results/paper/ablation/$variant/$scenario-s$seed
 log=target/paper-ablation/$variant-$scenario-s$seed.out
 mkdir -p "$(dirname "$out")" target/paper-ablation
-# A run writes its sidecar when it ends, interrupted too; it has finished
-# when its last run's summary does not say "(interrupted)".
+# A run writes its sidecar when it ends, interrupted too. With its
+# checkpoint here, it has finished when its last summary does not say
+# "(interrupted)"; without one (a fresh clone: only finished runs are
+# committed), a sidecar means it has finished.
 last=$(grep -h ' episodes, .* updates, ' "$log" 2>/dev/null | tail -1 || true)
-if [ -f "$out.toml" ] && [ -n "$last" ] && [[ $last != *"(interrupted)"* ]]; then
-  echo "paper-ablation: $out has finished: $last"
+if [ -f "$out.toml" ] && { [ ! -d "$out.ckpt" ] || { [ -n "$last" ] && [[ $last != *"(interrupted)"* ]]; }; }; then
+  echo "paper-ablation: $out has finished${last:+: $last}"
   exit 0
 fi
 if [ -d "$out.ckpt" ]; then
