@@ -28,10 +28,6 @@ case $variant in
   shorten) change=(--set 'edge="shorten"') ;;
   *) echo "paper-ablation: unknown variant $variant (cartesian, small, td3, warm, shorten)" >&2; exit 2 ;;
 esac
-bash bringup/setup.sh --torch
-# shellcheck source=torch-env.sh
-source bringup/torch-env.sh
-cargo build --release --locked --features train --quiet
 out=results/paper/ablation/$variant/$scenario-s$seed
 log=target/paper-ablation/$variant-$scenario-s$seed.out
 mkdir -p "$(dirname "$out")" target/paper-ablation
@@ -44,6 +40,10 @@ if [ -f "$out.toml" ] && { [ ! -d "$out.ckpt" ] || { [ -n "$last" ] && [[ $last 
   echo "paper-ablation: $out has finished${last:+: $last}"
   exit 0
 fi
+bash bringup/setup.sh --torch
+# shellcheck source=torch-env.sh
+source bringup/torch-env.sh
+cargo build --release --locked --features train --quiet
 if [ -d "$out.ckpt" ]; then
   target/release/uavreg train --resume "$out.ckpt" | tee -a "$log"
 else
