@@ -230,6 +230,21 @@ fn eval_runs_a_policy_and_refuses_a_misfit_in_one_line() {
     assert_eq!(String::from_utf8(o.stderr).unwrap().lines().count(), 1);
 }
 
+/// The shipped policies' sidecars in `root/policies`: not the schedules,
+/// nor an RL stage's trained actor (`NAME-rl`) a `tune` run left there.
+fn shipped_sidecars(root: &Path) -> Vec<PathBuf> {
+    std::fs::read_dir(root.join("policies"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            let file = p.file_name().unwrap().to_string_lossy();
+            file.ends_with(".toml")
+                && !file.ends_with(".schedule.toml")
+                && !file.ends_with("-rl.toml")
+        })
+        .collect()
+}
+
 #[test]
 fn every_shipped_policy_loads_fits_its_scenario_and_runs() {
     use uavreg::control::passive::Passive;
@@ -240,15 +255,7 @@ fn every_shipped_policy_loads_fits_its_scenario_and_runs() {
     use uavreg::policy::file::sha256_hex;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut names = Vec::new();
-    for entry in std::fs::read_dir(root.join("policies")).unwrap() {
-        let path = entry.unwrap().path();
-        let file = path.file_name().unwrap().to_string_lossy().into_owned();
-        if !file.ends_with(".toml")
-            || file.ends_with(".schedule.toml")
-            || file.ends_with("-rl.toml")
-        {
-            continue;
-        }
+    for path in shipped_sidecars(root) {
         let p = Policy::load(&path).unwrap_or_else(|e| panic!("{e}"));
         // The table's scenarios, or a schedule stage's (bringup/scenarios/stages).
         let scenario_path = ["bringup/scenarios", "bringup/scenarios/stages"]
@@ -330,16 +337,8 @@ fn every_shipped_command_runs_the_papers_learner_before_its_search() {
     // NAME-rl, does not (.gitignore).
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut checked = 0;
-    for entry in std::fs::read_dir(root.join("policies")).unwrap() {
-        let path = entry.unwrap().path();
+    for path in shipped_sidecars(root) {
         let file = path.file_name().unwrap().to_string_lossy().into_owned();
-        if !file.ends_with(".toml") || file.ends_with(".schedule.toml") {
-            continue;
-        }
-        // The stage's trained actor, if a run left it here (not shipped).
-        if file.ends_with("-rl.toml") {
-            continue;
-        }
         let p = Policy::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let t = &p.meta.training;
         assert!(

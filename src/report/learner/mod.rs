@@ -97,6 +97,16 @@ struct PaperRun {
     logged: (u64, u64, f64),
 }
 
+impl PaperRun {
+    /// The best greedy test SC of the run so far.
+    fn best_test(&self) -> f64 {
+        self.tests
+            .iter()
+            .map(|t| t.1)
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
 /// The paper-recipe runs of `scenario` in `dir`, finished or in progress
 /// (a log without a sidecar yet).
 fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
@@ -195,11 +205,7 @@ fn recipe_table(w: &mut String, all: &[RecipeRuns<'_>]) {
     );
     for (s, passive, rs) in all {
         for r in rs {
-            let best = r
-                .tests
-                .iter()
-                .map(|t| t.1)
-                .fold(f64::NEG_INFINITY, f64::max);
+            let best = r.best_test();
             let (episodes, updates, wall) = r.logged;
             let (settled, optimum, state) = match &r.policy {
                 Some(p) => (
@@ -391,3 +397,7 @@ mod tests {
         assert!(none.is_empty());
     }
 }
+
+/// The episode logs the sections' tests write.
+#[cfg(test)]
+mod test_log;

@@ -21,11 +21,7 @@ pub(super) const VARIANTS: [(&str, &str); 5] = [
 /// One row: how far the run got, its best test as a share of `passive`,
 /// what it settled at against the optimum, and why it stopped.
 fn row(w: &mut String, label: &str, scenario: &str, r: &PaperRun, passive: f64) {
-    let best = r
-        .tests
-        .iter()
-        .map(|t| t.1)
-        .fold(f64::NEG_INFINITY, f64::max);
+    let best = r.best_test();
     let (episodes, _, wall) = r.logged;
     let (settled, state) = match &r.policy {
         Some(p) => (
@@ -89,22 +85,12 @@ pub(super) fn one_change(
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_log::write_log;
     use super::*;
 
+    /// A log of `n` episodes, one update and 36 s each.
     fn log(path: &Path, n: u64, score: impl Fn(u64) -> f64) {
-        let mut s = String::from(
-            "episode,worker,actor_version,steps,reward,smoothed,noise_variance,updates,elapsed_s,test_score\n",
-        );
-        for e in 1..=n {
-            let test = if e % 10 == 0 {
-                score(e).to_string()
-            } else {
-                String::new()
-            };
-            let _ = writeln!(s, "{e},0,0,100,1,1,0.6,{e},{}.0,{test}", 36 * e);
-        }
-        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        std::fs::write(path, s).unwrap();
+        write_log(path, n, 1, 36, score);
     }
 
     #[test]

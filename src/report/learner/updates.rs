@@ -90,24 +90,12 @@ pub(super) fn updates_per_step(w: &mut String, out: &Path, passive: f64) {
 
 #[cfg(test)]
 mod tests {
+    use super::super::test_log::write_log;
     use super::*;
 
-    /// A log of `n` episodes, a greedy test every 10th scoring `score(e)`,
-    /// `k` updates per episode.
+    /// A log of `n` episodes, `k` updates and 1 s each.
     fn log(path: &Path, n: u64, k: u64, score: impl Fn(u64) -> f64) {
-        let mut s = String::from(
-            "episode,worker,actor_version,steps,reward,smoothed,noise_variance,updates,elapsed_s,test_score\n",
-        );
-        for e in 1..=n {
-            let test = if e % 10 == 0 {
-                score(e).to_string()
-            } else {
-                String::new()
-            };
-            let _ = writeln!(s, "{e},0,0,100,1,1,0.6,{},{e}.0,{test}", k * e);
-        }
-        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
-        std::fs::write(path, s).unwrap();
+        write_log(path, n, k, 1, score);
     }
 
     #[test]
