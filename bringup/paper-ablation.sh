@@ -5,8 +5,12 @@
 # better one, into results/paper/ablation/VARIANT/SCENARIO-sSEED (its
 # output: target/paper-ablation/). A run that was stopped is resumed from
 # its checkpoint; a finished one is left as it is.
-#   bringup/paper-ablation.sh VARIANT [SCENARIO] [SEED]
+#   bringup/paper-ablation.sh VARIANT [SCENARIO] [SEED] [MINUTES]
 #   e.g. bringup/paper-ablation.sh warm static-n5 1
+# VARIANT is one change, or changes joined by '+' (warm+cartesian: the
+# warm start and cartesian actions). MINUTES, when given, is a wall-time
+# budget: the run stops there as finished (`max_minutes`), so that it can
+# end within a session on a machine that may not keep its checkpoint.
 # Variants (each the paper's settings but one):
 #   cartesian  cartesian actions instead of polar
 #   small      a 128-128 network instead of 400-300
@@ -17,17 +21,22 @@
 #              cut at the edge) instead of ending the episode
 set -euo pipefail
 cd "$(dirname "$0")/.."
-variant=${1:?variant: cartesian, small, td3, warm or shorten}
+variant=${1:?variant: cartesian, small, td3, warm or shorten, or several joined by +}
 scenario=${2:-static-n5}
 seed=${3:-1}
-case $variant in
-  cartesian) change=(--set 'decoding="cartesian"') ;;
-  small) change=(--set 'hidden=[128, 128]') ;;
-  td3) change=(--set td3=true) ;;
-  warm) change=(--set demo_episodes=16 --set bc_updates=10000 --set dagger_rounds=4) ;;
-  shorten) change=(--set 'edge="shorten"') ;;
-  *) echo "paper-ablation: unknown variant $variant (cartesian, small, td3, warm, shorten)" >&2; exit 2 ;;
-esac
+minutes=${4:-100000}
+change=()
+IFS=+ read -r -a parts <<<"$variant"
+for part in "${parts[@]}"; do
+  case $part in
+    cartesian) change+=(--set 'decoding="cartesian"') ;;
+    small) change+=(--set 'hidden=[128, 128]') ;;
+    td3) change+=(--set td3=true) ;;
+    warm) change+=(--set demo_episodes=16 --set bc_updates=10000 --set dagger_rounds=4) ;;
+    shorten) change+=(--set 'edge="shorten"') ;;
+    *) echo "paper-ablation: unknown change '$part' in $variant (cartesian, small, td3, warm, shorten)" >&2; exit 2 ;;
+  esac
+done
 out=results/paper/ablation/$variant/$scenario-s$seed
 log=target/paper-ablation/$variant-$scenario-s$seed.out
 mkdir -p "$(dirname "$out")" target/paper-ablation
@@ -44,9 +53,10 @@ bash bringup/setup.sh --torch
 # shellcheck source=torch-env.sh
 source bringup/torch-env.sh
 cargo build --release --locked --features train --quiet
+bin=${CARGO_TARGET_DIR:-target}/release/uavreg
 if [ -d "$out.ckpt" ]; then
-  target/release/uavreg train --resume "$out.ckpt" | tee -a "$log"
+  "$bin" train --resume "$out.ckpt" | tee -a "$log"
 else
-  target/release/uavreg train --scenario "bringup/scenarios/$scenario.toml" --out "$out" \
-    --seed "$seed" --paper --set max_minutes=100000 --set patience=200 "${change[@]}" | tee -a "$log"
+  "$bin" train --scenario "bringup/scenarios/$scenario.toml" --out "$out" \
+    --seed "$seed" --paper --set "max_minutes=$minutes" --set patience=200 "${change[@]}" | tee -a "$log"
 fi

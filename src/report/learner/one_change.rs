@@ -2,7 +2,9 @@
 //! at the paper's budget (`bringup/paper-ablation.sh`,
 //! `results/paper/ablation/VARIANT/`), beside the unchanged recipe's run of
 //! the same scenario and seed: which change, alone, gets the recipe to the
-//! static optimum.
+//! static optimum. Changes made together (a directory named `warm+cartesian`)
+//! follow the single ones: the smallest set that gets there when no single
+//! change does.
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -17,6 +19,23 @@ pub(super) const VARIANTS: [(&str, &str); 5] = [
     ("warm", "a warm start: the actor cloned from planner:1"),
     ("shorten", "the shorten edge rule instead of terminate"),
 ];
+
+/// The runs made with several changes together: the directories of `dir`
+/// whose names join known variants with `+`, in name order, each with its
+/// label for the page (`warm + cartesian`).
+fn combined(dir: &Path) -> Vec<(String, String)> {
+    let known = |part: &str| VARIANTS.iter().any(|(v, _)| *v == part);
+    let mut found: Vec<(String, String)> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter(|name| name.contains('+') && name.split('+').all(known))
+        .map(|name| (name.replace('+', " + "), name))
+        .collect();
+    found.sort();
+    found
+}
 
 /// One row: how far the run got, its best test as a share of `passive`,
 /// what it settled at against the optimum, and why it stopped.
@@ -56,9 +75,10 @@ pub(super) fn one_change(
         let Some(p) = passive(s) else { continue };
         let mut any = false;
         let mut block = String::new();
-        for (v, _) in VARIANTS {
-            for r in paper_runs(&dir.join(v), s) {
-                row(&mut block, v, s, &r, p);
+        let singles = VARIANTS.iter().map(|(v, _)| (v.to_string(), v.to_string()));
+        for (label, name) in singles.chain(combined(&dir)) {
+            for r in paper_runs(&dir.join(&name), s) {
+                row(&mut block, &label, s, &r, p);
                 any = true;
             }
         }
@@ -78,7 +98,7 @@ pub(super) fn one_change(
         .collect();
     let _ = writeln!(
         w,
-        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one, beside the unchanged recipe's run: {}. Columns as in the recipe's table above: *best test* is the best greedy test of the actor in training, *settled* the served count of the agent the run chose, against the static optimum; with a warm start the chosen agent can be a clone that no tested actor beat.\n\n| change | scenario | seed | episodes | wall time | best test / passive | settled | state |\n|---|---|---|---|---|---|---|---|\n{lines}",
+        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED [MINUTES]`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one (or the wall-time budget its state names, so that it ends within one session), beside the unchanged recipe's run: {}. Changes joined by + were made together, after the single ones. Columns as in the recipe's table above: *best test* is the best greedy test of the actor in training, *settled* the served count of the agent the run chose, against the static optimum; with a warm start the chosen agent can be a clone that no tested actor beat.\n\n| change | scenario | seed | episodes | wall time | best test / passive | settled | state |\n|---|---|---|---|---|---|---|---|\n{lines}",
         changes.join("; ")
     );
 }
@@ -126,5 +146,31 @@ mod tests {
             "{w}"
         );
         assert!(!w.contains("quit-n5"), "{w}");
+    }
+
+    #[test]
+    fn changes_made_together_follow_the_single_ones_and_unknown_names_are_left_out() {
+        let out = tempfile::tempdir().unwrap();
+        let passive = |_: &str| Some(1000.0);
+        let ablation = out.path().join("paper/ablation");
+        log(&ablation.join("warm/static-n5-s1.log.csv"), 100, |_| 500.0);
+        log(
+            &ablation.join("warm+cartesian/static-n5-s1.log.csv"),
+            100,
+            |_| 990.0,
+        );
+        log(
+            &ablation.join("warm+bogus/static-n5-s1.log.csv"),
+            100,
+            |_| 1.0,
+        );
+        let mut w = String::new();
+        one_change(&mut w, out.path(), &["static-n5"], &passive);
+        let single = w.find("| warm | static-n5 |").expect(&w);
+        let together = w
+            .find("| warm + cartesian | static-n5 | 1 | 100 | 1.0 h | 99.0% |")
+            .expect(&w);
+        assert!(single < together, "{w}");
+        assert!(!w.contains("bogus"), "{w}");
     }
 }
