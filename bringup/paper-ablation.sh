@@ -19,9 +19,11 @@
 #              demonstrations, 4 DAgger rounds) before the paper's training
 #   shorten    the shorten edge rule (a move that would leave the area is
 #              cut at the edge) instead of ending the episode
+#   critic     a critic warm-up: the actor is held for the first 5,000
+#              updates while the critic learns (with warm: the clone's)
 set -euo pipefail
 cd "$(dirname "$0")/.."
-variant=${1:?variant: cartesian, small, td3, warm or shorten, or several joined by +}
+variant=${1:?variant: cartesian, small, td3, warm, shorten or critic, or several joined by +}
 scenario=${2:-static-n5}
 seed=${3:-1}
 minutes=${4:-100000}
@@ -34,7 +36,8 @@ for part in "${parts[@]}"; do
     td3) change+=(--set td3=true) ;;
     warm) change+=(--set demo_episodes=16 --set bc_updates=10000 --set dagger_rounds=4) ;;
     shorten) change+=(--set 'edge="shorten"') ;;
-    *) echo "paper-ablation: unknown change '$part' in $variant (cartesian, small, td3, warm, shorten)" >&2; exit 2 ;;
+    critic) change+=(--set critic_warmup=5000) ;;
+    *) echo "paper-ablation: unknown change '$part' in $variant (cartesian, small, td3, warm, shorten, critic)" >&2; exit 2 ;;
   esac
 done
 out=results/paper/ablation/$variant/$scenario-s$seed

@@ -12,12 +12,16 @@ use std::path::Path;
 use super::{PaperRun, paper_runs, why_stopped};
 
 /// The variants, in the order of the page, with what each changes.
-pub(super) const VARIANTS: [(&str, &str); 5] = [
+pub(super) const VARIANTS: [(&str, &str); 6] = [
     ("cartesian", "cartesian actions instead of polar"),
     ("small", "a 128-128 network instead of 400-300"),
     ("td3", "TD3 instead of DDPG"),
     ("warm", "a warm start: the actor cloned from planner:1"),
     ("shorten", "the shorten edge rule instead of terminate"),
+    (
+        "critic",
+        "a critic warm-up: the actor held for the first 5,000 updates while the critic learns",
+    ),
 ];
 
 /// The runs made with several changes together: the directories of `dir`
