@@ -41,27 +41,35 @@ fn combined(dir: &Path) -> Vec<(String, String)> {
     found
 }
 
-/// One row: how far the run got, its best test as a share of `passive`,
-/// what it settled at against the optimum, and why it stopped.
+/// One row: how far the run got; as shares of `passive`, its first greedy
+/// test (what the first updates made of the start), its best test and the
+/// agent it chose; what that agent settled at against the optimum; and why
+/// it stopped.
 fn row(w: &mut String, label: &str, scenario: &str, r: &PaperRun, passive: f64) {
-    let best = r.best_test();
+    let share = |sc: f64| format!("{:.1}%", 100.0 * sc / passive);
+    let first = r.tests.first().map_or("—".into(), |t| share(t.1));
+    let best = share(r.best_test());
     let (episodes, _, wall) = r.logged;
-    let (settled, state) = match &r.policy {
-        Some(p) => (
-            format!(
-                "{:.1} of {}",
-                p.meta.evaluation.settled_served, p.meta.evaluation.optimum
-            ),
-            why_stopped(p),
+    let (chosen, settled, state) = match &r.policy {
+        Some(p) => {
+            let e = &p.meta.evaluation;
+            (
+                share(e.score),
+                format!("{:.1} of {}", e.settled_served, e.optimum),
+                why_stopped(p),
+            )
+        }
+        None => (
+            "—".into(),
+            "—".into(),
+            format!("running ({episodes} of 10,000)"),
         ),
-        None => ("—".into(), format!("running ({episodes} of 10,000)")),
     };
     let _ = writeln!(
         w,
-        "| {label} | {scenario} | {} | {episodes} | {:.1} h | {:.1}% | {settled} | {state} |",
+        "| {label} | {scenario} | {} | {episodes} | {:.1} h | {first} | {best} | {chosen} | {settled} | {state} |",
         r.seed,
         wall / 3600.0,
-        100.0 * best / passive,
     );
 }
 
@@ -102,7 +110,7 @@ pub(super) fn one_change(
         .collect();
     let _ = writeln!(
         w,
-        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED [MINUTES]`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one (or the wall-time budget its state names, so that it ends within one session), beside the unchanged recipe's run: {}. Changes joined by + were made together, after the single ones. Columns as in the recipe's table above: *best test* is the best greedy test of the actor in training, *settled* the served count of the agent the run chose, against the static optimum; with a warm start the chosen agent can be a clone that no tested actor beat.\n\n| change | scenario | seed | episodes | wall time | best test / passive | settled | state |\n|---|---|---|---|---|---|---|---|\n{lines}",
+        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED [MINUTES]`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one (or the wall-time budget its state names, so that it ends within one session), beside the unchanged recipe's run: {}. Changes joined by + were made together, after the single ones. Columns as in the recipe's table above: *first test* is the actor's first greedy test (after 10 episodes: with a warm start, what the first updates made of the clone), *best test* the best greedy test of the actor in training, *chosen* the episode score of the agent the run kept and *settled* its served count, against the static optimum; with a warm start the chosen agent can be the clone, which no tested actor beat.\n\n| change | scenario | seed | episodes | wall time | first test / passive | best test / passive | chosen / passive | settled | state |\n|---|---|---|---|---|---|---|---|---|---|\n{lines}",
         changes.join("; ")
     );
 }
@@ -140,12 +148,12 @@ mod tests {
         );
         one_change(&mut w, out.path(), &["static-n5", "quit-n5"], &passive);
         assert!(
-            w.contains("| none (the paper's recipe) | static-n5 | 1 | 500 | 5.0 h | 50.0% | — | running (500 of 10,000) |"),
+            w.contains("| none (the paper's recipe) | static-n5 | 1 | 500 | 5.0 h | 1.0% | 50.0% | — | — | running (500 of 10,000) |"),
             "{w}"
         );
         assert!(
             w.contains(
-                "| warm | static-n5 | 1 | 200 | 2.0 h | 110.0% | — | running (200 of 10,000) |"
+                "| warm | static-n5 | 1 | 200 | 2.0 h | 91.0% | 110.0% | — | — | running (200 of 10,000) |"
             ),
             "{w}"
         );
@@ -172,7 +180,7 @@ mod tests {
         one_change(&mut w, out.path(), &["static-n5"], &passive);
         let single = w.find("| warm | static-n5 |").expect(&w);
         let together = w
-            .find("| warm + cartesian | static-n5 | 1 | 100 | 1.0 h | 99.0% |")
+            .find("| warm + cartesian | static-n5 | 1 | 100 | 1.0 h | 99.0% | 99.0% | — |")
             .expect(&w);
         assert!(single < together, "{w}");
         assert!(!w.contains("bogus"), "{w}");
