@@ -88,12 +88,14 @@ fn banded(label: &str, curves: &[Vec<(f64, f64)>], band: Band) -> Series {
     s
 }
 
-/// One paper-recipe run: its greedy tests (episode, SC), the last episode
-/// logged, and its sidecar once it has finished.
+/// One paper-recipe run: its greedy tests (episode, SC) and the updates
+/// made by each, the last episode logged, and its sidecar once it has
+/// finished.
 struct PaperRun {
     seed: u64,
     policy: Option<Policy>,
     tests: Vec<(f64, f64)>,
+    tested_updates: Vec<u64>,
     logged: (u64, u64, f64),
 }
 
@@ -115,10 +117,10 @@ fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
         .filter_map(|(seed, log_path)| {
             let log = read_csv(&log_path)?;
             let num = |r: &Vec<String>, i: usize| r.get(i)?.parse::<f64>().ok();
-            let tests = log
+            let (tests, tested_updates) = log
                 .iter()
-                .filter_map(|r| Some((num(r, 0)?, num(r, 9)?)))
-                .collect();
+                .filter_map(|r| Some(((num(r, 0)?, num(r, 9)?), num(r, 7)? as u64)))
+                .unzip();
             let last = log.last()?;
             let logged = (num(last, 0)? as u64, num(last, 7)? as u64, num(last, 8)?);
             let side = dir.join(format!("{scenario}-s{seed}.toml"));
@@ -126,10 +128,20 @@ fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
                 seed,
                 policy: Policy::load(&side).ok(),
                 tests,
+                tested_updates,
                 logged,
             })
         })
         .collect()
+}
+
+/// A numeric hyper-parameter of the run that made `p`, from its sidecar.
+fn hyper(p: &Policy, k: &str) -> Option<f64> {
+    p.meta
+        .training
+        .hyperparameters
+        .get(k)
+        .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
 }
 
 /// Why a finished paper-recipe run stopped, from its sidecar: its episode
@@ -137,11 +149,7 @@ fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
 /// a row without a better one.
 fn why_stopped(p: &Policy) -> String {
     let t = &p.meta.training;
-    let hp = |k: &str| {
-        t.hyperparameters
-            .get(k)
-            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-    };
+    let hp = |k: &str| hyper(p, k);
     let budget = hp("episodes").unwrap_or(f64::INFINITY);
     let minutes = hp("max_minutes").unwrap_or(f64::INFINITY);
     if t.episodes as f64 >= budget {

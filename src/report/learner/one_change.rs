@@ -9,7 +9,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::{PaperRun, paper_runs, why_stopped};
+use super::{PaperRun, hyper, paper_runs, why_stopped};
 
 /// The variants, in the order of the page, with what each changes.
 pub(super) const VARIANTS: [(&str, &str); 6] = [
@@ -41,14 +41,37 @@ fn combined(dir: &Path) -> Vec<(String, String)> {
     found
 }
 
-/// One row: how far the run got; as shares of `passive`, its first greedy
+/// A run's greedy tests (episode, SC) from the first after the actor's
+/// first update on: past the critic warm-up that a finished run's sidecar
+/// names (a running run's is taken as none). Before it, a warm-started
+/// actor is still its clone.
+fn trained_tests(r: &PaperRun) -> &[(f64, f64)] {
+    let warmup = r.policy.as_ref().and_then(|p| hyper(p, "critic_warmup"));
+    let warmup = warmup.unwrap_or(0.0) as u64;
+    match r.tested_updates.iter().position(|&u| u > warmup) {
+        Some(i) => &r.tests[i..],
+        None => &[],
+    }
+}
+
+/// The first trained test's SC.
+fn first_trained(r: &PaperRun) -> Option<f64> {
+    trained_tests(r).first().map(|t| t.1)
+}
+
+/// The best trained test's SC.
+fn best_trained(r: &PaperRun) -> Option<f64> {
+    trained_tests(r).iter().map(|t| t.1).reduce(f64::max)
+}
+
+/// One row: how far the run got; as shares of `passive`, its first trained
 /// test (what the first updates made of the start), its best test and the
 /// agent it chose; what that agent settled at against the optimum; and why
 /// it stopped.
 fn row(w: &mut String, label: &str, scenario: &str, r: &PaperRun, passive: f64) {
     let share = |sc: f64| format!("{:.1}%", 100.0 * sc / passive);
-    let first = r.tests.first().map_or("—".into(), |t| share(t.1));
-    let best = share(r.best_test());
+    let first = first_trained(r).map_or("—".into(), share);
+    let best = best_trained(r).map_or("—".into(), share);
     let (episodes, _, wall) = r.logged;
     let (chosen, settled, state) = match &r.policy {
         Some(p) => {
@@ -73,6 +96,42 @@ fn row(w: &mut String, label: &str, scenario: &str, r: &PaperRun, passive: f64) 
     );
 }
 
+/// What the finished rows say against the target (97% of the optimum):
+/// which reach it, and whether the agent that does is a trained actor (its
+/// best test is the chosen score) or the clone it started from.
+fn reading(w: &mut String, runs: &[(String, PaperRun)]) {
+    let mut reached = Vec::new();
+    let mut finished = 0;
+    for (label, r) in runs {
+        let Some(p) = &r.policy else { continue };
+        finished += 1;
+        let e = &p.meta.evaluation;
+        if e.settled_served >= 0.97 * e.optimum as f64 {
+            let by = if best_trained(r).is_some_and(|b| b >= e.score) {
+                "a trained actor"
+            } else {
+                "the clone, which no trained actor's test matched"
+            };
+            reached.push(format!("{label} (seed {}: {by})", r.seed));
+        }
+    }
+    if finished == 0 {
+        return;
+    }
+    let _ = if reached.is_empty() {
+        writeln!(
+            w,
+            "Of the finished runs, none settles at 97% of the optimum or more.\n"
+        )
+    } else {
+        writeln!(
+            w,
+            "Of the finished runs, these settle at 97% of the optimum or more: {}.\n",
+            reached.join("; ")
+        )
+    };
+}
+
 /// The table, when `out/paper/ablation/` holds a run of any variant;
 /// `passive` gives passive reaction's SC on a scenario's file.
 pub(super) fn one_change(
@@ -83,6 +142,7 @@ pub(super) fn one_change(
 ) {
     let dir = out.join("paper/ablation");
     let mut lines = String::new();
+    let mut shown: Vec<(String, PaperRun)> = Vec::new();
     for &s in scenarios {
         let Some(p) = passive(s) else { continue };
         let mut any = false;
@@ -91,12 +151,14 @@ pub(super) fn one_change(
         for (label, name) in singles.chain(combined(&dir)) {
             for r in paper_runs(&dir.join(&name), s) {
                 row(&mut block, &label, s, &r, p);
+                shown.push((format!("{label} on {s}"), r));
                 any = true;
             }
         }
         if any {
             for r in paper_runs(&out.join("paper"), s) {
                 row(&mut lines, "none (the paper's recipe)", s, &r, p);
+                shown.push((format!("the unchanged recipe on {s}"), r));
             }
             lines.push_str(&block);
         }
@@ -110,15 +172,17 @@ pub(super) fn one_change(
         .collect();
     let _ = writeln!(
         w,
-        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED [MINUTES]`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one (or the wall-time budget its state names, so that it ends within one session), beside the unchanged recipe's run: {}. Changes joined by + were made together, after the single ones. Columns as in the recipe's table above: *first test* is the actor's first greedy test (after 10 episodes: with a warm start, what the first updates made of the clone), *best test* the best greedy test of the actor in training, *chosen* the episode score of the agent the run kept and *settled* its served count, against the static optimum; with a warm start the chosen agent can be the clone, which no tested actor beat.\n\n| change | scenario | seed | episodes | wall time | first test / passive | best test / passive | chosen / passive | settled | state |\n|---|---|---|---|---|---|---|---|---|---|\n{lines}",
+        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED [MINUTES]`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one (or the wall-time budget its state names, so that it ends within one session), beside the unchanged recipe's run: {}. Changes joined by + were made together, after the single ones. Columns as in the recipe's table above: *first trained test* is the actor's first greedy test after its first update (with a warm start, what the first updates made of the clone; with a critic warm-up, the first after it), *best trained test* the best of those from then on, *chosen* the episode score of the agent the run kept and *settled* its served count, against the static optimum; with a warm start the chosen agent can be the clone, which no tested actor beat.\n\n| change | scenario | seed | episodes | wall time | first trained test / passive | best trained test / passive | chosen / passive | settled | state |\n|---|---|---|---|---|---|---|---|---|---|\n{lines}",
         changes.join("; ")
     );
+    reading(w, &shown);
 }
 
 #[cfg(test)]
 mod tests {
     use super::super::test_log::write_log;
     use super::*;
+    use crate::policy::Policy;
 
     /// A log of `n` episodes, one update and 36 s each.
     fn log(path: &Path, n: u64, score: impl Fn(u64) -> f64) {
@@ -184,5 +248,90 @@ mod tests {
             .expect(&w);
         assert!(single < together, "{w}");
         assert!(!w.contains("bogus"), "{w}");
+    }
+
+    /// A committed sidecar: `rel` under the repository's `results/`.
+    fn sidecar(rel: &str) -> Policy {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+        Policy::load(&root.join(rel)).unwrap()
+    }
+
+    fn finished(rel: &str, tests: &[f64]) -> PaperRun {
+        PaperRun {
+            seed: 1,
+            policy: Some(sidecar(rel)),
+            tests: tests.iter().map(|&t| (10.0, t)).collect(),
+            tested_updates: vec![10; tests.len()],
+            logged: (10, 10, 1.0),
+        }
+    }
+
+    #[test]
+    fn the_reading_names_the_runs_at_the_target_and_whether_a_trained_actor_got_there() {
+        // The warm + cartesian run settles at 81 of 81 by its clone (SC
+        // 642,846); the unchanged recipe at 51.2.
+        let clone = "paper/ablation/warm+cartesian/static-n5-s1.toml";
+        let runs = vec![
+            ("kept".to_string(), finished(clone, &[340_088.0])),
+            ("learnt".to_string(), finished(clone, &[642_846.0])),
+            (
+                "paper".to_string(),
+                finished("paper/static-n5-s1.toml", &[1.0]),
+            ),
+            (
+                "running".to_string(),
+                PaperRun {
+                    policy: None,
+                    ..finished(clone, &[1.0])
+                },
+            ),
+        ];
+        let mut w = String::new();
+        reading(&mut w, &runs);
+        assert!(
+            w.contains("kept (seed 1: the clone, which no trained actor's test matched)"),
+            "{w}"
+        );
+        assert!(w.contains("learnt (seed 1: a trained actor)"), "{w}");
+        assert!(!w.contains("paper") && !w.contains("running"), "{w}");
+        let mut w = String::new();
+        reading(&mut w, &runs[2..]);
+        assert!(w.contains("none settles at 97%"), "{w}");
+        let mut w = String::new();
+        reading(&mut w, &runs[3..]);
+        assert!(w.is_empty(), "nothing finished, nothing to read: {w}");
+    }
+
+    #[test]
+    fn the_first_trained_test_is_the_first_after_the_critic_warm_up() {
+        let mut r = finished("paper/static-n5-s1.toml", &[5.0, 6.0, 7.0]);
+        r.tested_updates = vec![100, 5_000, 5_001];
+        assert_eq!(
+            first_trained(&r),
+            Some(5.0),
+            "no warm-up named: the first test"
+        );
+        // This run held its actor for 5,000 updates.
+        r.policy = Some(sidecar(
+            "paper/ablation/warm+cartesian+critic/static-n5-s1.toml",
+        ));
+        assert_eq!(first_trained(&r), Some(7.0));
+        assert_eq!(
+            best_trained(&r),
+            Some(7.0),
+            "the clone's tests are not the learner's"
+        );
+        // A warm-up run whose clone scores the target is the clone's.
+        let mut w = String::new();
+        let clone = finished(
+            "paper/ablation/warm+cartesian+critic/static-n5-s1.toml",
+            &[642_846.0, 1.0],
+        );
+        let clone = PaperRun {
+            tested_updates: vec![10, 5_001],
+            ..clone
+        };
+        reading(&mut w, &[("held".to_string(), clone)]);
+        assert!(w.contains("held (seed 1: the clone"), "{w}");
     }
 }
