@@ -149,15 +149,14 @@ fn hyper(p: &Policy, k: &str) -> Option<f64> {
 /// a row without a better one.
 fn why_stopped(p: &Policy) -> String {
     let t = &p.meta.training;
-    let hp = |k: &str| hyper(p, k);
-    let budget = hp("episodes").unwrap_or(f64::INFINITY);
-    let minutes = hp("max_minutes").unwrap_or(f64::INFINITY);
+    let budget = hyper(p, "episodes").unwrap_or(f64::INFINITY);
+    let minutes = hyper(p, "max_minutes").unwrap_or(f64::INFINITY);
     if t.episodes as f64 >= budget {
         format!("finished ({budget:.0} episodes)")
     } else if t.wall_time_s >= 60.0 * minutes - 5.0 {
         format!("stopped by its time budget ({minutes:.0} min)")
     } else {
-        match hp("patience") {
+        match hyper(p, "patience") {
             Some(n) => format!("finished ({n:.0} tests without a better one)"),
             None => "finished".into(),
         }
