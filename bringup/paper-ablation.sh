@@ -21,9 +21,13 @@
 #              cut at the edge) instead of ending the episode
 #   critic     a critic warm-up: the actor is held for the first 5,000
 #              updates while the critic learns (with warm: the clone's)
+#   decay      the exploration variance decays x0.998 per episode, not
+#              x0.9995: the paper's final sigma^2 (0.004 at episode
+#              10,000) is reached at 2,500, before the patience rule can
+#              end a run with the noise still large
 set -euo pipefail
 cd "$(dirname "$0")/.."
-variant=${1:?variant: cartesian, small, td3, warm, shorten or critic, or several joined by +}
+variant=${1:?variant: cartesian, small, td3, warm, shorten, critic or decay, or several joined by +}
 scenario=${2:-static-n5}
 seed=${3:-1}
 minutes=${4:-100000}
@@ -37,7 +41,8 @@ for part in "${parts[@]}"; do
     warm) change+=(--set demo_episodes=16 --set bc_updates=10000 --set dagger_rounds=4) ;;
     shorten) change+=(--set 'edge="shorten"') ;;
     critic) change+=(--set critic_warmup=5000) ;;
-    *) echo "paper-ablation: unknown change '$part' in $variant (cartesian, small, td3, warm, shorten, critic)" >&2; exit 2 ;;
+    decay) change+=(--set noise_decay=0.998) ;;
+    *) echo "paper-ablation: unknown change '$part' in $variant (cartesian, small, td3, warm, shorten, critic, decay)" >&2; exit 2 ;;
   esac
 done
 out=results/paper/ablation/$variant/$scenario-s$seed

@@ -89,14 +89,15 @@ fn banded(label: &str, curves: &[Vec<(f64, f64)>], band: Band) -> Series {
 }
 
 /// One paper-recipe run: its greedy tests (episode, SC) and the updates
-/// made by each, the last episode logged, and its sidecar once it has
-/// finished.
+/// made by each, the last episode logged (episode, updates, elapsed s) and
+/// its exploration variance, and its sidecar once it has finished.
 struct PaperRun {
     seed: u64,
     policy: Option<Policy>,
     tests: Vec<(f64, f64)>,
     tested_updates: Vec<u64>,
     logged: (u64, u64, f64),
+    noise_end: f64,
 }
 
 impl PaperRun {
@@ -123,6 +124,7 @@ fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
                 .unzip();
             let last = log.last()?;
             let logged = (num(last, 0)? as u64, num(last, 7)? as u64, num(last, 8)?);
+            let noise_end = num(last, 6)?;
             let side = dir.join(format!("{scenario}-s{seed}.toml"));
             Some(PaperRun {
                 seed,
@@ -130,6 +132,7 @@ fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
                 tests,
                 tested_updates,
                 logged,
+                noise_end,
             })
         })
         .collect()
@@ -208,7 +211,7 @@ type RecipeRuns<'a> = (&'a str, f64, Vec<PaperRun>);
 fn recipe_table(w: &mut String, all: &[RecipeRuns<'_>]) {
     let _ = writeln!(
         w,
-        "### The paper's recipe (PSR-APC)\n\n`uavreg train --paper`: the blind state, polar actions, 400-300 ReLU/tanh, actor and critic lr 1e-4 with L2 1e-4, batch 512, τ = 0.001, γ = 0.9, exploration variance 0.6 decaying ×0.9995 per episode, the terminate edge rule, one update per collected step, and the APC host with one worker per core (2 here), for at most 10,000 episodes or until the greedy score stops improving: `--set patience=200` ends a run after 200 greedy tests in a row (2,000 episodes) without a better one, our reading of \"or until the moving average stops improving\", taken on the greedy score (the training episode's moving average is too noisy to say when it stops). The seed-1 runs were started without it and given it on resuming (it only says where a run stops; the counter of tests without a better one is in the checkpoint). The paper says the noise decays \"over time steps\"; per 100-step episode ×0.9995 a step would leave no noise after about 140 of its 10,000 episodes, so we read it per episode, which leaves σ² = 0.6·0.9995^10000 ≈ 0.004 at the end. The runs' files are in `results/paper/` (per-episode log; sidecar and weights once a run has finished, each sidecar giving its command). A run still going is shown as far as it got: they take hours here and resume from their checkpoints (`train --resume`) across sessions. *best test* is the best greedy test episode (one every 10 episodes) so far, as a share of passive reaction's episode score; *settled* the served count the chosen agent settles at; the wall time is the run's elapsed time on the shared 2-core machine (mostly beside another run), not counting the time between a stop and its resume.\n\n| scenario | seed | episodes | updates | wall time | best test / passive | settled | optimum | state |\n|---|---|---|---|---|---|---|---|---|"
+        "### The paper's recipe (PSR-APC)\n\n`uavreg train --paper`: the blind state, polar actions, 400-300 ReLU/tanh, actor and critic lr 1e-4 with L2 1e-4, batch 512, τ = 0.001, γ = 0.9, exploration variance 0.6 decaying ×0.9995 per episode, the terminate edge rule, one update per collected step, and the APC host with one worker per core (2 here), for at most 10,000 episodes or until the greedy score stops improving: `--set patience=200` ends a run after 200 greedy tests in a row (2,000 episodes) without a better one, our reading of \"or until the moving average stops improving\", taken on the greedy score (the training episode's moving average is too noisy to say when it stops). The seed-1 runs were started without it and given it on resuming (it only says where a run stops; the counter of tests without a better one is in the checkpoint). The paper says the noise decays \"over time steps\"; per 100-step episode ×0.9995 a step would leave no noise after about 140 of its 10,000 episodes, so we read it per episode, which leaves σ² = 0.6·0.9995^10000 ≈ 0.004 at the end. The runs' files are in `results/paper/` (per-episode log; sidecar and weights once a run has finished, each sidecar giving its command). A run still going is shown as far as it got: they take hours here and resume from their checkpoints (`train --resume`) across sessions. *best test* is the best greedy test episode (one every 10 episodes) so far, as a share of passive reaction's episode score; *σ² at the end* the exploration variance of the last episode logged (the paper's schedule reaches 0.004 only at episode 10,000); *settled* the served count the chosen agent settles at; the wall time is the run's elapsed time on the shared 2-core machine (mostly beside another run), not counting the time between a stop and its resume.\n\n| scenario | seed | episodes | σ² at the end | updates | wall time | best test / passive | settled | optimum | state |\n|---|---|---|---|---|---|---|---|---|---|"
     );
     for (s, passive, rs) in all {
         for r in rs {
@@ -228,14 +231,37 @@ fn recipe_table(w: &mut String, all: &[RecipeRuns<'_>]) {
             };
             let _ = writeln!(
                 w,
-                "| {s} | {} | {episodes} | {updates} | {:.1} h | {:.1}% | {settled} | {optimum} | {state} |",
+                "| {s} | {} | {episodes} | {:.3} | {updates} | {:.1} h | {:.1}% | {settled} | {optimum} | {state} |",
                 r.seed,
+                r.noise_end,
                 wall / 3600.0,
                 100.0 * best / passive,
             );
         }
     }
     let _ = writeln!(w);
+    noise_left(w, all.iter().flat_map(|(_, _, rs)| rs));
+}
+
+/// A line on how much exploration the finished runs still had when they
+/// stopped, against what the paper's whole budget leaves.
+fn noise_left<'a>(w: &mut String, runs: impl Iterator<Item = &'a PaperRun>) {
+    let ends: Vec<f64> = runs
+        .filter(|r| r.policy.is_some())
+        .map(|r| r.noise_end)
+        .collect();
+    let lo = ends.iter().copied().reduce(f64::min);
+    let hi = ends.iter().copied().reduce(f64::max);
+    if let (Some(lo), Some(hi)) = (lo, hi) {
+        // What the paper's schedule leaves after its whole budget.
+        let paper = 0.6 * 0.9995_f64.powi(10_000);
+        let _ = writeln!(
+            w,
+            "The finished runs stopped with an exploration variance of σ² = {lo:.3} to {hi:.3}, {:.0} to {:.0} times the {paper:.3} the paper's 10,000 episodes end with: each stopped by the patience rule or its time budget long before its noise was as small as the end of the paper's schedule.\n",
+            lo / paper,
+            hi / paper,
+        );
+    }
 }
 
 /// Per scenario, the greedy test score over training, as a share of
@@ -366,6 +392,29 @@ mod tests {
             format!("global_step,episodic_return\n{rows}"),
         )
         .unwrap();
+    }
+
+    #[test]
+    fn the_noise_left_is_read_from_the_finished_runs_only() {
+        let side = Path::new(env!("CARGO_MANIFEST_DIR")).join("results/paper/static-n5-s1.toml");
+        let run = |noise_end: f64, finished: bool| PaperRun {
+            seed: 1,
+            policy: finished.then(|| Policy::load(&side).unwrap()),
+            tests: Vec::new(),
+            tested_updates: Vec::new(),
+            logged: (1, 1, 1.0),
+            noise_end,
+        };
+        let runs = [run(0.2, true), run(0.04, true), run(0.001, false)];
+        let mut w = String::new();
+        noise_left(&mut w, runs.iter());
+        assert!(
+            w.contains("σ² = 0.040 to 0.200, 10 to 50 times the 0.004"),
+            "{w}"
+        );
+        let mut w = String::new();
+        noise_left(&mut w, runs[2..].iter());
+        assert!(w.is_empty(), "nothing finished: {w}");
     }
 
     #[test]

@@ -12,7 +12,7 @@ use std::path::Path;
 use super::{PaperRun, hyper, paper_runs, why_stopped};
 
 /// The variants, in the order of the page, with what each changes.
-pub(super) const VARIANTS: [(&str, &str); 6] = [
+pub(super) const VARIANTS: [(&str, &str); 7] = [
     ("cartesian", "cartesian actions instead of polar"),
     ("small", "a 128-128 network instead of 400-300"),
     ("td3", "TD3 instead of DDPG"),
@@ -21,6 +21,10 @@ pub(super) const VARIANTS: [(&str, &str); 6] = [
     (
         "critic",
         "a critic warm-up: the actor held for the first 5,000 updates while the critic learns",
+    ),
+    (
+        "decay",
+        "the exploration variance decaying ×0.998 per episode instead of ×0.9995, so that the σ² of 0.004 the paper's schedule ends with at episode 10,000 is reached at 2,500",
     ),
 ];
 
@@ -73,6 +77,7 @@ fn row(w: &mut String, label: &str, scenario: &str, r: &PaperRun, passive: f64) 
     let first = first_trained(r).map_or("—".into(), share);
     let best = best_trained(r).map_or("—".into(), share);
     let (episodes, _, wall) = r.logged;
+    let noise = r.noise_end;
     let (chosen, settled, state) = match &r.policy {
         Some(p) => {
             let e = &p.meta.evaluation;
@@ -90,7 +95,7 @@ fn row(w: &mut String, label: &str, scenario: &str, r: &PaperRun, passive: f64) 
     };
     let _ = writeln!(
         w,
-        "| {label} | {scenario} | {} | {episodes} | {:.1} h | {first} | {best} | {chosen} | {settled} | {state} |",
+        "| {label} | {scenario} | {} | {episodes} | {noise:.3} | {:.1} h | {first} | {best} | {chosen} | {settled} | {state} |",
         r.seed,
         wall / 3600.0,
     );
@@ -172,7 +177,7 @@ pub(super) fn one_change(
         .collect();
     let _ = writeln!(
         w,
-        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED [MINUTES]`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one (or the wall-time budget its state names, so that it ends within one session), beside the unchanged recipe's run: {}. Changes joined by + were made together, after the single ones. Columns as in the recipe's table above: *first trained test* is the actor's first greedy test after its first update (with a warm start, what the first updates made of the clone; with a critic warm-up, the first after it), *best trained test* the best of those from then on, *chosen* the episode score of the agent the run kept and *settled* its served count, against the static optimum; with a warm start the chosen agent can be the clone, which no tested actor beat.\n\n| change | scenario | seed | episodes | wall time | first trained test / passive | best trained test / passive | chosen / passive | settled | state |\n|---|---|---|---|---|---|---|---|---|---|\n{lines}",
+        "**One change at a time, at the paper's budget.** The paper's recipe with a single setting changed (`bringup/paper-ablation.sh VARIANT SCENARIO SEED [MINUTES]`, `results/paper/ablation/VARIANT/`), up to 10,000 episodes or 200 greedy tests without a better one (or the wall-time budget its state names, so that it ends within one session), beside the unchanged recipe's run: {}. Changes joined by + were made together, after the single ones. Columns as in the recipe's table above: *first trained test* is the actor's first greedy test after its first update (with a warm start, what the first updates made of the clone; with a critic warm-up, the first after it), *best trained test* the best of those from then on, *chosen* the episode score of the agent the run kept and *settled* its served count, against the static optimum; with a warm start the chosen agent can be the clone, which no tested actor beat.\n\n| change | scenario | seed | episodes | σ² at the end | wall time | first trained test / passive | best trained test / passive | chosen / passive | settled | state |\n|---|---|---|---|---|---|---|---|---|---|---|\n{lines}",
         changes.join("; ")
     );
     reading(w, &shown);
@@ -212,12 +217,12 @@ mod tests {
         );
         one_change(&mut w, out.path(), &["static-n5", "quit-n5"], &passive);
         assert!(
-            w.contains("| none (the paper's recipe) | static-n5 | 1 | 500 | 5.0 h | 1.0% | 50.0% | — | — | running (500 of 10,000) |"),
+            w.contains("| none (the paper's recipe) | static-n5 | 1 | 500 | 0.600 | 5.0 h | 1.0% | 50.0% | — | — | running (500 of 10,000) |"),
             "{w}"
         );
         assert!(
             w.contains(
-                "| warm | static-n5 | 1 | 200 | 2.0 h | 91.0% | 110.0% | — | — | running (200 of 10,000) |"
+                "| warm | static-n5 | 1 | 200 | 0.600 | 2.0 h | 91.0% | 110.0% | — | — | running (200 of 10,000) |"
             ),
             "{w}"
         );
@@ -244,7 +249,7 @@ mod tests {
         one_change(&mut w, out.path(), &["static-n5"], &passive);
         let single = w.find("| warm | static-n5 |").expect(&w);
         let together = w
-            .find("| warm + cartesian | static-n5 | 1 | 100 | 1.0 h | 99.0% | 99.0% | — |")
+            .find("| warm + cartesian | static-n5 | 1 | 100 | 0.600 | 1.0 h | 99.0% | 99.0% | — |")
             .expect(&w);
         assert!(single < together, "{w}");
         assert!(!w.contains("bogus"), "{w}");
@@ -263,6 +268,7 @@ mod tests {
             tests: tests.iter().map(|&t| (10.0, t)).collect(),
             tested_updates: vec![10; tests.len()],
             logged: (10, 10, 1.0),
+            noise_end: 0.6,
         }
     }
 
