@@ -10,7 +10,10 @@
 # VARIANT is one change, or changes joined by '+' (warm+cartesian: the
 # warm start and cartesian actions). MINUTES, when given, is a wall-time
 # budget: the run stops there as finished (`max_minutes`), so that it can
-# end within a session on a machine that may not keep its checkpoint.
+# end within a session on a machine that may not keep its checkpoint. A
+# run its time budget stopped, whose checkpoint is still here, goes on from
+# it when run again with a larger MINUTES (the budget counts the run's
+# whole elapsed time, not the time since the resume).
 # Variants (each the paper's settings but one):
 #   cartesian  cartesian actions instead of polar
 #   small      a 128-128 network instead of 400-300
@@ -53,7 +56,12 @@ mkdir -p "$(dirname "$out")" target/paper-ablation
 # "(interrupted)"; without one (a fresh clone: only finished runs are
 # committed), a sidecar means it has finished.
 last=$(grep -h ' episodes, .* updates, ' "$log" 2>/dev/null | tail -1 || true)
-if [ -f "$out.toml" ] && { [ ! -d "$out.ckpt" ] || { [ -n "$last" ] && [[ $last != *"(interrupted)"* ]]; }; }; then
+budget=$(sed -n 's/^max_minutes = \([0-9]*\).*/\1/p' "$out.toml" 2>/dev/null | head -1)
+more=()
+if [ -n "${4:-}" ] && [ -d "$out.ckpt" ] && [[ $last == *"(time budget)"* ]] && [ "$minutes" -gt "${budget:-0}" ]; then
+  echo "paper-ablation: $out stopped at its ${budget}-min budget; going on to $minutes min"
+  more=(--set "max_minutes=$minutes")
+elif [ -f "$out.toml" ] && { [ ! -d "$out.ckpt" ] || { [ -n "$last" ] && [[ $last != *"(interrupted)"* ]]; }; }; then
   echo "paper-ablation: $out has finished${last:+: $last}"
   exit 0
 fi
@@ -63,7 +71,7 @@ source bringup/torch-env.sh
 cargo build --release --locked --features train --quiet
 bin=${CARGO_TARGET_DIR:-target}/release/uavreg
 if [ -d "$out.ckpt" ]; then
-  "$bin" train --resume "$out.ckpt" | tee -a "$log"
+  "$bin" train --resume "$out.ckpt" "${more[@]}" | tee -a "$log"
 else
   "$bin" train --scenario "bringup/scenarios/$scenario.toml" --out "$out" \
     --seed "$seed" --paper --set "max_minutes=$minutes" --set patience=200 "${change[@]}" | tee -a "$log"
