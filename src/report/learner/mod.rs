@@ -138,6 +138,16 @@ fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
         .collect()
 }
 
+/// An exploration variance for a table: three decimals, or in scientific
+/// notation below 0.001 (where three decimals would read as no noise).
+fn variance(v: f64) -> String {
+    if v >= 0.001 {
+        format!("{v:.3}")
+    } else {
+        format!("{v:.1e}")
+    }
+}
+
 /// A numeric hyper-parameter of the run that made `p`, from its sidecar.
 fn hyper(p: &Policy, k: &str) -> Option<f64> {
     p.meta
@@ -231,9 +241,9 @@ fn recipe_table(w: &mut String, all: &[RecipeRuns<'_>]) {
             };
             let _ = writeln!(
                 w,
-                "| {s} | {} | {episodes} | {:.3} | {updates} | {:.1} h | {:.1}% | {settled} | {optimum} | {state} |",
+                "| {s} | {} | {episodes} | {} | {updates} | {:.1} h | {:.1}% | {settled} | {optimum} | {state} |",
                 r.seed,
-                r.noise_end,
+                variance(r.noise_end),
                 wall / 3600.0,
                 100.0 * best / passive,
             );
@@ -408,6 +418,10 @@ mod tests {
         let runs = [run(0.2, true), run(0.04, true), run(0.001, false)];
         let mut w = String::new();
         noise_left(&mut w, runs.iter());
+        assert_eq!(
+            (variance(0.0392), variance(3.1e-5)),
+            ("0.039".into(), "3.1e-5".into())
+        );
         assert!(
             w.contains("σ² = 0.040 to 0.200, 10 to 50 times the 0.004"),
             "{w}"

@@ -9,7 +9,7 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::{PaperRun, hyper, paper_runs, why_stopped};
+use super::{PaperRun, hyper, paper_runs, variance, why_stopped};
 
 /// The variants, in the order of the page, with what each changes.
 pub(super) const VARIANTS: [(&str, &str); 7] = [
@@ -77,7 +77,7 @@ fn row(w: &mut String, label: &str, scenario: &str, r: &PaperRun, passive: f64) 
     let first = first_trained(r).map_or("—".into(), share);
     let best = best_trained(r).map_or("—".into(), share);
     let (episodes, _, wall) = r.logged;
-    let noise = r.noise_end;
+    let noise = variance(r.noise_end);
     let (chosen, settled, state) = match &r.policy {
         Some(p) => {
             let e = &p.meta.evaluation;
@@ -95,7 +95,7 @@ fn row(w: &mut String, label: &str, scenario: &str, r: &PaperRun, passive: f64) 
     };
     let _ = writeln!(
         w,
-        "| {label} | {scenario} | {} | {episodes} | {noise:.3} | {:.1} h | {first} | {best} | {chosen} | {settled} | {state} |",
+        "| {label} | {scenario} | {} | {episodes} | {noise} | {:.1} h | {first} | {best} | {chosen} | {settled} | {state} |",
         r.seed,
         wall / 3600.0,
     );
