@@ -264,7 +264,8 @@ fn noise_left<'a>(w: &mut String, runs: impl Iterator<Item = &'a PaperRun>) {
     let hi = ends.iter().copied().reduce(f64::max);
     if let (Some(lo), Some(hi)) = (lo, hi) {
         // What the paper's schedule leaves after its whole budget.
-        let paper = 0.6 * 0.9995_f64.powi(10_000);
+        let c = crate::learn::config::TrainConfig::paper();
+        let paper = c.noise_variance * c.noise_decay.powi(c.episodes as i32);
         let _ = writeln!(
             w,
             "The finished runs stopped with an exploration variance of σ² = {lo:.3} to {hi:.3}, {:.0} to {:.0} times the {paper:.3} the paper's 10,000 episodes end with: each stopped by the patience rule or its time budget long before its noise was as small as the end of the paper's schedule.\n",
