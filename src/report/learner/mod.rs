@@ -13,10 +13,12 @@ use crate::heldout::t975;
 use crate::policy::Policy;
 
 mod one_change;
+mod paper_run;
 mod pendulum;
 mod updates;
 
 use one_change::one_change;
+use paper_run::{PaperRun, hyper, paper_runs, why_stopped};
 use pendulum::pendulum;
 use updates::updates_per_step;
 
@@ -88,56 +90,6 @@ fn banded(label: &str, curves: &[Vec<(f64, f64)>], band: Band) -> Series {
     s
 }
 
-/// One paper-recipe run: its greedy tests (episode, SC) and the updates
-/// made by each, the last episode logged (episode, updates, elapsed s) and
-/// its exploration variance, and its sidecar once it has finished.
-struct PaperRun {
-    seed: u64,
-    policy: Option<Policy>,
-    tests: Vec<(f64, f64)>,
-    tested_updates: Vec<u64>,
-    logged: (u64, u64, f64),
-    noise_end: f64,
-}
-
-impl PaperRun {
-    /// The best greedy test SC of the run so far.
-    fn best_test(&self) -> f64 {
-        self.tests
-            .iter()
-            .map(|t| t.1)
-            .fold(f64::NEG_INFINITY, f64::max)
-    }
-}
-
-/// The paper-recipe runs of `scenario` in `dir`, finished or in progress
-/// (a log without a sidecar yet).
-fn paper_runs(dir: &Path, scenario: &str) -> Vec<PaperRun> {
-    runs(dir, scenario, ".log.csv")
-        .into_iter()
-        .filter_map(|(seed, log_path)| {
-            let log = read_csv(&log_path)?;
-            let num = |r: &Vec<String>, i: usize| r.get(i)?.parse::<f64>().ok();
-            let (tests, tested_updates) = log
-                .iter()
-                .filter_map(|r| Some(((num(r, 0)?, num(r, 9)?), num(r, 7)? as u64)))
-                .unzip();
-            let last = log.last()?;
-            let logged = (num(last, 0)? as u64, num(last, 7)? as u64, num(last, 8)?);
-            let noise_end = num(last, 6)?;
-            let side = dir.join(format!("{scenario}-s{seed}.toml"));
-            Some(PaperRun {
-                seed,
-                policy: Policy::load(&side).ok(),
-                tests,
-                tested_updates,
-                logged,
-                noise_end,
-            })
-        })
-        .collect()
-}
-
 /// An exploration variance for a table: three decimals, or in scientific
 /// notation below 0.001 (where three decimals would read as no noise).
 fn variance(v: f64) -> String {
@@ -145,34 +97,6 @@ fn variance(v: f64) -> String {
         format!("{v:.3}")
     } else {
         format!("{v:.1e}")
-    }
-}
-
-/// A numeric hyper-parameter of the run that made `p`, from its sidecar.
-fn hyper(p: &Policy, k: &str) -> Option<f64> {
-    p.meta
-        .training
-        .hyperparameters
-        .get(k)
-        .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)))
-}
-
-/// Why a finished paper-recipe run stopped, from its sidecar: its episode
-/// budget, its time budget (`max_minutes`), or `patience` greedy tests in
-/// a row without a better one.
-fn why_stopped(p: &Policy) -> String {
-    let t = &p.meta.training;
-    let budget = hyper(p, "episodes").unwrap_or(f64::INFINITY);
-    let minutes = hyper(p, "max_minutes").unwrap_or(f64::INFINITY);
-    if t.episodes as f64 >= budget {
-        format!("finished ({budget:.0} episodes)")
-    } else if t.wall_time_s >= 60.0 * minutes - 5.0 {
-        format!("stopped by its time budget ({minutes:.0} min)")
-    } else {
-        match hyper(p, "patience") {
-            Some(n) => format!("finished ({n:.0} tests without a better one)"),
-            None => "finished".into(),
-        }
     }
 }
 
@@ -221,7 +145,7 @@ type RecipeRuns<'a> = (&'a str, f64, Vec<PaperRun>);
 fn recipe_table(w: &mut String, all: &[RecipeRuns<'_>]) {
     let _ = writeln!(
         w,
-        "### The paper's recipe (PSR-APC)\n\n`uavreg train --paper`: the blind state, polar actions, 400-300 ReLU/tanh, actor and critic lr 1e-4 with L2 1e-4, batch 512, τ = 0.001, γ = 0.9, exploration variance 0.6 decaying ×0.9995 per episode, the terminate edge rule, one update per collected step, and the APC host with one worker per core (2 here), for at most 10,000 episodes or until the greedy score stops improving: `--set patience=200` ends a run after 200 greedy tests in a row (2,000 episodes) without a better one, our reading of \"or until the moving average stops improving\", taken on the greedy score (the training episode's moving average is too noisy to say when it stops). The seed-1 runs were started without it and given it on resuming (it only says where a run stops; the counter of tests without a better one is in the checkpoint). The paper says the noise decays \"over time steps\"; per 100-step episode ×0.9995 a step would leave no noise after about 140 of its 10,000 episodes, so we read it per episode, which leaves σ² = 0.6·0.9995^10000 ≈ 0.004 at the end. The runs' files are in `results/paper/` (per-episode log; sidecar and weights once a run has finished, each sidecar giving its command). A run still going is shown as far as it got: they take hours here and resume from their checkpoints (`train --resume`) across sessions. *best test* is the best greedy test episode (one every 10 episodes) so far, as a share of passive reaction's episode score; *σ² at the end* the exploration variance of the last episode logged (the paper's schedule reaches 0.004 only at episode 10,000); *settled* the served count the chosen agent settles at; the wall time is the run's elapsed time on the shared 2-core machine (mostly beside another run), not counting the time between a stop and its resume.\n\n| scenario | seed | episodes | σ² at the end | updates | wall time | best test / passive | settled | optimum | state |\n|---|---|---|---|---|---|---|---|---|---|"
+        "### The paper's recipe (PSR-APC)\n\n`uavreg train --paper`: the blind state, polar actions, 400-300 ReLU/tanh, actor and critic lr 1e-4 with L2 1e-4, batch 512, τ = 0.001, γ = 0.9, exploration variance 0.6 decaying ×0.9995 per episode, the terminate edge rule, one update per collected step, and the APC host with one worker per core (2 here), for at most 10,000 episodes or until the greedy score stops improving: `--set patience=200` ends a run after 200 greedy tests in a row (2,000 episodes) without a better one, our reading of \"or until the moving average stops improving\", taken on the greedy score (the training episode's moving average is too noisy to say when it stops). The seed-1 runs were started without it and given it on resuming (it only says where a run stops; the counter of tests without a better one is in the checkpoint). The paper says the noise decays \"over time steps\"; per 100-step episode ×0.9995 a step would leave no noise after about 140 of its 10,000 episodes, so we read it per episode, which leaves σ² = 0.6·0.9995^10000 ≈ 0.004 at the end. The runs' files are in `results/paper/` (per-episode log; sidecar and weights once a run has finished, each sidecar giving its command). A run still going is shown as far as it got: they take hours here and resume from their checkpoints (`train --resume`) across sessions. *best test* is the best greedy test episode (one every 10 episodes) so far, as a share of passive reaction's episode score, and *best at* the episode it came at, with the exploration variance then; *σ² at the end* the exploration variance of the last episode logged (the paper's schedule reaches 0.004 only at episode 10,000); *settled* the served count the chosen agent settles at; the wall time is the run's elapsed time on the shared 2-core machine (mostly beside another run), not counting the time between a stop and its resume.\n\n| scenario | seed | episodes | σ² at the end | updates | wall time | best test / passive | best at (σ²) | settled | optimum | state |\n|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for (s, passive, rs) in all {
         for r in rs {
@@ -241,11 +165,13 @@ fn recipe_table(w: &mut String, all: &[RecipeRuns<'_>]) {
             };
             let _ = writeln!(
                 w,
-                "| {s} | {} | {episodes} | {} | {updates} | {:.1} h | {:.1}% | {settled} | {optimum} | {state} |",
+                "| {s} | {} | {episodes} | {} | {updates} | {:.1} h | {:.1}% | {} | {settled} | {optimum} | {state} |",
                 r.seed,
                 variance(r.noise_end),
                 wall / 3600.0,
                 100.0 * best / passive,
+                r.best_at()
+                    .map_or("—".into(), |(e, v)| format!("{e:.0} ({})", variance(v))),
             );
         }
     }
@@ -413,6 +339,7 @@ mod tests {
             policy: finished.then(|| Policy::load(&side).unwrap()),
             tests: Vec::new(),
             tested_updates: Vec::new(),
+            tested_noise: Vec::new(),
             logged: (1, 1, 1.0),
             noise_end,
         };

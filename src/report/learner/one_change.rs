@@ -267,6 +267,7 @@ mod tests {
             policy: Some(sidecar(rel)),
             tests: tests.iter().map(|&t| (10.0, t)).collect(),
             tested_updates: vec![10; tests.len()],
+            tested_noise: vec![0.6; tests.len()],
             logged: (10, 10, 1.0),
             noise_end: 0.6,
         }
