@@ -236,7 +236,7 @@ fn table2_by_learning(w: &mut String, all: &[RecipeRuns<'_>], rows: &[Row]) {
     let row = |name: &str| rows.iter().find(|r| r.entry.name == name);
     let _ = writeln!(
         w,
-        "The paper's convergence figures (its \"Convergence with 95% credit interval\" for N = 3..6 without dynamics, and for the quit and join cases) show the accumulated US score of the episode, smoothed over the latest 100 episodes, rising and settling in a narrow range within its 10,000 episodes, later for more UAVs. Ours show the greedy test episode's score instead of the noisy training episode's, so that a curve means what the policy would do.\n\n**Table 2 by learning.** The settled served count of each learned static policy (finished runs), beside the paper's and our optimum. The paper's 56/71/80/88 are what its learned agents served; our σ (the hot spots' spread, docs/model.md) was calibrated so that our *optimum* reproduces them (57/73/81/87), not to what a learner reaches.\n\n| N | paper (learned) | our optimum | paper's recipe here (settled, mean over finished seeds) |\n|---|---|---|---|"
+        "The paper's convergence figures (its \"Convergence with 95% credit interval\" for N = 3..6 without dynamics, and for the quit and join cases) show the accumulated US score of the episode, smoothed over the latest 100 episodes, rising and settling in a narrow range within its 10,000 episodes, later for more UAVs. Ours show the greedy test episode's score instead of the noisy training episode's, so that a curve means what the policy would do.\n\n**Table 2 by learning.** The settled served count of each learned static policy (finished runs), beside the paper's and our optimum. The paper's 56/71/80/88 are what its learned agents served; our σ (the hot spots' spread, docs/model.md) was calibrated so that our *optimum* reproduces them (57/73/81/87), not to what a learner reaches.\n\n| N | paper (learned) | our optimum | paper's recipe here (settled: mean over finished seeds, ± its 95% interval) |\n|---|---|---|---|"
     );
     for (n, paper) in PAPER_STATIC {
         let name = format!("static-n{n}");
@@ -256,25 +256,37 @@ fn table2_by_learning(w: &mut String, all: &[RecipeRuns<'_>], rows: &[Row]) {
                 .iter()
                 .map(|p| p.meta.evaluation.settled_served)
                 .collect();
-            let (m, _) = mean_sd(&settled);
             let timed = finished
                 .iter()
                 .filter(|p| why_stopped(p).starts_with("stopped"))
                 .count();
-            format!(
-                "{m:.1} ({} seed{}{})",
-                settled.len(),
-                if settled.len() == 1 { "" } else { "s" },
-                if timed == 0 {
-                    String::new()
-                } else {
-                    format!(", {timed} stopped by its time budget")
-                }
-            )
+            settled_cell(&settled, timed)
         };
         let _ = writeln!(w, "| {n} | {paper} | {optimum} | {here} |");
     }
     let _ = writeln!(w);
+}
+
+/// Table 2's cell for the learned served counts `settled` of a scenario's
+/// finished runs, `timed` of them stopped by their time budget: the mean,
+/// with two or more its 95% interval, and how many seeds it is over.
+fn settled_cell(settled: &[f64], timed: usize) -> String {
+    let (m, half) = mean_ci(settled);
+    let band = if settled.len() > 1 {
+        format!(" ± {half:.1}")
+    } else {
+        String::new()
+    };
+    format!(
+        "{m:.1}{band} ({} seed{}{})",
+        settled.len(),
+        if settled.len() == 1 { "" } else { "s" },
+        if timed == 0 {
+            String::new()
+        } else {
+            format!(", {timed} stopped by its time budget")
+        }
+    )
 }
 
 /// The transition gain of the finished quit and join runs.
@@ -357,6 +369,19 @@ mod tests {
         let mut w = String::new();
         noise_left(&mut w, runs[2..].iter());
         assert!(w.is_empty(), "nothing finished: {w}");
+    }
+
+    #[test]
+    fn table_2s_cell_gives_the_interval_only_over_several_seeds() {
+        assert_eq!(
+            settled_cell(&[51.2], 1),
+            "51.2 (1 seed, 1 stopped by its time budget)"
+        );
+        // Mean 45.0, sd 6.0: t(2) = 4.303, half-width 4.303·6/√3 = 14.9.
+        assert_eq!(
+            settled_cell(&[51.0, 45.0, 39.0], 0),
+            "45.0 ± 14.9 (3 seeds)"
+        );
     }
 
     #[test]
