@@ -10,6 +10,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::{PaperRun, hyper, paper_runs, variance, why_stopped};
+use crate::policy::Policy;
 
 /// The variants, in the order of the page, with what each changes.
 pub(super) const VARIANTS: [(&str, &str); 7] = [
@@ -101,23 +102,49 @@ fn row(w: &mut String, label: &str, scenario: &str, r: &PaperRun, passive: f64) 
     );
 }
 
+/// Whether a finished run started from a clone (`bc_updates` > 0) rather
+/// than from scratch.
+fn warm_started(p: &Policy) -> bool {
+    hyper(p, "bc_updates").is_some_and(|b| b > 0.0)
+}
+
 /// What the finished rows say against the target (97% of the optimum):
 /// which reach it, and whether the agent that does is a trained actor (its
-/// best test is the chosen score) or the clone it started from.
+/// best test is the chosen score) or the clone it started from; and, when
+/// no run trained from scratch reaches it, which came closest and why it
+/// stopped.
 fn reading(w: &mut String, runs: &[(String, PaperRun)]) {
     let mut reached = Vec::new();
+    let mut closest: Option<(f64, String)> = None;
+    let mut scratch_reached = false;
     let mut finished = 0;
     for (label, r) in runs {
         let Some(p) = &r.policy else { continue };
         finished += 1;
         let e = &p.meta.evaluation;
-        if e.settled_served >= 0.97 * e.optimum as f64 {
+        let share = e.settled_served / e.optimum as f64;
+        let at_target = share >= 0.97;
+        if at_target {
             let by = if best_trained(r).is_some_and(|b| b >= e.score) {
                 "a trained actor"
             } else {
                 "the clone, which no trained actor's test matched"
             };
             reached.push(format!("{label} (seed {}: {by})", r.seed));
+        }
+        if !warm_started(p) {
+            scratch_reached |= at_target;
+            if closest.as_ref().is_none_or(|(c, _)| share > *c) {
+                let what = format!(
+                    "{label} (seed {}), settled at {:.1} of {} ({:.1}%), {}",
+                    r.seed,
+                    e.settled_served,
+                    e.optimum,
+                    100.0 * share,
+                    why_stopped(p)
+                );
+                closest = Some((share, what));
+            }
         }
     }
     if finished == 0 {
@@ -126,15 +153,29 @@ fn reading(w: &mut String, runs: &[(String, PaperRun)]) {
     let _ = if reached.is_empty() {
         writeln!(
             w,
-            "Of the finished runs, none settles at 97% of the optimum or more.\n"
+            "Of the finished runs, none settles at 97% of the optimum or more."
         )
     } else {
         writeln!(
             w,
-            "Of the finished runs, these settle at 97% of the optimum or more: {}.\n",
+            "Of the finished runs, these settle at 97% of the optimum or more: {}.",
             reached.join("; ")
         )
     };
+    if let (false, Some((_, what))) = (scratch_reached, closest) {
+        let _ = if reached.is_empty() {
+            writeln!(
+                w,
+                "Of those trained from scratch (without a warm start), the closest is {what}."
+            )
+        } else {
+            writeln!(
+                w,
+                "None of them was trained from scratch (without a warm start); of the runs that were, the closest is {what}."
+            )
+        };
+    }
+    w.push('\n');
 }
 
 /// The table, when `out/paper/ablation/` holds a run of any variant;
@@ -187,7 +228,6 @@ pub(super) fn one_change(
 mod tests {
     use super::super::test_log::write_log;
     use super::*;
-    use crate::policy::Policy;
 
     /// A log of `n` episodes, one update and 36 s each.
     fn log(path: &Path, n: u64, score: impl Fn(u64) -> f64) {
@@ -300,10 +340,23 @@ mod tests {
             "{w}"
         );
         assert!(w.contains("learnt (seed 1: a trained actor)"), "{w}");
-        assert!(!w.contains("paper") && !w.contains("running"), "{w}");
+        assert!(
+            w.contains(
+                "None of them was trained from scratch (without a warm start); of the runs that were, the closest is paper (seed 1), settled at 51.2 of 81 (63.2%), finished (200 tests without a better one)."
+            ),
+            "{w}"
+        );
+        assert!(
+            !w.contains("paper (seed 1:") && !w.contains("running"),
+            "{w}"
+        );
         let mut w = String::new();
         reading(&mut w, &runs[2..]);
         assert!(w.contains("none settles at 97%"), "{w}");
+        assert!(
+            w.contains("Of those trained from scratch (without a warm start), the closest is paper (seed 1)"),
+            "{w}"
+        );
         let mut w = String::new();
         reading(&mut w, &runs[3..]);
         assert!(w.is_empty(), "nothing finished, nothing to read: {w}");
