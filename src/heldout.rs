@@ -163,12 +163,7 @@ impl Summary {
                 worst_at: 0,
             };
         }
-        let mean = ratios.iter().sum::<f64>() / n as f64;
-        let var = if n > 1 {
-            ratios.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (n - 1) as f64
-        } else {
-            0.0
-        };
+        let (mean, half_width) = mean_ci(ratios);
         let (worst_at, worst) = ratios
             .iter()
             .copied()
@@ -178,7 +173,7 @@ impl Summary {
         Self {
             days: n,
             mean,
-            half_width: t975(n.saturating_sub(1)) * (var / n as f64).sqrt(),
+            half_width,
             // A ratio within rounding of 1 counts as equal (the same moves).
             at_least_one: ratios.iter().filter(|&&r| r >= 1.0 - 1e-12).count() as f64 / n as f64,
             worst,
@@ -209,6 +204,21 @@ pub fn summarise(rows: &[DrawRow], k: usize) -> (Summary, Summary) {
         Summary::of(&vs(&|r| r.passive)),
         Summary::of(&vs(&|r| r.planner)),
     )
+}
+
+/// The mean of `v` and, with two values or more, the half-width of its 95%
+/// t-interval (0 with one; both 0 with none).
+pub fn mean_ci(v: &[f64]) -> (f64, f64) {
+    let n = v.len();
+    if n == 0 {
+        return (0.0, 0.0);
+    }
+    let mean = v.iter().sum::<f64>() / n as f64;
+    if n < 2 {
+        return (mean, 0.0);
+    }
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    (mean, t975(n - 1) * (var / n as f64).sqrt())
 }
 
 /// The 0.975 quantile of Student's t with `df` degrees of freedom (table to
@@ -243,6 +253,16 @@ mod tests {
         assert_eq!((s.worst, s.worst_at), (0.9, 1));
         assert_eq!(Summary::of(&[]).days, 0);
         assert_eq!(Summary::of(&[0.5]).half_width, 0.0);
+    }
+
+    #[test]
+    fn mean_ci_of_known_values() {
+        let (m, h) = mean_ci(&[2.0, 4.0, 6.0]);
+        // sd = 2, t(2) = 4.303: 4.303 * 2 / sqrt(3).
+        assert!((m - 4.0).abs() < 1e-12);
+        assert!((h - 4.303 * 2.0 / 3f64.sqrt()).abs() < 1e-12);
+        assert_eq!(mean_ci(&[7.0]), (7.0, 0.0));
+        assert_eq!(mean_ci(&[]), (0.0, 0.0));
     }
 
     #[test]

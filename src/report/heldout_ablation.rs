@@ -9,7 +9,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::heldout::HeldOut;
-use crate::heldout::{Summary, summarise, t975};
+use crate::heldout::{Summary, mean_ci, summarise};
 
 /// The variants in the order of the recipe, with what each is.
 const VARIANTS: [(&str, &str); 5] = [
@@ -49,17 +49,6 @@ pub fn variant_of(controller: &str) -> Option<(&'static str, u64)> {
         .iter()
         .find(|(v, _)| *v == variant)
         .map(|(v, _)| (*v, seed))
-}
-
-/// The mean of `v` and the half-width of its 95% interval.
-fn mean_ci(v: &[f64]) -> (f64, f64) {
-    let n = v.len();
-    let mean = v.iter().sum::<f64>() / n.max(1) as f64;
-    if n < 2 {
-        return (mean, 0.0);
-    }
-    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-    (mean, t975(n - 1) * (var / n as f64).sqrt())
 }
 
 /// One variant over its seeds: (seeds, mean / passive with its interval,

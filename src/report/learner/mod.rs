@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use super::plot::{self, Series};
 use super::{PAPER_STATIC, ReportError, Row, mean_sd, read_csv};
-use crate::heldout::t975;
+use crate::heldout::mean_ci;
 use crate::policy::Policy;
 
 mod one_change;
@@ -41,17 +41,6 @@ fn runs(dir: &Path, prefix: &str, ext: &str) -> Vec<(u64, PathBuf)> {
         .collect();
     out.sort();
     out
-}
-
-/// Mean and, with two seeds or more, the 95% t-interval's half-width.
-fn mean_ci(v: &[f64]) -> (f64, f64) {
-    let (m, sd) = mean_sd(v);
-    let half = if v.len() > 1 {
-        t975(v.len() - 1) * sd / (v.len() as f64).sqrt()
-    } else {
-        0.0
-    };
-    (m, half)
 }
 
 /// The band drawn around a mean over seeds.
