@@ -102,20 +102,35 @@ fn resumed(a: Args) -> Result<(Args, Option<Saved>)> {
         )
     })?;
     for s in &a.sets {
-        let name = s.split_once('=').map_or(s.as_str(), |(k, _)| k).trim();
+        let name = set_key(s);
         if name != "max_minutes" && name != "patience" {
             return Err(anyhow!(
                 "--resume: only --set max_minutes=M and --set patience=P may change ({s:?} would make another run)"
             ));
         }
     }
-    b.sets.extend(a.sets);
+    replace_sets(&mut b.sets, a.sets);
     if a.episodes.is_some() {
         b.episodes = a.episodes;
     }
     b.checkpoint_minutes = a.checkpoint_minutes;
     b.resume = Some(dir);
     Ok((b, Some(saved)))
+}
+
+/// The setting a `--set KEY=VALUE` names.
+fn set_key(s: &str) -> &str {
+    s.split_once('=').map_or(s, |(k, _)| k).trim()
+}
+
+/// `sets` with each of `newer` in place of the earlier ones of its key, so
+/// that a run resumed with a new budget has one `--set max_minutes` in its
+/// sidecar's command, the one that held.
+fn replace_sets(sets: &mut Vec<String>, newer: Vec<String>) {
+    for s in newer {
+        sets.retain(|old| set_key(old) != set_key(&s));
+        sets.push(s);
+    }
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -339,4 +354,27 @@ fn finish(
         println!("interrupted: kept the best agent found so far");
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::replace_sets;
+
+    #[test]
+    fn a_resumed_budget_replaces_the_earlier_one() {
+        let mut sets = vec![
+            "max_minutes=117".to_string(),
+            "patience=200".to_string(),
+            "edge=\"shorten\"".to_string(),
+        ];
+        replace_sets(&mut sets, vec!["max_minutes=273".into()]);
+        replace_sets(
+            &mut sets,
+            vec![" max_minutes = 285".into(), "patience=300".into()],
+        );
+        assert_eq!(
+            sets,
+            ["edge=\"shorten\"", " max_minutes = 285", "patience=300"]
+        );
+    }
 }
